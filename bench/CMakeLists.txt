@@ -1,0 +1,18 @@
+# Google Benchmark executables, one per layer; each prints its numbers.
+function(dtcl_add_bench name)
+  cmake_parse_arguments(ARG "" "DIR;PCH" "DEPS" ${ARGN})
+  file(GLOB_RECURSE srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${ARG_DIR}/*.cpp)
+  if(NOT srcs)
+    return()
+  endif()
+  add_executable(${name} ${srcs})
+  target_link_libraries(${name} PRIVATE ${ARG_DEPS} benchmark::benchmark)
+  dtcl_target_flags(${name})
+  dtcl_use_pch(${name} ${ARG_PCH})
+endfunction()
+
+dtcl_add_bench(dtcl_bench_ops    DIR ops PCH aten    DEPS dtcl_ops)
+dtcl_add_bench(dtcl_bench_eval   DIR eval PCH none   DEPS dtcl_eval)
+dtcl_add_bench(dtcl_bench_data   DIR data PCH none   DEPS dtcl_data)
+dtcl_add_bench(dtcl_bench_losses DIR losses PCH torch DEPS dtcl_losses)
+dtcl_add_bench(dtcl_bench_train  DIR train PCH torch  DEPS dtcl_train)

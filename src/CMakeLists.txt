@@ -1,0 +1,41 @@
+# The two shared precompiled headers (see dtcl_use_pch). Measured on the
+# 2-core machine for a small TU at -O3: <torch/torch.h> 16.6 s without PCH,
+# 10 s with; <ATen/ATen.h> 6.9 s without, 2.9 s with.
+add_library(dtcl_torch_pch STATIC ${CMAKE_CURRENT_SOURCE_DIR}/pch_anchor.cpp)
+add_library(dtcl_aten_pch STATIC ${CMAKE_CURRENT_SOURCE_DIR}/pch_anchor.cpp)
+foreach(t dtcl_torch_pch dtcl_aten_pch)
+  target_link_libraries(${t} PUBLIC torch)
+  dtcl_target_flags(${t})
+endforeach()
+if(DTCL_USE_PCH)
+  target_precompile_headers(dtcl_torch_pch PUBLIC <torch/torch.h> <vector> <string> <memory>)
+  target_precompile_headers(dtcl_aten_pch PUBLIC <ATen/ATen.h> <torch/types.h> <vector> <string>)
+endif()
+
+# Layers, bottom to top. A layer may only depend on the layers above it here.
+dtcl_add_layer(dtcl_core DIR core PCH none
+  DEPS torch Threads::Threads Eigen3::Eigen ${DTCL_YAML_TARGET} nlohmann_json::nlohmann_json)
+dtcl_add_layer(dtcl_ops DIR ops PCH aten
+  DEPS dtcl_core)
+dtcl_add_layer(dtcl_eval DIR eval PCH none
+  DEPS dtcl_core PkgConfig::GEOS)
+dtcl_add_layer(dtcl_data DIR data PCH none
+  DEPS dtcl_core PkgConfig::GEOS PkgConfig::LZ4 PkgConfig::ZSTD simdjson::simdjson
+       opencv_core opencv_imgproc opencv_imgcodecs)
+dtcl_add_layer(dtcl_models DIR models PCH torch
+  DEPS dtcl_ops dtcl_core)
+dtcl_add_layer(dtcl_losses DIR losses PCH torch
+  DEPS dtcl_models dtcl_ops dtcl_data dtcl_core)
+dtcl_add_layer(dtcl_train DIR train PCH torch
+  DEPS dtcl_losses dtcl_models dtcl_data dtcl_eval dtcl_core)
+target_include_directories(dtcl_train SYSTEM PUBLIC ${DTCL_GLOO_INCLUDE})
+
+# The CLI: argument parsing and wiring only.
+file(GLOB cli_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
+add_library(dtcl_cli STATIC ${cli_srcs})
+target_link_libraries(dtcl_cli PUBLIC dtcl_train opencv_videoio)
+dtcl_target_flags(dtcl_cli)
+list(FILTER cli_srcs EXCLUDE REGEX ".*/main\\.cpp$")
+add_executable(dtcl ${CMAKE_CURRENT_SOURCE_DIR}/cli/main.cpp)
+target_link_libraries(dtcl PRIVATE dtcl_cli)
+dtcl_target_flags(dtcl)

@@ -1,0 +1,46 @@
+#include "core/threads.h"
+
+#include <ATen/Parallel.h>
+
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+namespace dtcl {
+
+int core_count() {
+  unsigned n = std::thread::hardware_concurrency();
+  return n == 0 ? 1 : static_cast<int>(n);
+}
+
+int configure_threads(int n) {
+  if (n <= 0) n = core_count();
+  at::set_num_threads(n);
+  return at::get_num_threads();
+}
+
+std::string loaded_blas() {
+  std::ifstream maps("/proc/self/maps");
+  std::string line;
+  std::string found = "unknown";
+  while (std::getline(maps, line)) {
+    if (line.find("openblas-openmp") != std::string::npos ||
+        line.find("openblas0-openmp") != std::string::npos)
+      return "openblas-openmp";
+    if (line.find("libopenblas") != std::string::npos) found = "openblas";
+    else if (line.find("libmkl") != std::string::npos) found = "mkl";
+    else if (found == "unknown" && line.find("/blas/libblas") != std::string::npos)
+      found = "reference-blas";
+  }
+  return found;
+}
+
+std::string runtime_summary() {
+  std::ostringstream os;
+  os << "threads: intra-op " << at::get_num_threads() << ", inter-op "
+     << at::get_num_interop_threads() << ", cores " << core_count()
+     << "; BLAS: " << loaded_blas();
+  return os.str();
+}
+
+}  // namespace dtcl

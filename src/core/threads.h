@@ -1,0 +1,23 @@
+// Thread and BLAS settings. Call configure_threads() once at start-up.
+#pragma once
+
+#include <string>
+
+namespace dtcl {
+
+/// Sets libtorch's intra-op threads to `n` (0 = number of cores) and returns
+/// the value in effect.
+int configure_threads(int n);
+
+/// One line describing the thread and BLAS setup, e.g.
+/// "threads: intra-op 2, inter-op 2, cores 2; BLAS: libopenblas (openmp)".
+std::string runtime_summary();
+
+/// Name of the BLAS library the process loaded (from /proc/self/maps), e.g.
+/// "openblas-openmp", "reference-blas" or "unknown".
+std::string loaded_blas();
+
+/// Number of logical cores available to the process.
+int core_count();
+
+}  // namespace dtcl

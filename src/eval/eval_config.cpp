@@ -1,0 +1,1 @@
+#include "eval/eval_config.h"

@@ -1,0 +1,1 @@
+#include "losses/loss_config.h"

@@ -1,0 +1,115 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "core/error.h"
+#include "core/geometry/polyline.h"
+#include "core/geometry/pose.h"
+#include "core/hash.h"
+#include "core/io/atomic_file.h"
+#include "core/metrics_writer.h"
+#include "test_paths.h"
+
+namespace dtcl {
+namespace {
+
+TEST(Error, CarriesKindWhereAndMessage) {
+  const Error e(ErrorKind::kData, "scene.json", "missing token abc");
+  EXPECT_EQ(std::string(e.what()), "scene.json: missing token abc");
+  EXPECT_EQ(e.where(), "scene.json");
+  EXPECT_EQ(e.kind(), ErrorKind::kData);
+  DTCL_EXPECT_THROW_WITH(DTCL_CHECK(1 == 2, ErrorKind::kConfig, "a.b", "got ", 3), "a.b: got 3");
+}
+
+TEST(Hash, IsFnv1a64) {
+  // FNV-1a 64 reference values.
+  EXPECT_EQ(hash_hex(""), "cbf29ce484222325");
+  EXPECT_EQ(hash_hex("a"), "af63dc4c8601ec8c");
+  EXPECT_EQ(hash_hex("foobar"), "85944171f73967e8");
+}
+
+TEST(AtomicFile, WritesAndKeepsPreviousFileWhenWriterFails) {
+  const std::string dir = test::make_temp_dir("atomic");
+  const std::string p = dir + "/out.txt";
+  io::write_file_atomic(p, "first");
+  EXPECT_EQ(io::read_file(p), "first");
+  EXPECT_THROW(io::write_atomic(p,
+                                [](const std::string& tmp) {
+                                  std::ofstream(tmp) << "partial";
+                                  throw std::runtime_error("killed");
+                                }),
+               std::runtime_error);
+  EXPECT_EQ(io::read_file(p), "first");
+  for (const auto& e : std::filesystem::directory_iterator(dir)) {
+    EXPECT_EQ(e.path().filename(), "out.txt");  // no temp file left behind
+  }
+  DTCL_EXPECT_THROW_CONTAINS(io::write_file_atomic(dir + "/no/such/dir/x", "y"),
+                             "directory does not exist");
+}
+
+TEST(MetricsWriter, AppendsOneJsonObjectPerLine) {
+  const std::string p = test::make_temp_dir("metrics") + "/metrics.jsonl";
+  {
+    MetricsWriter w(p);
+    w.write({{"iter", 1}, {"loss", 2.5}});
+    w.write({{"iter", 2}, {"loss", 1.5}});
+  }
+  const auto recs = read_metrics(p);
+  ASSERT_EQ(recs.size(), 2u);
+  EXPECT_EQ(recs[1]["iter"], 2);
+  EXPECT_DOUBLE_EQ(recs[0]["loss"].get<double>(), 2.5);
+}
+
+TEST(Pose3, ComposesAndInverts) {
+  // 90 degrees about z, then translate (1, 2, 3).
+  const double h = std::sqrt(0.5);
+  const Pose3 a2b = Pose3::from_wxyz({h, 0, 0, h}, {1, 2, 3});
+  const Eigen::Vector3d p = a2b * Eigen::Vector3d(1, 0, 0);
+  EXPECT_NEAR(p.x(), 1.0, 1e-12);
+  EXPECT_NEAR(p.y(), 3.0, 1e-12);
+  EXPECT_NEAR(p.z(), 3.0, 1e-12);
+  const Eigen::Vector3d back = a2b.inverse() * p;
+  EXPECT_NEAR(back.x(), 1.0, 1e-12);
+  EXPECT_NEAR(a2b.yaw(), M_PI / 2, 1e-12);
+  const Pose2 se2 = Pose2::from_pose3(a2b);
+  const Eigen::Vector2d q = se2 * Eigen::Vector2d(1, 0);
+  EXPECT_NEAR(q.x(), 1.0, 1e-12);
+  EXPECT_NEAR(q.y(), 3.0, 1e-12);
+  const Eigen::Vector2d r = (se2.inverse() * se2) * Eigen::Vector2d(4, 5);
+  EXPECT_NEAR(r.x(), 4.0, 1e-12);
+  EXPECT_NEAR(r.y(), 5.0, 1e-12);
+}
+
+TEST(Pose3, RejectsZeroAndNanQuaternions) {
+  DTCL_EXPECT_THROW_CONTAINS(Pose3::from_wxyz({0, 0, 0, 0}, {0, 0, 0}, "tok1"),
+                             "tok1: invalid rotation quaternion");
+  DTCL_EXPECT_THROW_CONTAINS(Pose3::from_wxyz({NAN, 0, 0, 1}, {0, 0, 0}, "tok2"),
+                             "tok2: invalid rotation quaternion");
+}
+
+TEST(Polyline, ResamplesByArcLengthLikeShapely) {
+  // An L of length 4: (0,0)->(2,0)->(2,2). 5 points at 0,1,2,3,4.
+  const Polyline l{{0, 0}, {2, 0}, {2, 2}};
+  const Polyline r = resample_by_arc_length(l, 5);
+  const Polyline expect{{0, 0}, {1, 0}, {2, 0}, {2, 1}, {2, 2}};
+  ASSERT_EQ(r.size(), 5u);
+  for (size_t i = 0; i < r.size(); ++i) {
+    EXPECT_DOUBLE_EQ(r[i].x, expect[i].x) << i;
+    EXPECT_DOUBLE_EQ(r[i].y, expect[i].y) << i;
+  }
+  // A closed ring stays exactly closed.
+  const Polyline ring{{0, 0}, {1, 0}, {1, 1}, {0, 1}, {0, 0}};
+  const Polyline rr = resample_by_arc_length(ring, 7);
+  EXPECT_EQ(rr.front(), rr.back());
+  EXPECT_TRUE(is_closed(ring));
+  EXPECT_FALSE(is_closed(l));
+  // Degenerate input: a single point repeats.
+  const Polyline one = resample_by_arc_length({{3, 4}}, 3);
+  EXPECT_EQ(one, (Polyline{{3, 4}, {3, 4}, {3, 4}}));
+  EXPECT_DOUBLE_EQ(polyline_length(l), 4.0);
+}
+
+}  // namespace
+}  // namespace dtcl

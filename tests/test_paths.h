@@ -1,0 +1,44 @@
+// Paths and helpers shared by every test executable.
+#pragma once
+
+#include <string>
+
+namespace dtcl::test {
+
+/// The repository root.
+std::string source_dir();
+/// `../shared` beside the repository (fixtures, spec); DTCL_SHARED_DIR overrides.
+std::string shared_dir();
+/// `shared_dir()/fixtures`.
+std::string fixtures_dir();
+/// A fresh empty directory under the system temp dir, unique per call.
+std::string make_temp_dir(const std::string& tag);
+
+}  // namespace dtcl::test
+
+/// Asserts that `stmt` throws dtcl::Error whose what() equals `text`.
+#define DTCL_EXPECT_THROW_WITH(stmt, text)                                  \
+  do {                                                                      \
+    bool thrown_ = false;                                                   \
+    try {                                                                   \
+      stmt;                                                                 \
+    } catch (const ::dtcl::Error& e_) {                                     \
+      thrown_ = true;                                                       \
+      EXPECT_EQ(std::string(e_.what()), std::string(text));                 \
+    }                                                                       \
+    EXPECT_TRUE(thrown_) << "expected dtcl::Error: " << (text);             \
+  } while (0)
+
+/// Asserts that `stmt` throws dtcl::Error whose what() contains `sub`.
+#define DTCL_EXPECT_THROW_CONTAINS(stmt, sub)                                   \
+  do {                                                                          \
+    bool thrown_ = false;                                                       \
+    try {                                                                       \
+      stmt;                                                                     \
+    } catch (const ::dtcl::Error& e_) {                                         \
+      thrown_ = true;                                                           \
+      EXPECT_NE(std::string(e_.what()).find(sub), std::string::npos)            \
+          << "message: " << e_.what();                                          \
+    }                                                                           \
+    EXPECT_TRUE(thrown_) << "expected dtcl::Error containing: " << (sub);       \
+  } while (0)
