@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "core/config/schema.h"
+#include "data/av2/av2_config.h"
 
 namespace dtcl::data {
 
@@ -27,6 +28,7 @@ struct DataConfig {
   int history_frames = 1;      ///< previous key frames per sample
   int batch_size = 1;
   int num_workers = 2;
+  Av2Config av2;               ///< Argoverse 2 specifics
 
   template <class V>
   void visit(V& v) {
@@ -43,6 +45,7 @@ struct DataConfig {
     v("history_frames", history_frames, "previous key frames per sample");
     v("batch_size", batch_size, "samples per batch per process");
     v("num_workers", num_workers, "loader threads");
+    v("av2", av2, "Argoverse 2 specifics");
   }
 
   void validate(const config::Key& k) const {

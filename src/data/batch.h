@@ -1,0 +1,65 @@
+// Batch: the typed tensors one training / evaluation step consumes.
+// Produced by the loader from data::Sample (data/sample.h); every field
+// documents dtype, shape and frame. B = batch size, N = cameras, K = history
+// frames, C = classes, P = points per instance, S = orderings per instance.
+#pragma once
+
+#include <ATen/Tensor.h>
+
+#include <string>
+#include <vector>
+
+namespace dtcl::data {
+
+/// Vector and raster ground truth of one frame, per sample.
+struct MapTargets {
+  /// labels[b]: int64 [G_b] class indices.
+  std::vector<at::Tensor> labels;
+  /// points[b]: float32 [G_b, S, P, 2], metres in the model frame, every
+  /// equivalent ordering of each instance (open: forward + reversed; closed:
+  /// one per vertex shift), padded to S with -10000.
+  std::vector<at::Tensor> points;
+  /// semantic_mask: int64 [B, H_bev, W_bev], 0 = background, class + 1.
+  at::Tensor semantic_mask;
+  /// instance_masks[b]: uint8 [M_b + 1, H_bev, W_bev]; channel 0 is empty,
+  /// channel k the raster of raster-vector k (model.md §2.4).
+  std::vector<at::Tensor> instance_masks;
+};
+
+/// The sensor inputs of one time step for B samples.
+struct FrameBatch {
+  /// float32 [B, N, 3, H, W], normalised RGB, padded to a multiple of 32.
+  at::Tensor images;
+  /// float32 [B, N, 4, 4], model frame → pixels of `images` (resize, crop
+  /// and pad applied).
+  at::Tensor model2img;
+  /// float32 [B, N, 3, 3], intrinsics at the resolution of `images`.
+  at::Tensor intrinsics;
+  /// float32 [B, N, 4, 4], camera → model frame.
+  at::Tensor cam2model;
+  /// float32 [B, N, 4, 4], image augmentation (original pixels → `images`
+  /// pixels: resize, crop, flip).
+  at::Tensor img_aug;
+  /// float32 [B, 18], MapTR's can_bus vector (ego translation, rotation,
+  /// yaw; deltas relative to the previous frame as in model.md §2.2).
+  at::Tensor can_bus;
+  /// float32 [B, N, H, W], LiDAR depth in metres at `images` resolution
+  /// (nearest return, 0 = none). Undefined unless depth supervision is on.
+  at::Tensor depth;
+  MapTargets targets;
+  std::vector<std::string> tokens;
+};
+
+struct Batch {
+  FrameBatch current;
+  /// history[k]: the frames k+1 steps back (same layout as `current`).
+  std::vector<FrameBatch> history;
+  /// float32 [B, K, 4, 4], history model frame → current model frame.
+  at::Tensor history2current;
+  /// float32 [B, K, 3, 3], the SE(2) part of history2current.
+  at::Tensor history2current_se2;
+
+  int64_t batch_size() const { return current.images.defined() ? current.images.size(0) : 0; }
+};
+
+}  // namespace dtcl::data
