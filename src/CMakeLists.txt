@@ -30,10 +30,13 @@ dtcl_add_layer(dtcl_train DIR train PCH torch
   DEPS dtcl_losses dtcl_models dtcl_data dtcl_eval dtcl_core)
 target_include_directories(dtcl_train SYSTEM PUBLIC ${DTCL_GLOO_INCLUDE})
 
+dtcl_add_layer(dtcl_vis DIR vis PCH none
+  DEPS dtcl_data dtcl_eval dtcl_core opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio)
+
 # The CLI: argument parsing and wiring only.
 file(GLOB cli_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
 add_library(dtcl_cli STATIC ${cli_srcs})
-target_link_libraries(dtcl_cli PUBLIC dtcl_train opencv_videoio)
+target_link_libraries(dtcl_cli PUBLIC dtcl_train dtcl_vis)
 dtcl_target_flags(dtcl_cli)
 list(FILTER cli_srcs EXCLUDE REGEX ".*/main\\.cpp$")
 add_executable(dtcl ${CMAKE_CURRENT_SOURCE_DIR}/cli/main.cpp)
