@@ -1,5 +1,7 @@
 #include "vis/colors.h"
 
+#include <cstddef>
+
 namespace dtcl::vis {
 
 std::array<unsigned char, 3> class_color(int label) {
@@ -12,7 +14,7 @@ std::array<unsigned char, 3> class_color(int label) {
       {30, 200, 200},  // yellow
   }};
   const int n = static_cast<int>(palette.size());
-  return palette[static_cast<size_t>(((label % n) + n) % n)];
+  return palette[static_cast<std::size_t>(((label % n) + n) % n)];
 }
 
 }  // namespace dtcl::vis
