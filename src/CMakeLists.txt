@@ -35,10 +35,10 @@ dtcl_add_layer(dtcl_vis DIR vis PCH none
 
 # The CLI: argument parsing and wiring only.
 file(GLOB cli_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
+list(FILTER cli_srcs EXCLUDE REGEX ".*/main\\.cpp$")
 add_library(dtcl_cli STATIC ${cli_srcs})
 target_link_libraries(dtcl_cli PUBLIC dtcl_train dtcl_vis)
 dtcl_target_flags(dtcl_cli)
-list(FILTER cli_srcs EXCLUDE REGEX ".*/main\\.cpp$")
 add_executable(dtcl ${CMAKE_CURRENT_SOURCE_DIR}/cli/main.cpp)
 target_link_libraries(dtcl PRIVATE dtcl_cli)
 dtcl_target_flags(dtcl)
