@@ -1,5 +1,15 @@
 # Every third-party dependency is found here, once, as an imported target.
 find_package(Torch REQUIRED)
+# A CUDA libtorch (configure with -DTorch_DIR=<libtorch>/share/cmake/Torch
+# -DDTCL_WITH_CUDA=ON) provides the torch_cuda target; the code then enables
+# the CUDA device paths (ProcessGroupNCCL, autocast). CPU kernels stay CPU-only
+# and every other path runs on the configured device.
+if(DTCL_WITH_CUDA)
+  if(NOT TARGET torch_cuda)
+    message(FATAL_ERROR "DTCL_WITH_CUDA=ON but ${Torch_DIR} is a CPU-only libtorch")
+  endif()
+  add_compile_definitions(DTCL_WITH_CUDA=1)
+endif()
 find_package(Threads REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
