@@ -29,6 +29,27 @@ struct DataConfig {
   int batch_size = 1;
   int num_workers = 2;
   Av2Config av2;               ///< Argoverse 2 specifics
+  // ---- cameras and image pipeline (data/pipeline) ----
+  /// Camera channels in view order; empty = the dataset's default order
+  /// (nuScenes: MapTR's 6 cameras).
+  std::vector<std::string> cameras;
+  double image_scale = 0.5;    ///< resize factor of every camera image
+  int pad_divisor = 32;        ///< pad bottom/right to a multiple of this
+  std::vector<double> img_mean{123.675, 116.28, 103.53};  ///< RGB, 0-255
+  std::vector<double> img_std{58.395, 57.12, 57.375};     ///< RGB
+  bool photometric_aug = true; ///< photometric distortion in training
+  // ---- optional targets (cost: produced only when on) ----
+  bool rasters = true;         ///< VPPSM instance / semantic BEV masks
+  int bev_h = 200;             ///< raster rows (along y)
+  int bev_w = 100;             ///< raster columns (along x)
+  int raster_thickness = 3;    ///< polyline thickness in raster pixels
+  bool depth = false;          ///< LiDAR depth maps for LSS depth supervision
+  double depth_min = 1.0;      ///< metres, inclusive
+  double depth_max = 35.0;     ///< metres, exclusive
+  int max_orderings = 19;      ///< equivalent orderings per instance (padded)
+  /// Drop samples with a missing camera, image or sweep (counted in a
+  /// warning) instead of failing.
+  bool skip_bad_samples = false;
 
   template <class V>
   void visit(V& v) {
@@ -46,6 +67,21 @@ struct DataConfig {
     v("batch_size", batch_size, "samples per batch per process");
     v("num_workers", num_workers, "loader threads");
     v("av2", av2, "Argoverse 2 specifics");
+    v("cameras", cameras, "camera channels in view order (empty = dataset default)");
+    v("image_scale", image_scale, "resize factor of camera images");
+    v("pad_divisor", pad_divisor, "pad images to a multiple of this");
+    v("img_mean", img_mean, "normalisation mean (RGB, 0-255)");
+    v("img_std", img_std, "normalisation std (RGB)");
+    v("photometric_aug", photometric_aug, "photometric distortion in training");
+    v("rasters", rasters, "produce VPPSM raster targets");
+    v("bev_h", bev_h, "raster rows (y)");
+    v("bev_w", bev_w, "raster columns (x)");
+    v("raster_thickness", raster_thickness, "raster polyline thickness (pixels)");
+    v("depth", depth, "produce LiDAR depth maps");
+    v("depth_min", depth_min, "minimum depth (m)");
+    v("depth_max", depth_max, "maximum depth (m, exclusive)");
+    v("max_orderings", max_orderings, "equivalent orderings per GT instance");
+    v("skip_bad_samples", skip_bad_samples, "skip samples with missing files");
   }
 
   void validate(const config::Key& k) const {
@@ -59,6 +95,21 @@ struct DataConfig {
                     history_frames);
     config::require(batch_size >= 1, k / "batch_size", "must be >= 1, got ", batch_size);
     config::require(num_workers >= 0, k / "num_workers", "must be >= 0, got ", num_workers);
+    config::require(image_scale > 0.0 && image_scale <= 4.0, k / "image_scale",
+                    "must be in (0, 4], got ", image_scale);
+    config::require(pad_divisor >= 1, k / "pad_divisor", "must be >= 1, got ", pad_divisor);
+    config::require(img_mean.size() == 3, k / "img_mean", "expected 3 values, got ",
+                    img_mean.size());
+    config::require(img_std.size() == 3, k / "img_std", "expected 3 values, got ",
+                    img_std.size());
+    for (double s : img_std) config::require(s > 0.0, k / "img_std", "must be > 0, got ", s);
+    config::require(bev_h >= 1 && bev_w >= 1, k / "bev_h", "raster size must be >= 1");
+    config::require(raster_thickness >= 1, k / "raster_thickness", "must be >= 1, got ",
+                    raster_thickness);
+    config::require(depth_min >= 0.0 && depth_min < depth_max, k / "depth_min",
+                    "expected 0 <= depth_min < depth_max");
+    config::require(max_orderings >= 2, k / "max_orderings", "must be >= 2, got ",
+                    max_orderings);
   }
 };
 
