@@ -1,0 +1,27 @@
+// Internal: the fast CPU kernels behind the public ops (inputs already
+// checked by the public entry points). Not part of the layer's API.
+#pragma once
+
+#include <ATen/core/Tensor.h>
+
+#include <cstdint>
+#include <vector>
+
+namespace dtcl::ops::detail {
+
+/// Host copy of spatial_shapes ([L, 2]) and level_start_index ([L]).
+struct LevelLayout {
+  std::vector<int64_t> height, width, start;
+  int64_t num_levels() const { return static_cast<int64_t>(height.size()); }
+};
+
+/// Validates spatial_shapes / level_start_index against a value of S rows
+/// and returns them on the host. `op` names the op in error messages.
+LevelLayout read_level_layout(const at::Tensor& spatial_shapes, const at::Tensor& level_start_index,
+                              int64_t num_value_rows, const char* op);
+
+at::Tensor ms_deform_attn_fast(const at::Tensor& value, const LevelLayout& levels,
+                               const at::Tensor& sampling_locations,
+                               const at::Tensor& attention_weights);
+
+}  // namespace dtcl::ops::detail

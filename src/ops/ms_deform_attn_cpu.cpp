@@ -1,0 +1,209 @@
+// Fast CPU kernel of multi-scale deformable attention, forward and backward.
+//
+// Forward parallelises over (batch, query, head): each task writes its own
+// Dh-vector of the output. Backward parallelises over (batch, head) so every
+// task owns the value-gradient slice grad_value[b, :, h, :] it scatters into —
+// no atomics, no per-thread copies, deterministic results; the location and
+// weight gradients of (b, q, h, l, p) are written by exactly one task.
+#include <ATen/Dispatch.h>
+#include <ATen/Parallel.h>
+#include <torch/csrc/autograd/custom_function.h>
+
+#include <cmath>
+
+#include "ops/detail/kernels.h"
+
+namespace dtcl::ops::detail {
+namespace {
+
+/// One bilinear tap: the four corners of a sampling point with their
+/// weights; a corner outside the map has valid = false.
+template <typename scalar_t>
+struct Bilinear {
+  int64_t row[4];
+  scalar_t w[4];
+  scalar_t dwdx[4], dwdy[4];
+  bool valid[4];
+};
+
+template <typename scalar_t>
+inline Bilinear<scalar_t> bilinear(scalar_t x, scalar_t y, int64_t hl, int64_t wl) {
+  // Same arithmetic as grid_sample (align_corners=false): pixel = loc*W - 0.5.
+  const scalar_t px = x * static_cast<scalar_t>(wl) - scalar_t(0.5);
+  const scalar_t py = y * static_cast<scalar_t>(hl) - scalar_t(0.5);
+  const scalar_t fx0 = std::floor(px), fy0 = std::floor(py);
+  const scalar_t fx = px - fx0, fy = py - fy0;
+  const int64_t x0 = static_cast<int64_t>(fx0), y0 = static_cast<int64_t>(fy0);
+  Bilinear<scalar_t> b;
+  const int64_t xs[4] = {x0, x0 + 1, x0, x0 + 1};
+  const int64_t ys[4] = {y0, y0, y0 + 1, y0 + 1};
+  b.w[0] = (1 - fy) * (1 - fx);
+  b.w[1] = (1 - fy) * fx;
+  b.w[2] = fy * (1 - fx);
+  b.w[3] = fy * fx;
+  b.dwdx[0] = -(1 - fy);
+  b.dwdx[1] = (1 - fy);
+  b.dwdx[2] = -fy;
+  b.dwdx[3] = fy;
+  b.dwdy[0] = -(1 - fx);
+  b.dwdy[1] = -fx;
+  b.dwdy[2] = (1 - fx);
+  b.dwdy[3] = fx;
+  for (int c = 0; c < 4; ++c) {
+    b.valid[c] = xs[c] >= 0 && xs[c] < wl && ys[c] >= 0 && ys[c] < hl;
+    b.row[c] = b.valid[c] ? ys[c] * wl + xs[c] : 0;
+  }
+  return b;
+}
+
+/// Points far outside the map (or NaN) would overflow the int64 cast; they
+/// sample nothing, so they are skipped before the cast.
+template <typename scalar_t>
+inline bool in_reach(scalar_t x, scalar_t y) {
+  return x > scalar_t(-1) && x < scalar_t(2) && y > scalar_t(-1) && y < scalar_t(2);
+}
+
+template <typename scalar_t>
+void forward_kernel(const at::Tensor& value, const LevelLayout& lv, const at::Tensor& loc,
+                    const at::Tensor& weights, at::Tensor& out) {
+  const int64_t B = value.size(0), S = value.size(1), H = value.size(2), Dh = value.size(3);
+  const int64_t Q = loc.size(1), L = loc.size(3), P = loc.size(4);
+  const scalar_t* v = value.data_ptr<scalar_t>();
+  const scalar_t* lp = loc.data_ptr<scalar_t>();
+  const scalar_t* wp = weights.data_ptr<scalar_t>();
+  scalar_t* op = out.data_ptr<scalar_t>();
+  at::parallel_for(0, B * Q * H, 16, [&](int64_t begin, int64_t end) {
+    for (int64_t i = begin; i < end; ++i) {
+      const int64_t h = i % H, b = i / (Q * H);
+      scalar_t* o = op + i * Dh;
+      for (int64_t d = 0; d < Dh; ++d) o[d] = 0;
+      for (int64_t l = 0; l < L; ++l) {
+        const scalar_t* vl = v + (b * S + lv.start[l]) * H * Dh + h * Dh;
+        for (int64_t p = 0; p < P; ++p) {
+          const int64_t k = (i * L + l) * P + p;
+          const scalar_t aw = wp[k];
+          const scalar_t x = lp[2 * k], y = lp[2 * k + 1];
+          if (aw == scalar_t(0) || !in_reach(x, y)) continue;
+          const Bilinear<scalar_t> bl = bilinear(x, y, lv.height[l], lv.width[l]);
+          for (int c = 0; c < 4; ++c) {
+            if (!bl.valid[c]) continue;
+            const scalar_t coef = aw * bl.w[c];
+            const scalar_t* src = vl + bl.row[c] * H * Dh;
+            for (int64_t d = 0; d < Dh; ++d) o[d] += coef * src[d];
+          }
+        }
+      }
+    }
+  });
+}
+
+template <typename scalar_t>
+void backward_kernel(const at::Tensor& value, const LevelLayout& lv, const at::Tensor& loc,
+                     const at::Tensor& weights, const at::Tensor& grad_out, at::Tensor& grad_value,
+                     at::Tensor& grad_loc, at::Tensor& grad_weights) {
+  const int64_t B = value.size(0), S = value.size(1), H = value.size(2), Dh = value.size(3);
+  const int64_t Q = loc.size(1), L = loc.size(3), P = loc.size(4);
+  const scalar_t* v = value.data_ptr<scalar_t>();
+  const scalar_t* lp = loc.data_ptr<scalar_t>();
+  const scalar_t* wp = weights.data_ptr<scalar_t>();
+  const scalar_t* go = grad_out.data_ptr<scalar_t>();
+  scalar_t* gv = grad_value.data_ptr<scalar_t>();
+  scalar_t* gl = grad_loc.data_ptr<scalar_t>();
+  scalar_t* gw = grad_weights.data_ptr<scalar_t>();
+  at::parallel_for(0, B * H, 1, [&](int64_t begin, int64_t end) {
+    for (int64_t bh = begin; bh < end; ++bh) {
+      const int64_t b = bh / H, h = bh % H;
+      for (int64_t q = 0; q < Q; ++q) {
+        const int64_t i = (b * Q + q) * H + h;
+        const scalar_t* g = go + i * Dh;
+        for (int64_t l = 0; l < L; ++l) {
+          const int64_t base = (b * S + lv.start[l]) * H * Dh + h * Dh;
+          const scalar_t* vl = v + base;
+          scalar_t* gvl = gv + base;
+          const scalar_t wl = static_cast<scalar_t>(lv.width[l]);
+          const scalar_t hl = static_cast<scalar_t>(lv.height[l]);
+          for (int64_t p = 0; p < P; ++p) {
+            const int64_t k = (i * L + l) * P + p;
+            const scalar_t aw = wp[k];
+            const scalar_t x = lp[2 * k], y = lp[2 * k + 1];
+            gw[k] = 0;
+            gl[2 * k] = 0;
+            gl[2 * k + 1] = 0;
+            if (!in_reach(x, y)) continue;
+            const Bilinear<scalar_t> bl = bilinear(x, y, lv.height[l], lv.width[l]);
+            scalar_t gwk = 0, gpx = 0, gpy = 0;
+            for (int c = 0; c < 4; ++c) {
+              if (!bl.valid[c]) continue;
+              const scalar_t* src = vl + bl.row[c] * H * Dh;
+              scalar_t* dst = gvl + bl.row[c] * H * Dh;
+              const scalar_t coef = aw * bl.w[c];
+              scalar_t dot = 0;
+              for (int64_t d = 0; d < Dh; ++d) {
+                dot += g[d] * src[d];
+                dst[d] += coef * g[d];
+              }
+              gwk += bl.w[c] * dot;
+              gpx += bl.dwdx[c] * dot;
+              gpy += bl.dwdy[c] * dot;
+            }
+            gw[k] = gwk;
+            gl[2 * k] = aw * gpx * wl;
+            gl[2 * k + 1] = aw * gpy * hl;
+          }
+        }
+      }
+    }
+  });
+}
+
+using torch::autograd::AutogradContext;
+using torch::autograd::variable_list;
+
+LevelLayout layout_from(AutogradContext* ctx) {
+  LevelLayout lv;
+  lv.height = ctx->saved_data["height"].toIntVector();
+  lv.width = ctx->saved_data["width"].toIntVector();
+  lv.start = ctx->saved_data["start"].toIntVector();
+  return lv;
+}
+
+struct MsDeformAttnFunction : torch::autograd::Function<MsDeformAttnFunction> {
+  static at::Tensor forward(AutogradContext* ctx, const at::Tensor& value,
+                            const at::Tensor& loc, const at::Tensor& weights,
+                            const LevelLayout& lv) {
+    const at::Tensor v = value.contiguous(), l = loc.contiguous(), w = weights.contiguous();
+    ctx->save_for_backward({v, l, w});
+    ctx->saved_data["height"] = lv.height;
+    ctx->saved_data["width"] = lv.width;
+    ctx->saved_data["start"] = lv.start;
+    at::Tensor out = at::empty({v.size(0), l.size(1), v.size(2) * v.size(3)}, v.options());
+    AT_DISPATCH_FLOATING_TYPES(v.scalar_type(), "ms_deform_attn_fast_forward",
+                               [&] { forward_kernel<scalar_t>(v, lv, l, w, out); });
+    return out;
+  }
+
+  static variable_list backward(AutogradContext* ctx, variable_list grad_outputs) {
+    const auto saved = ctx->get_saved_variables();
+    const at::Tensor& v = saved[0];
+    const at::Tensor& l = saved[1];
+    const at::Tensor& w = saved[2];
+    const LevelLayout lv = layout_from(ctx);
+    const at::Tensor g = grad_outputs[0].contiguous();
+    at::Tensor gv = at::zeros_like(v);
+    at::Tensor gl = at::empty_like(l);
+    at::Tensor gw = at::empty_like(w);
+    AT_DISPATCH_FLOATING_TYPES(v.scalar_type(), "ms_deform_attn_fast_backward",
+                               [&] { backward_kernel<scalar_t>(v, lv, l, w, g, gv, gl, gw); });
+    return {gv, gl, gw, at::Tensor()};
+  }
+};
+
+}  // namespace
+
+at::Tensor ms_deform_attn_fast(const at::Tensor& value, const LevelLayout& levels,
+                               const at::Tensor& sampling_locations,
+                               const at::Tensor& attention_weights) {
+  return MsDeformAttnFunction::apply(value, sampling_locations, attention_weights, levels);
+}
+
+}  // namespace dtcl::ops::detail
