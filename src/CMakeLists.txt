@@ -18,7 +18,7 @@ dtcl_add_layer(dtcl_core DIR core PCH none
 dtcl_add_layer(dtcl_ops DIR ops PCH aten
   DEPS dtcl_core)
 dtcl_add_layer(dtcl_eval DIR eval PCH none
-  DEPS dtcl_core PkgConfig::GEOS)
+  DEPS dtcl_core PkgConfig::GEOS simdjson::simdjson)
 dtcl_add_layer(dtcl_data DIR data PCH none
   DEPS dtcl_core PkgConfig::GEOS PkgConfig::LZ4 PkgConfig::ZSTD simdjson::simdjson
        opencv_core opencv_imgproc opencv_imgcodecs)

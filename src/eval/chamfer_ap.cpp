@@ -1,0 +1,351 @@
+#include "eval/chamfer_ap.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <exception>
+#include <limits>
+#include <mutex>
+#include <numeric>
+#include <sstream>
+#include <thread>
+
+#include "core/error.h"
+#include "eval/buffer_gate.h"
+#include "eval/chamfer.h"
+#include "eval/numpy_sum.h"
+
+namespace dtcl::eval {
+namespace {
+
+// A pair is skipped when a lower bound of its distance exceeds the largest
+// threshold by more than this (guards the bound's own rounding).
+constexpr double kBoundSlack = 1e-9;
+constexpr size_t kMaxThresholds = 32;  // TP flags are bits of a uint32_t
+
+struct PredResult {
+  double score;
+  uint32_t tp_bits;  // bit t set: TP at thresholds[t]
+};
+
+struct SampleResult {
+  std::vector<std::vector<PredResult>> per_class;  // input order within the class
+  std::vector<int64_t> num_gts;
+  EvalCounters counters;
+};
+
+bool finite_line(const Polyline& line) {
+  for (const Point2& p : line) {
+    if (!std::isfinite(p.x) || !std::isfinite(p.y)) return false;
+  }
+  return true;
+}
+
+// Indices 0..n-1 by descending score, ties in input order.
+std::vector<int> order_by_score(const std::vector<double>& scores) {
+  std::vector<int> order(scores.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+    return scores[static_cast<size_t>(a)] > scores[static_cast<size_t>(b)];
+  });
+  return order;
+}
+
+SampleResult evaluate_sample(const EvalSample& s, const EvalOptions& opt, BufferGate& gate) {
+  const int num_classes = static_cast<int>(opt.class_names.size());
+  const int n_pts = opt.num_sample_points;
+  const double t_max = *std::max_element(opt.thresholds.begin(), opt.thresholds.end());
+  const int64_t geos_before = gate.stats().geos;
+  SampleResult out;
+  out.per_class.resize(static_cast<size_t>(num_classes));
+  out.num_gts.assign(static_cast<size_t>(num_classes), 0);
+
+  std::vector<std::vector<PointSet>> gts(static_cast<size_t>(num_classes));
+  for (const MapInstance& g : s.gts) {
+    if (g.label < 0 || g.label >= num_classes) {
+      ++out.counters.ignored_labels;
+      continue;
+    }
+    DTCL_CHECK(g.points.size() >= 2, ErrorKind::kData, s.token,
+               "a GT instance of class ", opt.class_names[static_cast<size_t>(g.label)],
+               " has ", g.points.size(), " point(s); GT lines need at least 2");
+    DTCL_CHECK(finite_line(g.points), ErrorKind::kData, s.token,
+               "a GT instance has a non-finite coordinate");
+    gts[static_cast<size_t>(g.label)].emplace_back(resample_by_arc_length(g.points, n_pts));
+  }
+  std::vector<std::vector<PointSet>> preds(static_cast<size_t>(num_classes));
+  std::vector<std::vector<double>> scores(static_cast<size_t>(num_classes));
+  for (const ScoredInstance& p : s.preds) {
+    if (p.label < 0 || p.label >= num_classes) {
+      ++out.counters.ignored_labels;
+      continue;
+    }
+    if (p.points.size() < 2) {  // MapTR drops these silently: not a detection
+      ++out.counters.dropped_preds;
+      continue;
+    }
+    DTCL_CHECK(finite_line(p.points) && std::isfinite(p.score), ErrorKind::kData, s.token,
+               "a prediction has a non-finite coordinate or score");
+    const auto c = static_cast<size_t>(p.label);
+    if (opt.keep_presampled_predictions && static_cast<int>(p.points.size()) == n_pts) {
+      preds[c].emplace_back(p.points);
+    } else {
+      preds[c].emplace_back(resample_by_arc_length(p.points, n_pts));
+    }
+    scores[c].push_back(p.score);
+  }
+
+  const size_t num_t = opt.thresholds.size();
+  for (size_t c = 0; c < static_cast<size_t>(num_classes); ++c) {
+    const std::vector<PointSet>& g = gts[c];
+    const std::vector<PointSet>& p = preds[c];
+    out.num_gts[c] = static_cast<int64_t>(g.size());
+    std::vector<PredResult>& res = out.per_class[c];
+    res.resize(p.size());
+    for (size_t k = 0; k < p.size(); ++k) res[k] = {scores[c][k], 0u};
+    if (p.empty() || g.empty()) continue;
+
+    std::vector<GateLine> g_lines, p_lines;
+    g_lines.reserve(g.size());
+    p_lines.reserve(p.size());
+    for (const PointSet& x : g) g_lines.emplace_back(x);
+    for (const PointSet& x : p) p_lines.emplace_back(x);
+
+    // Best GT per prediction, fixed up front (MapTR's argmax of -CD, lowest
+    // GT index on ties, whether or not the GT gets taken later).
+    std::vector<double> best_cd(p.size(), std::numeric_limits<double>::infinity());
+    std::vector<int> best_gt(p.size(), -1);
+    for (size_t k = 0; k < p.size(); ++k) {
+      for (size_t j = 0; j < g.size(); ++j) {
+        ++out.counters.pairs;
+        if (bbox_distance(p[k], g[j]) > t_max + kBoundSlack) continue;
+        if (chamfer_lower_bound(p[k], g[j]) > t_max + kBoundSlack) continue;
+        ++out.counters.pairs_exact;
+        const double cd = chamfer_distance(p[k], g[j]);
+        if (!(cd <= t_max) || !(cd < best_cd[k])) continue;
+        ++out.counters.gate_calls;
+        if (gate.intersects(p_lines[k], g_lines[j])) {
+          best_cd[k] = cd;
+          best_gt[k] = static_cast<int>(j);
+        }
+      }
+    }
+
+    const std::vector<int> order = order_by_score(scores[c]);
+    std::vector<char> taken(g.size());
+    for (size_t t = 0; t < num_t; ++t) {
+      const double thr = opt.thresholds[t];
+      std::fill(taken.begin(), taken.end(), 0);
+      for (int k : order) {
+        const auto ku = static_cast<size_t>(k);
+        if (best_gt[ku] >= 0 && best_cd[ku] <= thr) {
+          char& tk = taken[static_cast<size_t>(best_gt[ku])];
+          if (!tk) {
+            tk = 1;
+            res[ku].tp_bits |= (1u << t);
+          }
+        }
+      }
+    }
+  }
+  out.counters.gate_geos = gate.stats().geos - geos_before;
+  return out;
+}
+
+int resolve_threads(int requested, size_t work) {
+  int n = requested;
+  if (n <= 0) n = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  return static_cast<int>(std::max<size_t>(1, std::min(static_cast<size_t>(n), work)));
+}
+
+}  // namespace
+
+void EvalOptions::validate() const {
+  DTCL_CHECK(!class_names.empty(), ErrorKind::kConfig, "eval.classes", "needs at least one class");
+  DTCL_CHECK(!thresholds.empty(), ErrorKind::kConfig, "eval.thresholds",
+             "needs at least one threshold");
+  DTCL_CHECK(thresholds.size() <= kMaxThresholds, ErrorKind::kConfig, "eval.thresholds",
+             "at most ", kMaxThresholds, " thresholds, got ", thresholds.size());
+  for (double t : thresholds) {
+    // 100 is the distance MapTR gives to pairs failing the buffer gate.
+    DTCL_CHECK(t > 0 && t < 100, ErrorKind::kConfig, "eval.thresholds",
+               "thresholds must be in (0, 100) metres, got ", t);
+  }
+  DTCL_CHECK(num_sample_points >= 2, ErrorKind::kConfig, "eval.num_sample_points",
+             "must be >= 2, got ", num_sample_points);
+  DTCL_CHECK(gate_width > 0, ErrorKind::kConfig, "eval.gate_width", "must be > 0, got ",
+             gate_width);
+  DTCL_CHECK(num_threads >= 0, ErrorKind::kConfig, "eval.num_threads", "must be >= 0, got ",
+             num_threads);
+}
+
+float average_precision_area(const std::vector<float>& recalls,
+                             const std::vector<float>& precisions) {
+  DTCL_CHECK(recalls.size() == precisions.size(), ErrorKind::kRuntime, "average_precision",
+             "recalls and precisions differ in length: ", recalls.size(), " vs ",
+             precisions.size());
+  const size_t n = recalls.size() + 2;
+  std::vector<float> mrec(n), mpre(n);
+  mrec[0] = 0.0f;
+  mpre[0] = 0.0f;
+  for (size_t i = 0; i < recalls.size(); ++i) {
+    mrec[i + 1] = recalls[i];
+    mpre[i + 1] = precisions[i];
+  }
+  mrec[n - 1] = 1.0f;
+  mpre[n - 1] = 0.0f;
+  for (size_t i = n - 1; i > 0; --i) mpre[i - 1] = std::max(mpre[i - 1], mpre[i]);
+  std::vector<float> terms;
+  terms.reserve(n);
+  for (size_t i = 0; i + 1 < n; ++i) {
+    if (mrec[i + 1] != mrec[i]) terms.push_back((mrec[i + 1] - mrec[i]) * mpre[i + 1]);
+  }
+  return numpy_sum(terms.data(), terms.size());
+}
+
+EvalResult evaluate(const std::vector<EvalSample>& samples, const EvalOptions& options) {
+  options.validate();
+  const auto t0 = std::chrono::steady_clock::now();
+  const size_t num_classes = options.class_names.size();
+  const size_t num_t = options.thresholds.size();
+
+  std::vector<SampleResult> per_sample(samples.size());
+  const int threads = resolve_threads(options.num_threads, samples.size());
+  std::atomic<size_t> next{0};
+  std::mutex err_mu;
+  size_t err_index = std::numeric_limits<size_t>::max();
+  std::exception_ptr err;
+  auto worker = [&]() {
+    BufferGate gate(options.gate_width, options.gate_proof);
+    for (;;) {
+      const size_t i = next.fetch_add(1);
+      if (i >= samples.size()) break;
+      try {
+        per_sample[i] = evaluate_sample(samples[i], options, gate);
+      } catch (...) {
+        // Report the error of the first failing sample, whatever the threads.
+        std::lock_guard<std::mutex> lock(err_mu);
+        if (i < err_index) {
+          err_index = i;
+          err = std::current_exception();
+        }
+      }
+    }
+  };
+  if (threads == 1) {
+    worker();
+  } else {
+    std::vector<std::thread> pool;
+    for (int t = 0; t < threads; ++t) pool.emplace_back(worker);
+    for (std::thread& th : pool) th.join();
+  }
+  if (err) std::rethrow_exception(err);
+
+  EvalResult r;
+  r.class_names = options.class_names;
+  r.thresholds = options.thresholds;
+  r.num_samples = static_cast<int64_t>(samples.size());
+  r.num_threads = threads;
+  r.ap.assign(num_classes, std::vector<double>(num_t, 0.0));
+  r.ap_mean.assign(num_classes, 0.0);
+  r.num_gts.assign(num_classes, 0);
+  r.num_preds.assign(num_classes, 0);
+  for (const SampleResult& s : per_sample) {
+    r.counters.pairs += s.counters.pairs;
+    r.counters.pairs_exact += s.counters.pairs_exact;
+    r.counters.gate_calls += s.counters.gate_calls;
+    r.counters.gate_geos += s.counters.gate_geos;
+    r.counters.dropped_preds += s.counters.dropped_preds;
+    r.counters.ignored_labels += s.counters.ignored_labels;
+  }
+
+  for (size_t c = 0; c < num_classes; ++c) {
+    std::vector<PredResult> all;
+    int64_t num_gts = 0;
+    for (const SampleResult& s : per_sample) {
+      num_gts += s.num_gts[c];
+      all.insert(all.end(), s.per_class[c].begin(), s.per_class[c].end());
+    }
+    r.num_gts[c] = num_gts;
+    r.num_preds[c] = static_cast<int64_t>(all.size());
+    // Sample order, then prediction order, for equal scores.
+    std::stable_sort(all.begin(), all.end(),
+                     [](const PredResult& a, const PredResult& b) { return a.score > b.score; });
+    const float eps = std::numeric_limits<float>::epsilon();
+    const float gt_den = std::max(static_cast<float>(num_gts), eps);
+    for (size_t t = 0; t < num_t; ++t) {
+      std::vector<float> recalls(all.size()), precisions(all.size());
+      float tp = 0.0f, fp = 0.0f;  // float32 cumulative sums, like numpy
+      for (size_t k = 0; k < all.size(); ++k) {
+        if (all[k].tp_bits & (1u << t)) {
+          tp += 1.0f;
+        } else {
+          fp += 1.0f;
+        }
+        recalls[k] = tp / gt_den;
+        precisions[k] = tp / std::max(tp + fp, eps);
+      }
+      r.ap[c][t] = static_cast<double>(average_precision_area(recalls, precisions));
+    }
+    // numpy: cls_aps[:, c].mean() over the thresholds (float64).
+    r.ap_mean[c] = numpy_mean(r.ap[c].data(), num_t);
+  }
+  // numpy: cls_aps.mean(0).mean(); the mean over thresholds was taken per
+  // class above (axis-0 means add rows in order, as numpy_mean does for < 8).
+  r.map = numpy_mean(r.ap_mean.data(), num_classes);
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return r;
+}
+
+std::string threshold_key(double t) {
+  char buf[64];
+  for (int prec = 1; prec <= 17; ++prec) {
+    std::snprintf(buf, sizeof(buf), "%.*g", prec, t);
+    if (std::strtod(buf, nullptr) == t) break;
+  }
+  std::string s(buf);
+  if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
+  return s;
+}
+
+std::vector<double> threshold_preset(const std::string& name) {
+  if (name == "maptr") return {0.5, 1.0, 1.5};
+  if (name == "smn-100x50") return {1.0, 1.5, 2.0};
+  DTCL_FAIL(ErrorKind::kUsage, "--preset",
+            "unknown threshold preset '", name, "'; available: maptr, smn-100x50");
+}
+
+std::string format_table(const EvalResult& r) {
+  std::ostringstream os;
+  char buf[256];
+  size_t w = 12;
+  for (const std::string& n : r.class_names) w = std::max(w, n.size());
+  std::snprintf(buf, sizeof(buf), "%-*s", static_cast<int>(w), "class");
+  os << buf;
+  for (double t : r.thresholds) {
+    std::snprintf(buf, sizeof(buf), " %9s", ("AP@" + threshold_key(t)).c_str());
+    os << buf;
+  }
+  std::snprintf(buf, sizeof(buf), " %9s %9s %9s\n", "AP", "GT", "pred");
+  os << buf;
+  for (size_t c = 0; c < r.class_names.size(); ++c) {
+    std::snprintf(buf, sizeof(buf), "%-*s", static_cast<int>(w), r.class_names[c].c_str());
+    os << buf;
+    for (double a : r.ap[c]) {
+      std::snprintf(buf, sizeof(buf), " %9.4f", a);
+      os << buf;
+    }
+    std::snprintf(buf, sizeof(buf), " %9.4f %9lld %9lld\n", r.ap_mean[c],
+                  static_cast<long long>(r.num_gts[c]), static_cast<long long>(r.num_preds[c]));
+    os << buf;
+  }
+  std::snprintf(buf, sizeof(buf), "mAP %.4f  (%lld samples, %d threads, %.2f s)\n", r.map,
+                static_cast<long long>(r.num_samples), r.num_threads, r.seconds);
+  os << buf;
+  return os.str();
+}
+
+}  // namespace dtcl::eval

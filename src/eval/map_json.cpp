@@ -1,0 +1,356 @@
+#include "eval/map_json.h"
+
+#include <simdjson.h>
+
+#include <charconv>
+#include <cmath>
+#include <unordered_map>
+#include <unordered_set>
+
+#include "core/error.h"
+#include "core/io/atomic_file.h"
+
+namespace dtcl::eval {
+namespace {
+
+using simdjson::dom::array;
+using simdjson::dom::element;
+using simdjson::dom::object;
+
+struct Reader {
+  const std::string& path;
+  const std::vector<std::string>& class_names;
+  std::unordered_map<std::string, int> class_index;
+
+  Reader(const std::string& p, const std::vector<std::string>& names)
+      : path(p), class_names(names) {
+    for (size_t i = 0; i < names.size(); ++i) class_index[names[i]] = static_cast<int>(i);
+  }
+
+  [[noreturn]] void fail(const std::string& what) const {
+    DTCL_FAIL(ErrorKind::kData, path, what);
+  }
+
+  object as_object(element e, const char* what) const {
+    object o;
+    if (e.get_object().get(o) != simdjson::SUCCESS) fail(std::string(what) + " is not an object");
+    return o;
+  }
+  array as_array(element e, const std::string& what) const {
+    array a;
+    if (e.get_array().get(a) != simdjson::SUCCESS) fail(what + " is not an array");
+    return a;
+  }
+  double as_number(element e, const std::string& what) const {
+    double v = 0.0;
+    if (e.get_double().get(v) != simdjson::SUCCESS) fail(what + " is not a number");
+    return v;
+  }
+
+  std::string token_of(object sample, size_t index) const {
+    std::string_view tok;
+    if (sample["sample_token"].get_string().get(tok) != simdjson::SUCCESS) {
+      fail("sample " + std::to_string(index) + " has no string \"sample_token\"");
+    }
+    return std::string(tok);
+  }
+
+  int label_of(object vec, const std::string& where) const {
+    int64_t type = 0;
+    if (vec["type"].get_int64().get(type) == simdjson::SUCCESS) {
+      return type >= 0 && type < static_cast<int64_t>(class_names.size())
+                 ? static_cast<int>(type)
+                 : -1;
+    }
+    std::string_view name;
+    if (vec["cls_name"].get_string().get(name) == simdjson::SUCCESS) {
+      auto it = class_index.find(std::string(name));
+      return it == class_index.end() ? -1 : it->second;
+    }
+    fail(where + " has neither an integer \"type\" nor a \"cls_name\"");
+  }
+
+  Polyline points_of(object vec, const std::string& where) const {
+    element pts_el;
+    if (vec["pts"].get(pts_el) != simdjson::SUCCESS) fail(where + " has no \"pts\"");
+    Polyline line;
+    for (element pt : as_array(pts_el, where + ".pts")) {
+      array xy = as_array(pt, where + ".pts[i]");
+      double c[2];
+      size_t k = 0;
+      for (element v : xy) {
+        if (k < 2) c[k] = as_number(v, where + ".pts[i]");
+        ++k;
+      }
+      if (k < 2) fail(where + " has a point with " + std::to_string(k) + " coordinate(s)");
+      line.push_back({c[0], c[1]});
+    }
+    return line;
+  }
+
+  template <typename Fn>
+  void each_vector(element vectors, const std::string& token, Fn&& fn) const {
+    size_t i = 0;
+    for (element v : as_array(vectors, "sample " + token + " \"vectors\"")) {
+      const std::string where = "sample " + token + " vector " + std::to_string(i++);
+      fn(as_object(v, "a vector"), where);
+    }
+  }
+};
+
+element parse(simdjson::dom::parser& parser, simdjson::padded_string& text,
+              const std::string& path) {
+  if (simdjson::padded_string::load(path).get(text) != simdjson::SUCCESS) {
+    DTCL_FAIL(ErrorKind::kIo, path, "cannot read the file");
+  }
+  element doc;
+  const auto err = parser.parse(text).get(doc);
+  if (err != simdjson::SUCCESS) {
+    DTCL_FAIL(ErrorKind::kData, path, "invalid JSON: ", simdjson::error_message(err));
+  }
+  return doc;
+}
+
+void append_double(std::string& out, double v) {
+  char buf[32];
+  auto r = std::to_chars(buf, buf + sizeof(buf), v);  // shortest round-trip, like repr
+  std::string_view s(buf, static_cast<size_t>(r.ptr - buf));
+  out.append(s);
+  if (s.find_first_of(".en") == std::string_view::npos) out.append(".0");
+}
+
+void append_string(std::string& out, const std::string& s) {
+  out.append(nlohmann::json(s).dump());
+}
+
+void append_vector(std::string& out, const Polyline& pts, int label,
+                   const std::vector<std::string>& class_names, const double* score,
+                   const std::string& token) {
+  DTCL_CHECK(label >= 0 && label < static_cast<int>(class_names.size()), ErrorKind::kData, token,
+             "vector label ", label, " is not one of the ", class_names.size(), " classes");
+  out.append("{\"pts\": [");
+  for (size_t i = 0; i < pts.size(); ++i) {
+    if (i) out.append(", ");
+    out.push_back('[');
+    append_double(out, pts[i].x);
+    out.append(", ");
+    append_double(out, pts[i].y);
+    out.push_back(']');
+  }
+  out.append("], \"pts_num\": ").append(std::to_string(pts.size()));
+  out.append(", \"cls_name\": ");
+  append_string(out, class_names[static_cast<size_t>(label)]);
+  out.append(", \"type\": ").append(std::to_string(label));
+  if (score != nullptr) {
+    out.append(", \"confidence_level\": ");
+    append_double(out, *score);
+  }
+  out.push_back('}');
+}
+
+}  // namespace
+
+GtFile read_gt_file(const std::string& path, const std::vector<std::string>& class_names) {
+  simdjson::dom::parser parser;
+  simdjson::padded_string text;
+  element doc = parse(parser, text, path);
+  Reader rd(path, class_names);
+  object root = rd.as_object(doc, "the GT file");
+  element gts;
+  if (root["GTs"].get(gts) != simdjson::SUCCESS) rd.fail("no \"GTs\" key (not a MapTR GT file)");
+  GtFile out;
+  size_t index = 0;
+  for (element s : rd.as_array(gts, "\"GTs\"")) {
+    object sample = rd.as_object(s, "a GT sample");
+    std::string token = rd.token_of(sample, index++);
+    element vectors;
+    if (sample["vectors"].get(vectors) != simdjson::SUCCESS) {
+      rd.fail("sample " + token + " has no \"vectors\"");
+    }
+    std::vector<MapInstance> insts;
+    rd.each_vector(vectors, token, [&](object v, const std::string& where) {
+      insts.push_back({rd.label_of(v, where), rd.points_of(v, where)});
+    });
+    out.tokens.push_back(std::move(token));
+    out.vectors.push_back(std::move(insts));
+  }
+  return out;
+}
+
+ResultsFile read_results_file(const std::string& path,
+                              const std::vector<std::string>& class_names) {
+  simdjson::dom::parser parser;
+  simdjson::padded_string text;
+  element doc = parse(parser, text, path);
+  Reader rd(path, class_names);
+  object root = rd.as_object(doc, "the results file");
+  ResultsFile out;
+  element meta;
+  if (root["meta"].get(meta) == simdjson::SUCCESS) {
+    out.meta = nlohmann::json::parse(simdjson::to_string(meta));
+  }
+  element results;
+  if (root["results"].get(results) != simdjson::SUCCESS) {
+    rd.fail("no \"results\" key (not a MapTR results file)");
+  }
+  auto read_vectors = [&](element vectors, const std::string& token) {
+    std::vector<ScoredInstance> preds;
+    rd.each_vector(vectors, token, [&](object v, const std::string& where) {
+      element score_el;
+      if (v["confidence_level"].get(score_el) != simdjson::SUCCESS) {
+        rd.fail(where + " has no \"confidence_level\"");
+      }
+      ScoredInstance p;
+      p.label = rd.label_of(v, where);
+      p.score = rd.as_number(score_el, where + ".confidence_level");
+      p.points = rd.points_of(v, where);
+      preds.push_back(std::move(p));
+    });
+    out.tokens.push_back(token);
+    out.vectors.push_back(std::move(preds));
+  };
+  if (results.is_object()) {
+    for (auto field : rd.as_object(results, "\"results\"")) {
+      const std::string token(field.key);
+      element vectors = field.value;
+      object o;
+      if (vectors.get_object().get(o) == simdjson::SUCCESS) {
+        if (o["vectors"].get(vectors) != simdjson::SUCCESS) {
+          rd.fail("sample " + token + " has no \"vectors\"");
+        }
+      }
+      read_vectors(vectors, token);
+    }
+  } else {
+    size_t index = 0;
+    for (element s : rd.as_array(results, "\"results\"")) {
+      object sample = rd.as_object(s, "a results sample");
+      const std::string token = rd.token_of(sample, index++);
+      element vectors;
+      if (sample["vectors"].get(vectors) != simdjson::SUCCESS) {
+        rd.fail("sample " + token + " has no \"vectors\"");
+      }
+      read_vectors(vectors, token);
+    }
+  }
+  return out;
+}
+
+void write_gt_file(const std::string& path, const GtFile& gt,
+                   const std::vector<std::string>& class_names) {
+  std::string out = "{\"GTs\": [";
+  for (size_t s = 0; s < gt.tokens.size(); ++s) {
+    if (s) out.append(", ");
+    out.append("{\"sample_token\": ");
+    append_string(out, gt.tokens[s]);
+    out.append(", \"vectors\": [");
+    for (size_t k = 0; k < gt.vectors[s].size(); ++k) {
+      if (k) out.append(", ");
+      const MapInstance& m = gt.vectors[s][k];
+      append_vector(out, m.points, m.label, class_names, nullptr, gt.tokens[s]);
+    }
+    out.append("]}");
+  }
+  out.append("]}\n");
+  io::write_file_atomic(path, out);
+}
+
+void write_results_file(const std::string& path, const ResultsFile& results,
+                        const std::vector<std::string>& class_names) {
+  std::string out = "{\"meta\": ";
+  out.append(results.meta.dump());
+  out.append(", \"results\": [");
+  for (size_t s = 0; s < results.tokens.size(); ++s) {
+    if (s) out.append(", ");
+    out.append("{\"sample_token\": ");
+    append_string(out, results.tokens[s]);
+    out.append(", \"vectors\": [");
+    for (size_t k = 0; k < results.vectors[s].size(); ++k) {
+      if (k) out.append(", ");
+      const ScoredInstance& p = results.vectors[s][k];
+      append_vector(out, p.points, p.label, class_names, &p.score, results.tokens[s]);
+    }
+    out.append("]}");
+  }
+  out.append("]}\n");
+  io::write_file_atomic(path, out);
+}
+
+nlohmann::json make_results_meta(const std::string& config_hash,
+                                 const std::string& dataset_cache_hash,
+                                 const std::string& checkpoint) {
+  return {{"use_lidar", false},        {"use_camera", true},
+          {"use_radar", false},        {"use_map", false},
+          {"use_external", false},     {"config_hash", config_hash},
+          {"dataset_cache_hash", dataset_cache_hash}, {"checkpoint", checkpoint}};
+}
+
+std::vector<EvalSample> pair_by_token(GtFile gt, ResultsFile results) {
+  std::unordered_map<std::string, size_t> res_index;
+  for (size_t i = 0; i < results.tokens.size(); ++i) {
+    DTCL_CHECK(res_index.emplace(results.tokens[i], i).second, ErrorKind::kData, "results",
+               "sample token ", results.tokens[i], " appears twice");
+  }
+  std::unordered_set<std::string> gt_tokens;
+  size_t missing = 0;
+  std::string first_missing;
+  for (const std::string& t : gt.tokens) {
+    DTCL_CHECK(gt_tokens.insert(t).second, ErrorKind::kData, "GT", "sample token ", t,
+               " appears twice");
+    if (!res_index.count(t)) {
+      if (missing++ == 0) first_missing = t;
+    }
+  }
+  size_t extra = 0;
+  std::string first_extra;
+  for (const std::string& t : results.tokens) {
+    if (!gt_tokens.count(t)) {
+      if (extra++ == 0) first_extra = t;
+    }
+  }
+  if (missing || extra) {
+    std::string msg = "the results do not cover the GT samples: " + std::to_string(missing) +
+                      " GT sample(s) missing from the results, " + std::to_string(extra) +
+                      " result sample(s) not in the GT";
+    if (missing) msg += "; first missing: " + first_missing;
+    if (extra) msg += "; first extra: " + first_extra;
+    DTCL_FAIL(ErrorKind::kData, "results", msg);
+  }
+  std::vector<EvalSample> out(gt.tokens.size());
+  for (size_t s = 0; s < gt.tokens.size(); ++s) {
+    out[s].token = gt.tokens[s];
+    out[s].gts = std::move(gt.vectors[s]);
+    out[s].preds = std::move(results.vectors[res_index.at(gt.tokens[s])]);
+  }
+  return out;
+}
+
+nlohmann::json metrics_to_json(const EvalResult& r, const EvalOptions& options) {
+  nlohmann::json ap = nlohmann::json::object(), ap_mean = nlohmann::json::object(),
+                 num_gts = nlohmann::json::object(), num_preds = nlohmann::json::object();
+  for (size_t c = 0; c < r.class_names.size(); ++c) {
+    nlohmann::json per_t = nlohmann::json::object();
+    for (size_t t = 0; t < r.thresholds.size(); ++t) per_t[threshold_key(r.thresholds[t])] = r.ap[c][t];
+    ap[r.class_names[c]] = per_t;
+    ap_mean[r.class_names[c]] = r.ap_mean[c];
+    num_gts[r.class_names[c]] = r.num_gts[c];
+    num_preds[r.class_names[c]] = r.num_preds[c];
+  }
+  return {{"AP", ap},
+          {"AP_mean", ap_mean},
+          {"mAP", r.map},
+          {"num_gts", num_gts},
+          {"num_preds", num_preds},
+          {"thresholds", r.thresholds},
+          {"num_samples", r.num_samples},
+          {"seconds", r.seconds},
+          {"protocol",
+           {{"metric", "chamfer"},
+            {"num_sample_points", options.num_sample_points},
+            {"gate", "buffer " + std::to_string(options.gate_width) + " m, flat cap, mitre join"},
+            {"score_threshold", nullptr},
+            {"keep_presampled_predictions", options.keep_presampled_predictions},
+            {"ap", "VOC area, float32"}}}};
+}
+
+}  // namespace dtcl::eval
