@@ -38,22 +38,25 @@ inline GradCheckResult grad_check(const std::function<at::Tensor(const std::vect
   GradCheckResult res;
   at::NoGradGuard no_grad;
   for (size_t i = 0; i < inputs.size(); ++i) {
-    at::Tensor x = inputs[i].detach().clone();
-    at::Tensor flat = x.view({-1});
-    const at::Tensor analytic =
-        grads[i].defined() ? grads[i].reshape({-1}) : at::zeros({flat.numel()}, x.options());
-    for (int64_t k = 0; k < flat.numel(); ++k) {
-      const double orig = flat[k].item<double>();
-      std::vector<at::Tensor> args(inputs.begin(), inputs.end());
-      for (auto& a : args) a = a.detach();
-      flat[k] = orig + kFiniteDiffEps;
-      args[i] = x;
+    // Perturb through the raw pointer: x shares its storage with args[i].
+    at::Tensor x = inputs[i].detach().clone().contiguous();
+    double* px = x.data_ptr<double>();
+    const at::Tensor analytic = grads[i].defined()
+                                    ? grads[i].reshape({-1}).contiguous()
+                                    : at::zeros({x.numel()}, x.options());
+    const double* pa = analytic.data_ptr<double>();
+    std::vector<at::Tensor> args(inputs.begin(), inputs.end());
+    for (auto& a : args) a = a.detach();
+    args[i] = x;
+    for (int64_t k = 0; k < x.numel(); ++k) {
+      const double orig = px[k];
+      px[k] = orig + kFiniteDiffEps;
       const double up = (f(args) * r).sum().item<double>();
-      flat[k] = orig - kFiniteDiffEps;
+      px[k] = orig - kFiniteDiffEps;
       const double down = (f(args) * r).sum().item<double>();
-      flat[k] = orig;
+      px[k] = orig;
       const double numeric = (up - down) / (2 * kFiniteDiffEps);
-      const double a = analytic[k].item<double>();
+      const double a = pa[k];
       if (std::abs(a - numeric) > kGradAtol + kGradRtol * std::abs(numeric)) {
         res.ok = false;
         res.message = "input " + std::to_string(i) + " element " + std::to_string(k) +

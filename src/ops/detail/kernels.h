@@ -25,3 +25,11 @@ at::Tensor ms_deform_attn_fast(const at::Tensor& value, const LevelLayout& level
                                const at::Tensor& attention_weights);
 
 }  // namespace dtcl::ops::detail
+
+namespace dtcl::ops::detail {
+
+at::Tensor gkt_sample_fast(const at::Tensor& value, const LevelLayout& levels,
+                           const at::Tensor& reference_points, const at::Tensor& attention_weights,
+                           int64_t kernel_h, int64_t kernel_w);
+
+}  // namespace dtcl::ops::detail
