@@ -13,6 +13,7 @@
 
 #include <map>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -31,8 +32,8 @@ std::vector<std::string> split_scenes(const std::string& splits_file, const std:
 
 class NuScenesDataset : public Dataset {
  public:
-  /// Loads the tables, the split and the map expansions of the split's
-  /// locations. With cfg.skip_bad_samples, samples lacking a camera or the
+  /// Loads the tables and the split; each location's map expansion is
+  /// loaded on the first sample that needs it. With cfg.skip_bad_samples, samples lacking a camera or the
   /// lidar are dropped and counted (warning); otherwise they throw.
   NuScenesDataset(const DataConfig& cfg, const std::string& split);
   /// Same over an already loaded database (shared, e.g. by benchmarks).
@@ -65,7 +66,8 @@ class NuScenesDataset : public Dataset {
   std::string split_;
   std::shared_ptr<const NuScenesDb> db_;
   std::vector<Key> keys_;
-  std::map<std::string, std::shared_ptr<const map::NuscMap>> maps_;
+  mutable std::mutex maps_mutex_;  ///< guards maps_ (loaded on first use)
+  mutable std::map<std::string, std::shared_ptr<const map::NuscMap>> maps_;
   size_t skipped_ = 0;
 };
 

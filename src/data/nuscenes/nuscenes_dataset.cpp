@@ -1,0 +1,197 @@
+#include "data/nuscenes/nuscenes_dataset.h"
+
+#include <simdjson.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <mutex>
+#include <set>
+#include <stdexcept>
+
+#include "core/error.h"
+#include "core/log.h"
+#include "data/map/json_fields.h"
+#include "data/nuscenes/official_splits.h"
+
+namespace dtcl::data::nusc {
+
+const std::vector<std::string>& default_cameras() {
+  static const std::vector<std::string> cams{"CAM_FRONT",     "CAM_FRONT_RIGHT", "CAM_FRONT_LEFT",
+                                             "CAM_BACK",      "CAM_BACK_LEFT",   "CAM_BACK_RIGHT"};
+  return cams;
+}
+
+std::vector<std::string> split_scenes(const std::string& splits_file, const std::string& split,
+                                      const std::string& version) {
+  std::string name = split;
+  if (version == "v1.0-mini" && (split == "train" || split == "val")) name = "mini_" + split;
+  std::vector<std::string> out;
+  if (splits_file.empty()) {
+    const auto& all = official_split_numbers();
+    auto it = all.find(name);
+    DTCL_CHECK(it != all.end(), ErrorKind::kConfig, "data.val_split",
+               "unknown split '", split, "' (expected train, val, test, mini_train or mini_val)");
+    for (int n : it->second) {
+      char buf[16];
+      std::snprintf(buf, sizeof buf, "scene-%04d", n);
+      out.emplace_back(buf);
+    }
+    return out;
+  }
+  simdjson::padded_string text;
+  DTCL_CHECK(!simdjson::padded_string::load(splits_file).get(text), ErrorKind::kData, splits_file,
+             "splits file not found");
+  simdjson::ondemand::parser parser;
+  auto doc = json::take(parser.iterate(text), splits_file, "document");
+  auto obj = json::take(doc.get_object(), splits_file, "expected an object {split: [scenes]}");
+  bool found = false;
+  for (auto f : obj) {
+    std::string_view k = json::take(f.unescaped_key(), splits_file, "key");
+    if (k != name) continue;
+    found = true;
+    out = json::strings(json::take(f.value(), splits_file, k), splits_file, k);
+  }
+  DTCL_CHECK(found, ErrorKind::kData, splits_file, "no split named '", name, "'");
+  return out;
+}
+
+NuScenesDataset::NuScenesDataset(const DataConfig& cfg, const std::string& split)
+    : NuScenesDataset(cfg, split,
+                      std::make_shared<const NuScenesDb>(NuScenesDb::load(cfg.root, cfg.version))) {}
+
+NuScenesDataset::NuScenesDataset(const DataConfig& cfg, const std::string& split,
+                                 std::shared_ptr<const NuScenesDb> db)
+    : cfg_(cfg), split_(split), db_(std::move(db)) {
+  if (cfg_.cameras.empty()) cfg_.cameras = default_cameras();
+  build(split);
+}
+
+std::string NuScenesDataset::name() const { return "nuscenes:" + cfg_.version + ":" + split_; }
+
+void NuScenesDataset::build(const std::string& split) {
+  const std::vector<std::string> names = split_scenes(cfg_.splits_file, split, cfg_.version);
+  const std::set<std::string> wanted(names.begin(), names.end());
+  const auto& samples = db_->samples();
+  for (const SceneRow& sc : db_->scenes()) {
+    if (!wanted.count(sc.name)) continue;
+    const std::vector<uint32_t> chain = db_->scene_samples(sc);
+    for (size_t i = 0; i < chain.size(); ++i) {
+      const uint32_t s = chain[i];
+      if (cfg_.skip_bad_samples) {
+        bool ok = db_->sample_data_of(s, "LIDAR_TOP") != kNone;
+        for (const std::string& cam : cfg_.cameras) {
+          const uint32_t sd = db_->sample_data_of(s, cam);
+          ok = ok && sd != kNone &&
+               std::filesystem::exists(db_->root() + "/" + db_->sample_data()[sd].filename);
+        }
+        if (!ok) {
+          ++skipped_;
+          continue;
+        }
+      }
+      Key k;
+      k.sample = s;
+      k.frame_index = static_cast<int>(i);
+      // History: the previous key frames of the scene; at the scene start the
+      // oldest available frame (the current one) is repeated.
+      size_t back = i;
+      for (int h = 0; h < cfg_.history_frames; ++h) {
+        if (back > 0) --back;
+        k.history.push_back(chain[back]);
+      }
+      keys_.push_back(std::move(k));
+    }
+  }
+  (void)samples;
+  if (skipped_ > 0)
+    log::warn("nuScenes ", split, ": skipped ", skipped_,
+              " samples with a missing camera, sweep or image file");
+}
+
+FrameInfo NuScenesDataset::frame(uint32_t s, int frame_index) const {
+  const NuScenesDb& db = *db_;
+  const SampleRow& row = db.samples().at(s);
+  FrameInfo f;
+  f.token = row.token;
+  const SceneRow& scene = db.scenes().at(row.scene);
+  f.scene = scene.name;
+  f.frame_index = frame_index;
+  f.timestamp_us = row.timestamp;
+  f.location = db.location_of(scene);
+  const uint32_t lidar = db.sample_data_of(s, "LIDAR_TOP");
+  DTCL_CHECK(lidar != kNone, ErrorKind::kData, row.token, "sample has no LIDAR_TOP key frame");
+  const SampleDataRow& lsd = db.sample_data()[lidar];
+  f.model2ego = db.calibrated_sensors()[lsd.calibrated_sensor].sensor2ego;
+  f.ego2global = db.ego_poses()[lsd.ego_pose].ego2global;
+  f.lidar_path = db.root() + "/" + lsd.filename;
+  const Pose3 global2model = (f.ego2global * f.model2ego).inverse();
+  DTCL_CHECK(!cfg_.cameras.empty(), ErrorKind::kConfig, "data.cameras", "no cameras configured");
+  for (const std::string& cam : cfg_.cameras) {
+    const uint32_t sd = db.sample_data_of(s, cam);
+    DTCL_CHECK(sd != kNone, ErrorKind::kData, row.token, "sample has no ", cam, " key frame");
+    const SampleDataRow& csd = db.sample_data()[sd];
+    const CalibratedSensorRow& cs = db.calibrated_sensors()[csd.calibrated_sensor];
+    DTCL_CHECK(cs.has_intrinsic, ErrorKind::kData, cs.token,
+               "calibrated_sensor of ", cam, " has no camera_intrinsic");
+    CameraInfo c;
+    c.name = cam;
+    c.image_path = db.root() + "/" + csd.filename;
+    c.width = csd.width;
+    c.height = csd.height;
+    for (int i = 0; i < 9; ++i) c.intrinsics(i / 3, i % 3) = cs.intrinsic[static_cast<size_t>(i)];
+    c.cam2ego = cs.sensor2ego;
+    c.ego2global = db.ego_poses()[csd.ego_pose].ego2global;
+    // Each camera through its own ego pose (MapTR's lidar2img).
+    c.cam2model = global2model * c.ego2global * c.cam2ego;
+    Eigen::Matrix4d k4 = Eigen::Matrix4d::Identity();
+    k4.topLeftCorner<3, 3>() = c.intrinsics;
+    c.model2img = k4 * c.cam2model.inverse().matrix();
+    f.cameras.push_back(std::move(c));
+  }
+  return f;
+}
+
+std::vector<MapInstance> NuScenesDataset::frame_gt(const FrameInfo& f) const {
+  std::shared_ptr<const map::NuscMap> m;
+  {
+    std::lock_guard<std::mutex> lock(maps_mutex_);
+    auto it = maps_.find(f.location);
+    if (it == maps_.end()) {
+      // Loaded on first use (a few seconds for a real city map).
+      auto loaded = std::make_shared<const map::NuscMap>(
+          map::NuscMap::load(db_->root() + "/maps/expansion/" + f.location + ".json"));
+      it = maps_.emplace(f.location, std::move(loaded)).first;
+    }
+    m = it->second;
+  }
+  map::MapGtOptions opt;
+  opt.patch_w = cfg_.pc_range[2] - cfg_.pc_range[0];
+  opt.patch_h = cfg_.pc_range[3] - cfg_.pc_range[1];
+  opt.classes = cfg_.classes;
+  return m->extract_gt(f.ego2global * f.model2ego, opt);
+}
+
+Sample NuScenesDataset::sample(size_t i) const {
+  if (i >= keys_.size())
+    throw std::out_of_range("NuScenesDataset::sample: index " + std::to_string(i) + " >= " +
+                            std::to_string(keys_.size()));
+  const Key& k = keys_[i];
+  Sample s;
+  s.current = frame(k.sample, k.frame_index);
+  s.gt = frame_gt(s.current);
+  const Pose3 cur2global = s.current.ego2global * s.current.model2ego;
+  const Pose3 global2cur = cur2global.inverse();
+  for (size_t h = 0; h < k.history.size(); ++h) {
+    const int idx = std::max(0, k.frame_index - static_cast<int>(h) - 1);
+    FrameInfo hf = k.history[h] == k.sample ? s.current : frame(k.history[h], idx);
+    if (k.history[h] == k.sample) hf.frame_index = k.frame_index;
+    const Pose3 h2c = global2cur * (hf.ego2global * hf.model2ego);
+    s.history2current.push_back(h2c);
+    s.history2current_se2.push_back(Pose2::from_pose3(h2c));
+    s.history_gt.push_back(k.history[h] == k.sample ? s.gt : frame_gt(hf));
+    s.history.push_back(std::move(hf));
+  }
+  return s;
+}
+
+}  // namespace dtcl::data::nusc
