@@ -24,9 +24,9 @@ const std::vector<std::string>& default_cameras() {
 std::vector<std::string> split_scenes(const std::string& splits_file, const std::string& split,
                                       const std::string& version) {
   std::string name = split;
-  if (version == "v1.0-mini" && (split == "train" || split == "val")) name = "mini_" + split;
   std::vector<std::string> out;
   if (splits_file.empty()) {
+    if (version == "v1.0-mini" && (split == "train" || split == "val")) name = "mini_" + split;
     const auto& all = official_split_numbers();
     auto it = all.find(name);
     DTCL_CHECK(it != all.end(), ErrorKind::kConfig, "data.val_split",

@@ -7,7 +7,7 @@
 //   data::Sample s = ds.sample(0);
 //
 // Splits come from cfg.splits_file (JSON {split: [scene names]}) or the
-// official lists built in; with version v1.0-mini, "train"/"val" mean
+// official lists built in; with the built-in lists and version v1.0-mini, "train"/"val" mean
 // mini_train/mini_val. Frames: model frame = the key frame's LIDAR_TOP.
 #pragma once
 
