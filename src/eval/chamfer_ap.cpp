@@ -17,6 +17,7 @@
 #include "eval/buffer_gate.h"
 #include "eval/chamfer.h"
 #include "eval/numpy_sum.h"
+#include "eval/resample.h"
 
 namespace dtcl::eval {
 namespace {
@@ -74,7 +75,7 @@ SampleResult evaluate_sample(const EvalSample& s, const EvalOptions& opt, Buffer
                " has ", g.points.size(), " point(s); GT lines need at least 2");
     DTCL_CHECK(finite_line(g.points), ErrorKind::kData, s.token,
                "a GT instance has a non-finite coordinate");
-    gts[static_cast<size_t>(g.label)].emplace_back(resample_by_arc_length(g.points, n_pts));
+    gts[static_cast<size_t>(g.label)].emplace_back(resample_linear(g.points, n_pts));
   }
   std::vector<std::vector<PointSet>> preds(static_cast<size_t>(num_classes));
   std::vector<std::vector<double>> scores(static_cast<size_t>(num_classes));
@@ -93,7 +94,7 @@ SampleResult evaluate_sample(const EvalSample& s, const EvalOptions& opt, Buffer
     if (opt.keep_presampled_predictions && static_cast<int>(p.points.size()) == n_pts) {
       preds[c].emplace_back(p.points);
     } else {
-      preds[c].emplace_back(resample_by_arc_length(p.points, n_pts));
+      preds[c].emplace_back(resample_linear(p.points, n_pts));
     }
     scores[c].push_back(p.score);
   }
