@@ -33,3 +33,12 @@ at::Tensor gkt_sample_fast(const at::Tensor& value, const LevelLayout& levels,
                            int64_t kernel_h, int64_t kernel_w);
 
 }  // namespace dtcl::ops::detail
+
+namespace dtcl::ops::detail {
+
+/// voxel_ids int64 [N]: b·cells + (z·X + x)·Y + y, or −1 for dropped points;
+/// cells = Z·X·Y. Returns [B, C, cells].
+at::Tensor bev_pool_fast(const at::Tensor& features, const at::Tensor& voxel_ids, int64_t batch,
+                         int64_t cells);
+
+}  // namespace dtcl::ops::detail
