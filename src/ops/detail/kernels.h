@@ -42,3 +42,10 @@ at::Tensor bev_pool_fast(const at::Tensor& features, const at::Tensor& voxel_ids
                          int64_t cells);
 
 }  // namespace dtcl::ops::detail
+
+namespace dtcl::ops::detail {
+
+at::Tensor polyline_raster_fast(const at::Tensor& polylines, const at::Tensor& weights,
+                                int64_t height, int64_t width, double sigma, double radius);
+
+}  // namespace dtcl::ops::detail
