@@ -1,0 +1,120 @@
+// The multi-threaded data loader: Dataset samples → data::Batch tensors
+// (data/batch.h documents every field's dtype, shape and frame).
+//
+//   auto ds = std::shared_ptr<const data::Dataset>(data::make_dataset(cfg.data, "train"));
+//   data::LoaderOptions lo = data::LoaderOptions::from_config(cfg.data, /*training=*/true);
+//   lo.seed = cfg.seed;  lo.rank = rank;  lo.world_size = world;
+//   data::DataLoader loader(ds, cfg.data, lo);
+//   for (int64_t epoch = 0; epoch < epochs; ++epoch) {
+//     loader.start_epoch(epoch);                 // seeded shuffle, this rank's shard
+//     data::Batch b;
+//     while (loader.next(b)) { ... b.current.images: float32 [B, N, 3, H, W] ... }
+//   }
+//
+// What is produced (data config switches; all off = images + matrices +
+// vector GT only):
+//   current frame: images, model2img, intrinsics, cam2model, img_aug,
+//     can_bus, tokens; targets.labels / points (every equivalent ordering,
+//     padded to data.max_orderings); rasters (semantic + instance masks) when
+//     data.rasters; depth when data.depth.
+//   history[k] (data.history_frames): the same sensor tensors and vector GT
+//     (no rasters, no depth); history2current (SE(3), 4×4) and its SE(2)
+//     part (3×3).
+// Determinism: the sample order depends on (seed, epoch) only; the
+// photometric augmentation and the subsampling of > max_orderings shifts
+// are seeded by (seed, epoch, sample index), so a run is reproducible
+// whatever the thread count. Sharding follows torch's DistributedSampler:
+// the shuffled index list is padded by wrapping to a multiple of
+// world_size and rank r takes positions r, r + world_size, ...
+// Errors: a worker's dtcl::Error is rethrown by next(); with
+// data.skip_bad_samples the sample is dropped from its batch instead and
+// counted (skipped()).
+#pragma once
+
+#include <ATen/Tensor.h>
+
+#include <atomic>
+#include <condition_variable>
+#include <cstdint>
+#include <exception>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <random>
+#include <thread>
+#include <vector>
+
+#include "data/batch.h"
+#include "data/data_config.h"
+#include "data/dataset.h"
+
+namespace dtcl::data {
+
+struct LoaderOptions {
+  int batch_size = 1;
+  int num_workers = 2;       ///< 0 = build batches on the calling thread
+  int prefetch_batches = 4;  ///< batches built ahead of the consumer
+  bool shuffle = true;
+  bool drop_last = false;
+  uint64_t seed = 0;
+  int rank = 0;
+  int world_size = 1;
+  bool training = true;      ///< photometric augmentation (if data.photometric_aug)
+  bool skip_empty_gt = false;  ///< MapTR's filter_empty_gt (training)
+
+  /// batch_size / num_workers from the config; shuffle and skip_empty_gt
+  /// follow `training`.
+  static LoaderOptions from_config(const DataConfig& cfg, bool training);
+};
+
+/// Collates samples into a Batch (synchronously). `sample_ids` seed the
+/// per-sample randomness (see the banner); `epoch_seed` mixes seed and epoch.
+Batch collate(const std::vector<Sample>& samples, const std::vector<size_t>& sample_ids,
+              const DataConfig& cfg, bool training, uint64_t epoch_seed);
+
+class DataLoader {
+ public:
+  DataLoader(std::shared_ptr<const Dataset> dataset, const DataConfig& cfg, LoaderOptions opt);
+  ~DataLoader();
+  DataLoader(const DataLoader&) = delete;
+  DataLoader& operator=(const DataLoader&) = delete;
+
+  /// Starts (or restarts) an epoch: reshuffles with (seed, epoch) and
+  /// launches the workers.
+  void start_epoch(int64_t epoch);
+  /// The next batch of this rank's shard; false when the epoch is done.
+  bool next(Batch& out);
+  /// Batches per epoch on this rank.
+  int64_t batches_per_epoch() const;
+  /// Dataset indices of this rank's shard for `epoch`, in batch order.
+  std::vector<size_t> shard_indices(int64_t epoch) const;
+  /// Samples dropped (skip_bad_samples / skip_empty_gt) so far.
+  int64_t skipped() const { return skipped_.load(); }
+
+ private:
+  struct Result {
+    bool done = false;
+    Batch batch;
+    std::exception_ptr error;
+  };
+  void stop();
+  void worker();
+  Result build(int64_t batch_index);
+
+  std::shared_ptr<const Dataset> ds_;
+  DataConfig cfg_;
+  LoaderOptions opt_;
+  std::vector<size_t> order_;
+  uint64_t epoch_seed_ = 0;
+  int64_t num_batches_ = 0;
+  int64_t next_out_ = 0;
+  std::atomic<int64_t> next_task_{0};
+  std::atomic<int64_t> skipped_{0};
+  std::atomic<bool> stopping_{false};
+  std::mutex mu_;
+  std::condition_variable cv_ready_, cv_space_;
+  std::map<int64_t, Result> ready_;
+  std::vector<std::thread> workers_;
+};
+
+}  // namespace dtcl::data

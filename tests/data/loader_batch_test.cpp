@@ -1,0 +1,192 @@
+// The loader on the test world: shapes, matrices that follow the resize,
+// depth, vector and raster targets, history, seeded shuffling, sharding,
+// thread-count independence and bad files.
+#include <gtest/gtest.h>
+
+#include <ATen/ATen.h>
+
+#include <filesystem>
+#include <set>
+
+#include "core/error.h"
+#include "data/loader/data_loader.h"
+#include "data/nuscenes/nuscenes_dataset.h"
+#include "nuscenes_world_test_util.h"
+#include "test_paths.h"
+
+namespace dtcl::data {
+namespace {
+
+struct World {
+  std::string root;
+  DataConfig cfg;
+  explicit World(int frames) {
+    root = test::make_temp_dir("loader");
+    test::NuscWorld w;
+    w.frames = frames;
+    w.write(root);
+    cfg.root = root;
+    cfg.version = "v1.0-mini";
+    cfg.splits_file = root + "/splits.json";
+    cfg.batch_size = 2;
+  }
+  std::shared_ptr<const Dataset> dataset() const {
+    return std::make_shared<nusc::NuScenesDataset>(cfg, "train");
+  }
+};
+
+LoaderOptions plain(int workers) {
+  LoaderOptions o;
+  o.batch_size = 2;
+  o.num_workers = workers;
+  o.shuffle = false;
+  o.training = false;
+  return o;
+}
+
+TEST(LoaderBatch, ShapesMatricesDepthAndTargets) {
+  World w(3);
+  w.cfg.depth = true;
+  DataLoader loader(w.dataset(), w.cfg, plain(0));
+  EXPECT_EQ(loader.batches_per_epoch(), 2);
+  Batch b;
+  ASSERT_TRUE(loader.next(b));
+  // 160×90 × 0.5 = 80×45, padded to 96×64.
+  EXPECT_EQ(b.current.images.sizes(), (at::IntArrayRef{2, 6, 3, 64, 96}));
+  EXPECT_EQ(b.batch_size(), 2);
+  EXPECT_EQ(b.current.tokens, (std::vector<std::string>{"sample0000", "sample0001"}));
+  // Padding is zero; the image is the constant colour written by the world
+  // (BGR 40, 90, 160 for camera 0 → R channel (160 - 123.675) / 58.395).
+  EXPECT_EQ(b.current.images[0][0][0][50][90].item<float>(), 0.0f);
+  EXPECT_NEAR(b.current.images[0][0][0][10][10].item<float>(), (160 - 123.675) / 58.395, 0.03);
+  // Lidar point (0, 10.5, -0.3) → principal point scaled by 0.5: (40, 22.5).
+  at::Tensor P = b.current.model2img[0][0];
+  at::Tensor p = at::tensor({0.0f, 10.5f, -0.3f, 1.0f});
+  at::Tensor q = at::matmul(P, p);
+  EXPECT_NEAR(q[2].item<float>(), 10.0f, 1e-4);
+  EXPECT_NEAR(q[0].item<float>() / q[2].item<float>(), 40.0f, 1e-4);
+  EXPECT_NEAR(q[1].item<float>() / q[2].item<float>(), 22.5f, 1e-4);
+  EXPECT_NEAR(b.current.intrinsics[0][0][0][0].item<float>(), 40.0f, 1e-5);
+  EXPECT_NEAR(b.current.img_aug[0][0][1][1].item<float>(), 0.5f, 1e-7);
+  // Depth: the 10 m return at pixel (40, 22.5 → row 22 or 23: z is the
+  // float -0.3f); the 40 m return is beyond 35 m. CAM_BACK sees it at 9.5 m.
+  EXPECT_EQ(b.current.depth.sizes(), (at::IntArrayRef{2, 6, 64, 96}));
+  EXPECT_FLOAT_EQ(b.current.depth[0][0].slice(0, 22, 24).select(1, 40).sum().item<float>(), 10.0f);
+  EXPECT_FLOAT_EQ(b.current.depth[0][3].slice(0, 22, 24).select(1, 40).sum().item<float>(), 9.5f);
+  EXPECT_EQ(at::count_nonzero(b.current.depth[0][0]).item<int64_t>(), 1);
+  // Vector GT: one divider at x = -2 from y = -30 to 30, 2 orderings + 17 pads.
+  ASSERT_EQ(b.current.targets.labels.size(), 2u);
+  EXPECT_EQ(b.current.targets.labels[0].sizes(), (at::IntArrayRef{1}));
+  at::Tensor pts = b.current.targets.points[0];
+  EXPECT_EQ(pts.sizes(), (at::IntArrayRef{1, 19, 20, 2}));
+  EXPECT_NEAR(pts[0][0][0][0].item<float>(), -2.0f, 1e-4);
+  EXPECT_NEAR(pts[0][0][0][1].item<float>(), -30.0f, 1e-4);
+  EXPECT_NEAR(pts[0][0][19][1].item<float>(), 30.0f, 1e-4);
+  EXPECT_NEAR(pts[0][1][0][1].item<float>(), 30.0f, 1e-4);  // reversed
+  EXPECT_EQ(pts[0][2][0][0].item<float>(), -10000.0f);
+  // Rasters: column int((-2 + 15) * 100 / 30) = 43 is on for every row.
+  EXPECT_EQ(b.current.targets.semantic_mask.sizes(), (at::IntArrayRef{2, 200, 100}));
+  EXPECT_EQ(b.current.targets.semantic_mask[0][100][43].item<int64_t>(), 1);
+  EXPECT_EQ(b.current.targets.semantic_mask[0][100][60].item<int64_t>(), 0);
+  EXPECT_EQ(b.current.targets.instance_masks[0].sizes(), (at::IntArrayRef{2, 200, 100}));
+  // History: sample 1's previous frame is 5 m behind.
+  ASSERT_EQ(b.history.size(), 1u);
+  EXPECT_EQ(b.history[0].tokens, (std::vector<std::string>{"sample0000", "sample0000"}));
+  EXPECT_EQ(b.history2current.sizes(), (at::IntArrayRef{2, 1, 4, 4}));
+  EXPECT_NEAR(b.history2current[1][0][1][3].item<float>(), -5.0f, 1e-5);
+  EXPECT_NEAR(b.history2current_se2[1][0][1][2].item<float>(), -5.0f, 1e-5);
+  EXPECT_FALSE(b.history[0].depth.defined());
+  // can_bus: current frame's [0:3] = ego motion since the previous frame.
+  EXPECT_NEAR(b.current.can_bus[1][0].item<float>(), 5.0f, 1e-5);
+  EXPECT_NEAR(b.current.can_bus[0][0].item<float>(), 0.0f, 1e-6);
+  EXPECT_NEAR(b.current.can_bus[1][3].item<float>(), 1.0f, 1e-6);  // quaternion w
+  ASSERT_TRUE(loader.next(b));
+  EXPECT_EQ(b.batch_size(), 1);  // 3 samples, batch 2, no drop_last
+  EXPECT_FALSE(loader.next(b));
+}
+
+TEST(LoaderBatch, OptionalTargetsAreOffWhenNotConfigured) {
+  World w(2);
+  w.cfg.rasters = false;
+  w.cfg.history_frames = 0;
+  DataLoader loader(w.dataset(), w.cfg, plain(1));
+  Batch b;
+  ASSERT_TRUE(loader.next(b));
+  EXPECT_FALSE(b.current.depth.defined());
+  EXPECT_FALSE(b.current.targets.semantic_mask.defined());
+  EXPECT_TRUE(b.history.empty());
+}
+
+std::vector<std::string> tokens_of(DataLoader& l) {
+  std::vector<std::string> out;
+  Batch b;
+  while (l.next(b)) out.insert(out.end(), b.current.tokens.begin(), b.current.tokens.end());
+  return out;
+}
+
+TEST(LoaderBatch, SeededShuffleShardingAndThreadIndependence) {
+  World w(8);
+  w.cfg.rasters = false;
+  w.cfg.history_frames = 0;
+  auto ds = w.dataset();
+  LoaderOptions o = plain(2);
+  o.shuffle = true;
+  o.seed = 11;
+  DataLoader a(ds, w.cfg, o), b(ds, w.cfg, o);
+  const auto ta = tokens_of(a), tb = tokens_of(b);
+  EXPECT_EQ(ta, tb);
+  EXPECT_EQ(ta.size(), 8u);
+  EXPECT_EQ(std::set<std::string>(ta.begin(), ta.end()).size(), 8u);
+  a.start_epoch(1);
+  EXPECT_NE(tokens_of(a), ta);
+  // Two ranks: disjoint halves covering everything.
+  LoaderOptions r0 = o, r1 = o;
+  r0.world_size = r1.world_size = 2;
+  r1.rank = 1;
+  DataLoader s0(ds, w.cfg, r0), s1(ds, w.cfg, r1);
+  auto t0 = tokens_of(s0), t1 = tokens_of(s1);
+  EXPECT_EQ(t0.size(), 4u);
+  EXPECT_EQ(t1.size(), 4u);
+  std::set<std::string> all(t0.begin(), t0.end());
+  all.insert(t1.begin(), t1.end());
+  EXPECT_EQ(all.size(), 8u);
+  // Photometric augmentation gives the same pixels with 0 or 2 threads.
+  LoaderOptions aug = plain(0);
+  aug.training = true;
+  aug.seed = 5;
+  LoaderOptions aug2 = aug;
+  aug2.num_workers = 2;
+  DataLoader x(ds, w.cfg, aug), y(ds, w.cfg, aug2);
+  Batch bx, by;
+  ASSERT_TRUE(x.next(bx));
+  ASSERT_TRUE(y.next(by));
+  EXPECT_TRUE(at::equal(bx.current.images, by.current.images));
+  DataLoader z(ds, w.cfg, plain(0));
+  Batch bz;
+  ASSERT_TRUE(z.next(bz));
+  EXPECT_FALSE(at::equal(bx.current.images, bz.current.images));
+}
+
+TEST(LoaderBatch, MissingImageFailsOrIsSkipped) {
+  World w(3);
+  w.cfg.rasters = false;
+  std::filesystem::remove(w.root + "/samples/CAM_BACK/CAM_BACK0001.jpg");
+  DataLoader strict(w.dataset(), w.cfg, plain(2));
+  Batch b;
+  DTCL_EXPECT_THROW_WITH(strict.next(b),
+                         w.root + "/samples/CAM_BACK/CAM_BACK0001.jpg: image file not found");
+  w.cfg.skip_bad_samples = true;
+  auto ds = w.dataset();  // skips sample 1 when building the split
+  EXPECT_EQ(ds->size(), 2u);
+  // Sample 2 survives the split check but its history frame is sample 1,
+  // whose image is missing: the loader drops it too and counts it.
+  DataLoader lenient(ds, w.cfg, plain(2));
+  EXPECT_EQ(tokens_of(lenient), (std::vector<std::string>{"sample0000"}));
+  EXPECT_EQ(lenient.skipped(), 1);
+  w.cfg.history_frames = 0;
+  DataLoader no_hist(w.dataset(), w.cfg, plain(2));
+  EXPECT_EQ(tokens_of(no_hist), (std::vector<std::string>{"sample0000", "sample0002"}));
+}
+
+}  // namespace
+}  // namespace dtcl::data
