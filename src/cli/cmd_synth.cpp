@@ -1,19 +1,87 @@
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+
 #include "cli/args.h"
 #include "cli/commands.h"
+#include "core/error.h"
+#include "data/synth/synth_dataset.h"
 
 namespace dtcl::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+// The repository root: the first ancestor of the executable (then of the
+// working directory) that holds configs/_base_.
+std::string find_repo_root() {
+  std::vector<fs::path> starts;
+  char buf[4096];
+  const ssize_t n = readlink("/proc/self/exe", buf, sizeof(buf) - 1);
+  if (n > 0) starts.push_back(fs::path(std::string(buf, static_cast<size_t>(n))).parent_path());
+  starts.push_back(fs::current_path());
+  for (fs::path p : starts) {
+    for (; !p.empty(); p = p.parent_path()) {
+      std::error_code ec;
+      if (fs::is_directory(p / "configs" / "_base_", ec)) return p.string();
+      if (p == p.root_path()) break;
+    }
+  }
+  return "";
+}
+
+}  // namespace
 
 int run_synth(const Args& args) {
-  ArgParser p("synth", "Generate the synthetic driving world as a nuScenes (or AV2) dataset.");
+  ArgParser p("synth", "Generate the synthetic driving world as a nuScenes dataset.");
   p.option("--out", "DIR", "output dataset root");
   p.option("--scenes", "N", "number of scenes", "8");
+  p.option("--frames", "N", "key frames per scene (2 Hz)", "10");
   p.option("--seed", "S", "random seed", "0");
-  p.option("--size", "tiny|small|full", "image size preset", "tiny");
-  p.option("--format", "nuscenes|av2", "dataset layout to write", "nuscenes");
-  p.flag("--preview", "also write a contact sheet PNG of one frame");
-  p.common_config_options();
+  p.option("--size", "tiny|small|full", "image size: 384x216, 800x450 or 1600x900", "tiny");
+  p.option("--base-config", "FILE",
+           "config that DIR/config.yaml inherits (default <repo>/configs/dtcl_tiny_synth.yaml)", "");
+  p.option("--threads", "N", "render threads (0 = all cores)", "0");
+  p.flag("--preview", "also write DIR/preview.png, a contact sheet of one frame");
+  p.flag("--quiet", "print warnings and errors only (CI)");
   if (!p.parse(args)) return 0;
-  return not_available(p);
+
+  data::synth::SynthOptions o;
+  o.out = p.get("--out");
+  DTCL_CHECK(!o.out.empty(), ErrorKind::kUsage, "--out", "an output directory is required");
+  o.scenes = p.get_int("--scenes");
+  o.frames = p.get_int("--frames");
+  const int seed = p.get_int("--seed");
+  DTCL_CHECK(seed >= 0, ErrorKind::kUsage, "--seed", "must be >= 0, got ", seed);
+  o.seed = static_cast<uint64_t>(seed);
+  o.size = data::synth::parse_size(p.get("--size"));
+  o.threads = p.get_int("--threads");
+  o.preview = p.has("--preview");
+  o.base_config = p.get("--base-config");
+  if (o.base_config.empty()) {
+    const std::string repo = find_repo_root();
+    DTCL_CHECK(!repo.empty(), ErrorKind::kUsage, "--base-config",
+               "cannot find the repository's configs/ directory; pass --base-config FILE");
+    o.base_config = repo + "/configs/dtcl_tiny_synth.yaml";
+  } else {
+    o.base_config = fs::absolute(o.base_config).lexically_normal().string();
+  }
+
+  const auto st = data::synth::generate_dataset(o);
+  if (!p.has("--quiet")) {
+    const std::string root = fs::absolute(o.out).lexically_normal().string();
+    std::printf("synth: %d scenes x %d key frames (%d images %s, %d lidar sweeps) -> %s\n",
+                st.scenes, o.frames, st.images, data::synth::size_name(o.size), st.sweeps,
+                root.c_str());
+    std::printf("synth: %.2f s total; rendering %.1f images/s on %d threads\n", st.seconds,
+                st.images_per_second, st.threads);
+    std::printf("synth: splits train %d / val %d scenes; config %s/config.yaml\n", st.train_scenes,
+                st.val_scenes, root.c_str());
+    if (!st.preview_path.empty()) std::printf("synth: preview %s\n", st.preview_path.c_str());
+  }
+  return 0;
 }
 
 }  // namespace dtcl::cli

@@ -1,0 +1,254 @@
+#include "data/synth/synth_dataset.h"
+
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <exception>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <thread>
+
+#include "core/error.h"
+#include "core/io/atomic_file.h"
+#include "core/log.h"
+#include "data/synth/ground_paint.h"
+#include "data/synth/map_writer.h"
+#include "data/synth/nusc_tables.h"
+#include "data/synth/preview.h"
+#include "data/synth/renderer.h"
+#include "data/synth/road_network.h"
+#include "data/synth/scene_plan.h"
+#include "data/synth/synth_random.h"
+
+namespace dtcl::data::synth {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+double since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+// Runs fn(i) for i in [0, n) on `threads` threads; rethrows the first error.
+template <typename Fn>
+void parallel_for(int n, int threads, Fn fn) {
+  std::atomic<int> next{0};
+  std::exception_ptr error;
+  std::mutex mu;
+  auto worker = [&] {
+    for (int i = next++; i < n; i = next++) {
+      try {
+        fn(i);
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(mu);
+        if (!error) error = std::current_exception();
+        next = n;
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
+  worker();
+  for (auto& t : pool) t.join();
+  if (error) std::rethrow_exception(error);
+}
+
+void write_binary(const std::string& path, const std::vector<float>& data) {
+  std::ofstream f(path, std::ios::binary);
+  DTCL_CHECK(f.good(), ErrorKind::kIo, path, "cannot open for writing");
+  f.write(reinterpret_cast<const char*>(data.data()),
+          static_cast<std::streamsize>(data.size() * sizeof(float)));
+  DTCL_CHECK(f.good(), ErrorKind::kIo, path, "write failed");
+}
+
+void write_jpeg(const std::string& path, const cv::Mat& img) {
+  DTCL_CHECK(cv::imwrite(path, img, {cv::IMWRITE_JPEG_QUALITY, 92}), ErrorKind::kIo, path,
+             "cannot write JPEG");
+}
+
+int lidar_steps(SizePreset s) {
+  return s == SizePreset::kTiny ? 360 : s == SizePreset::kSmall ? 720 : 1080;
+}
+
+std::string blob_name(const std::string& log, const char* channel, int64_t ts, const char* ext) {
+  return std::string("samples/") + channel + "/" + log + "__" + channel + "__" + std::to_string(ts) + ext;
+}
+
+}  // namespace
+
+std::vector<int> val_scene_indices(int scenes) {
+  std::vector<int> out;
+  for (int i = 4; i < scenes; i += 5) out.push_back(i);
+  if (out.empty()) out.push_back(scenes - 1);
+  return out;
+}
+
+int world_nodes_for(int scenes) {
+  return std::clamp(static_cast<int>(std::ceil(std::sqrt(scenes / 2.0))) + 2, 3, 8);
+}
+
+SynthStats generate_dataset(const SynthOptions& o) {
+  DTCL_CHECK(!o.out.empty(), ErrorKind::kUsage, "--out", "an output directory is required");
+  DTCL_CHECK(o.scenes >= 1, ErrorKind::kUsage, "--scenes", "must be >= 1, got ", o.scenes);
+  DTCL_CHECK(o.frames >= 2, ErrorKind::kUsage, "--frames", "must be >= 2, got ", o.frames);
+  const auto t_start = Clock::now();
+  const std::string root = fs::absolute(o.out).lexically_normal().string();
+  io::make_dirs(root);
+  const int threads = o.threads > 0 ? o.threads : std::max(1u, std::thread::hardware_concurrency());
+
+  const World world = build_world(o.seed, world_nodes_for(o.scenes));
+  const Rig rig = make_rig(o.size);
+  io::make_dirs(root + "/maps/expansion");
+  io::write_file_atomic(root + "/maps/expansion/" + world.location + ".json",
+                        map_expansion_json(world, o.seed));
+  for (int c = 0; c < kNumChannels; ++c) io::make_dirs(root + "/samples/" + NuscTables::channel(c));
+
+  NuscTables tables(o.seed, rig, world.location);
+  {
+    // Semantic-prior raster of the whole map (map.json), 0.5 m per pixel.
+    const GroundPaint prior(world, 0.0, 0.0, world.xmax + 50.0, world.ymax + 50.0, 0.5);
+    cv::Mat grey;
+    prior.raster().convertTo(grey, CV_8U, 40.0);
+    const std::string name = "maps/" + token32(mix(o.seed, 0x9a9)) + ".png";
+    DTCL_CHECK(cv::imwrite(root + "/" + name, grey), ErrorKind::kIo, root + "/" + name,
+               "cannot write PNG");
+    tables.set_map_raster(name);
+  }
+
+  SynthStats st;
+  st.threads = threads;
+  st.scenes = o.scenes;
+  double render_s = 0;
+  std::vector<cv::Mat> preview_images(6);
+  Pose3 preview_lidar;
+  const int preview_frame = o.frames / 2;
+
+  for (int s = 0; s < o.scenes; ++s) {
+    const ScenePlan sc = plan_scene(world, o.seed, s, o.frames);
+    char log_name[64];
+    std::snprintf(log_name, sizeof(log_name), "synth-s%llu-%s",
+                  static_cast<unsigned long long>(o.seed), sc.name.c_str());
+    std::vector<std::array<Capture, kNumChannels>> caps(o.frames);
+    std::vector<std::vector<Annotation>> anns(o.frames);
+    std::vector<double> cap_time(static_cast<size_t>(o.frames) * kNumChannels);
+    double x0 = 1e30, y0 = 1e30, x1 = -1e30, y1 = -1e30;
+    for (int f = 0; f < o.frames; ++f) {
+      const double t_kf = f * kKeyFramePeriod;
+      const int64_t ts_kf = sc.t0_us + static_cast<int64_t>(f) * 500000;
+      for (int c = 0; c < kNumChannels; ++c) {
+        const double t = c < 6 ? t_kf + rig.cameras[c].time_offset_s : t_kf;
+        Capture& cap = caps[f][c];
+        cap.timestamp = c < 6 ? ts_kf + std::llround(rig.cameras[c].time_offset_s * 1e6) : ts_kf;
+        cap.ego2global = sc.ego.pose(world, t);
+        cap.width = c < 6 ? rig.cameras[c].width : 0;
+        cap.height = c < 6 ? rig.cameras[c].height : 0;
+        cap.filename = blob_name(log_name, NuscTables::channel(c), cap.timestamp,
+                                 c < 6 ? ".jpg" : ".pcd.bin");
+        cap_time[static_cast<size_t>(f) * kNumChannels + c] = t;
+        const Eigen::Vector3d& p = cap.ego2global.translation;
+        x0 = std::min(x0, p.x());
+        y0 = std::min(y0, p.y());
+        x1 = std::max(x1, p.x());
+        y1 = std::max(y1, p.y());
+      }
+      const Eigen::Vector3d ego = caps[f][6].ego2global.translation;
+      const std::vector<Box> boxes = boxes_at(world, sc, t_kf);
+      for (size_t v = 0; v < boxes.size(); ++v) {
+        const Box& b = boxes[v];
+        if ((b.centre - Vec2(ego.x(), ego.y())).norm() > 60.0) continue;
+        Annotation a;
+        a.vehicle = static_cast<int>(v);
+        a.centre = Eigen::Vector3d(b.centre.x(), b.centre.y(), 0.5 * b.height);
+        a.yaw = b.yaw;
+        a.width = b.width;
+        a.length = b.length;
+        a.height = b.height;
+        a.truck = sc.vehicles[v].truck;
+        a.moving = sc.vehicles[v].moving;
+        anns[f].push_back(a);
+      }
+    }
+    const double margin = 75.0;
+    const GroundPaint paint(world, x0 - margin, y0 - margin, x1 + margin, y1 + margin);
+
+    const auto t_render = Clock::now();
+    parallel_for(o.frames * kNumChannels, threads, [&](int job) {
+      const int f = job / kNumChannels, c = job % kNumChannels;
+      const Capture& cap = caps[f][c];
+      const double t = cap_time[job];
+      const std::vector<Box> boxes = boxes_at(world, sc, t);
+      const std::string path = root + "/" + cap.filename;
+      if (c < 6) {
+        const Pose3 cam2global = cap.ego2global * rig.cameras[c].cam2ego;
+        cv::Mat img = render_camera(paint, sc, rig.cameras[c], cam2global, boxes, f, c);
+        write_jpeg(path, img);
+        if (o.preview && s == 0 && f == preview_frame) preview_images[c] = img;
+      } else {
+        const Pose3 lidar2global = cap.ego2global * rig.lidar2ego;
+        write_binary(path, sample_lidar(paint, lidar2global, boxes, lidar_steps(o.size),
+                                        mix(sc.seed, 0x11da, f)));
+      }
+    });
+    render_s += since(t_render);
+    if (o.preview && s == 0) preview_lidar = caps[preview_frame][6].ego2global * rig.lidar2ego;
+    tables.add_scene(sc, caps, anns);
+    st.frames += o.frames;
+    st.images += 6 * o.frames;
+    st.sweeps += o.frames;
+    log::debug("synth: ", sc.name, " done");
+  }
+  tables.write(root + "/v1.0-mini");
+
+  // Splits by scene name.
+  const std::vector<int> val = val_scene_indices(o.scenes);
+  nlohmann::json train_names = nlohmann::json::array(), val_names = nlohmann::json::array();
+  for (int s = 0; s < o.scenes; ++s) {
+    char name[32];
+    std::snprintf(name, sizeof(name), "scene-%04d", s + 1);
+    const bool is_val = std::find(val.begin(), val.end(), s) != val.end();
+    if (is_val) val_names.push_back(name);
+    if (!is_val || o.scenes == 1) train_names.push_back(name);
+  }
+  nlohmann::json splits = {{"source", "dtcl synth --seed " + std::to_string(o.seed)},
+                           {"train", train_names},
+                           {"val", val_names},
+                           {"mini_train", train_names},
+                           {"mini_val", val_names}};
+  io::write_file_atomic(root + "/splits.json", splits.dump(1) + "\n");
+  st.train_scenes = static_cast<int>(train_names.size());
+  st.val_scenes = static_cast<int>(val_names.size());
+
+  if (!o.base_config.empty()) {
+    std::string yaml = "# Written by dtcl synth (seed " + std::to_string(o.seed) + ", " +
+                       std::to_string(o.scenes) + " scenes, size " + size_name(o.size) + ").\n";
+    yaml += "_base_: " + o.base_config + "\n";
+    yaml += "data:\n";
+    yaml += "  root: " + root + "\n";
+    yaml += "  version: v1.0-mini\n";
+    yaml += "  splits_file: " + root + "/splits.json\n";
+    yaml += "  train_split: train\n";
+    yaml += "  val_split: val\n";
+    io::write_file_atomic(root + "/config.yaml", yaml);
+  }
+
+  if (o.preview) {
+    const cv::Mat sheet = contact_sheet(world, preview_images, preview_lidar);
+    st.preview_path = root + "/preview.png";
+    DTCL_CHECK(cv::imwrite(st.preview_path, sheet), ErrorKind::kIo, st.preview_path,
+               "cannot write PNG");
+  }
+  st.render_seconds = render_s;
+  st.images_per_second = render_s > 0 ? st.images / render_s : 0.0;
+  st.seconds = since(t_start);
+  return st;
+}
+
+}  // namespace dtcl::data::synth
