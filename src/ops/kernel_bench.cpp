@@ -1,0 +1,139 @@
+// The kernel workloads at real-config shapes and the fast-vs-reference
+// timing loop behind `dtcl bench --kernels`.
+#include "ops/kernel_bench.h"
+
+#include <chrono>
+#include <cstdio>
+#include <ostream>
+
+#include "ops/bev_pool.h"
+#include "ops/gkt_sample.h"
+#include "ops/ms_deform_attn.h"
+#include "ops/polyline_raster.h"
+
+namespace dtcl::ops {
+namespace {
+
+/// Backward of sum(out · r) for a fixed r; returns out detached.
+at::Tensor forward_backward(const at::Tensor& out, const at::Tensor& r) {
+  (out * r).sum().backward();
+  return out.detach();
+}
+
+at::Tensor leaf(const at::Tensor& t) { return t.set_requires_grad(true); }
+
+std::function<at::Tensor(KernelImpl)> msda_workload(int64_t B, int64_t Q, int64_t H, int64_t Dh,
+                                                    int64_t hl, int64_t wl, int64_t P) {
+  const at::Tensor value = leaf(at::randn({B, hl * wl, H, Dh}));
+  const at::Tensor shapes = at::tensor({hl, wl}, at::kLong).view({1, 2});
+  const at::Tensor starts = at::zeros({1}, at::kLong);
+  // Reference points anywhere on the map plus offsets of a few cells.
+  const at::Tensor loc = leaf(at::rand({B, Q, H, 1, P, 2}) * 1.1 - 0.05);
+  const at::Tensor w = leaf(at::rand({B, Q, H, 1, P}).softmax(-1));
+  const at::Tensor r = at::randn({B, Q, H * Dh});
+  return [=](KernelImpl impl) {
+    for (const auto& t : {value, loc, w}) t.mutable_grad().reset();
+    return forward_backward(ms_deform_attn(value, shapes, starts, loc, w, impl), r);
+  };
+}
+
+std::function<at::Tensor(KernelImpl)> gkt_workload() {
+  const int64_t B = 6, Q = 20000, H = 4, Dh = 64, hf = 15, wf = 25;
+  const at::Tensor value = leaf(at::randn({B, hf * wf, H, Dh}));
+  const at::Tensor shapes = at::tensor({hf, wf}, at::kLong).view({1, 2});
+  const at::Tensor starts = at::zeros({1}, at::kLong);
+  const at::Tensor ref = at::rand({B, Q, H, 2}) * 1.2 - 0.1;
+  const at::Tensor w = leaf(at::rand({B, Q, H, 1, 15}).softmax(-1));
+  const at::Tensor r = at::randn({B, Q, H * Dh});
+  return [=](KernelImpl impl) {
+    for (const auto& t : {value, w}) t.mutable_grad().reset();
+    return forward_backward(gkt_sample(value, shapes, starts, ref, w, {3, 5}, impl), r);
+  };
+}
+
+std::function<at::Tensor(KernelImpl)> bev_pool_workload() {
+  const int64_t N = 6 * 68 * 15 * 25, C = 256;
+  const BevPoolGrid grid{1, 1, 200, 400};
+  const at::Tensor feats = leaf(at::randn({N, C}));
+  // About 10% of the frustum falls outside the grid.
+  const at::Tensor coords = at::stack({at::randint(-10, 210, {N}, at::kLong),
+                                       at::randint(-20, 420, {N}, at::kLong),
+                                       at::zeros({N}, at::kLong), at::zeros({N}, at::kLong)},
+                                      1);
+  const at::Tensor r = at::randn({1, C, 1, 200, 400});
+  return [=](KernelImpl impl) {
+    feats.mutable_grad().reset();
+    return forward_backward(bev_pool(feats, coords, grid, impl), r);
+  };
+}
+
+std::function<at::Tensor(KernelImpl)> raster_workload() {
+  const int64_t N = 50, P = 20;
+  // Random walks of ~10 px steps starting inside the 400 x 200 canvas.
+  const at::Tensor start = at::rand({N, 1, 2}) * at::tensor({200.0f, 400.0f});
+  const at::Tensor steps = at::randn({N, P - 1, 2}) * 7.0f;
+  const at::Tensor pts = leaf(at::cat({start, start + steps.cumsum(1)}, 1));
+  const at::Tensor w = leaf(at::rand({N}));
+  const PolylineRasterOptions opt{400, 200, 1.0, 3.0};
+  const at::Tensor r = at::randn({N, 400, 200});
+  return [=](KernelImpl impl) {
+    for (const auto& t : {pts, w}) t.mutable_grad().reset();
+    return forward_backward(polyline_raster(pts, w, opt, impl), r);
+  };
+}
+
+double time_ms(const KernelWorkload& k, KernelImpl impl, int iters, at::Tensor* out) {
+  *out = k.run(impl);  // warm-up
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int i = 0; i < iters; ++i) k.run(impl);
+  const auto t1 = std::chrono::steady_clock::now();
+  return std::chrono::duration<double, std::milli>(t1 - t0).count() / std::max(iters, 1);
+}
+
+}  // namespace
+
+std::vector<std::string> kernel_benchmark_names() {
+  return {"ms_deform_attn_decoder", "ms_deform_attn_tsa", "gkt_sample_encoder", "bev_pool_lss",
+          "polyline_raster_mcl"};
+}
+
+KernelWorkload::KernelWorkload(const std::string& name) : name_(name) {
+  at::manual_seed(0);
+  if (name == "ms_deform_attn_decoder") {
+    shape_ = "B=1 Q=1000 H=8 Dh=32 L=1 (200x100) P=4";
+    run_ = msda_workload(1, 1000, 8, 32, 200, 100, 4);
+  } else if (name == "ms_deform_attn_tsa") {
+    shape_ = "B=2 Q=20000 H=8 Dh=32 L=1 (200x100) P=4";
+    run_ = msda_workload(2, 20000, 8, 32, 200, 100, 4);
+  } else if (name == "gkt_sample_encoder") {
+    shape_ = "B=6 cams Q=20000 H=4 Dh=64 L=1 (15x25) K=3x5";
+    run_ = gkt_workload();
+  } else if (name == "bev_pool_lss") {
+    shape_ = "N=6x68x15x25 C=256 grid 200x400";
+    run_ = bev_pool_workload();
+  } else if (name == "polyline_raster_mcl") {
+    shape_ = "N=50 P=20 canvas 400x200 sigma=1";
+    run_ = raster_workload();
+  } else {
+    TORCH_CHECK(false, "KernelWorkload: unknown kernel ", name);
+  }
+}
+
+at::Tensor KernelWorkload::run(KernelImpl impl) const { return run_(impl); }
+
+void run_kernel_benchmarks(std::ostream& out, int iters) {
+  for (const std::string& name : kernel_benchmark_names()) {
+    const KernelWorkload k(name);
+    at::Tensor fast_out, ref_out;
+    const double fast = time_ms(k, KernelImpl::kFast, iters, &fast_out);
+    const double ref = time_ms(k, KernelImpl::kReference, iters, &ref_out);
+    const double diff = (fast_out - ref_out).abs().max().item<double>();
+    char line[256];
+    std::snprintf(line, sizeof(line),
+                  "%s: fast %.1f ms, reference %.1f ms, speedup %.1fx, max|diff| %.1e", name.c_str(),
+                  fast, ref, ref / fast, diff);
+    out << line << '\n' << std::flush;
+  }
+}
+
+}  // namespace dtcl::ops
