@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "ops/detail/kernels.h"
+#include "ops/detail/vec.h"
 
 namespace dtcl::ops::detail {
 namespace {
@@ -35,8 +36,7 @@ void segment_sum(const at::Tensor& features, const at::Tensor& sorted_ids, const
     for (int64_t s = begin; s < end; ++s) {
       scalar_t* dst = out + id[seg[s]] * C;
       for (int64_t i = seg[s]; i < seg[s + 1]; ++i) {
-        const scalar_t* src = f + perm[i] * C;
-        for (int64_t c = 0; c < C; ++c) dst[c] += src[c];
+        axpy<scalar_t>(scalar_t(1), f + perm[i] * C, dst, C);
       }
     }
   });

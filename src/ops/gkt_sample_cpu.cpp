@@ -12,6 +12,7 @@
 #include <cmath>
 
 #include "ops/detail/kernels.h"
+#include "ops/detail/vec.h"
 
 namespace dtcl::ops::detail {
 namespace {
@@ -64,8 +65,7 @@ void forward_kernel(const at::Tensor& value, const LevelLayout& lv, const at::Te
         for (int64_t t = 0; t < K; ++t) {
           const scalar_t wt = w[t];
           if (wt == scalar_t(0)) continue;
-          const scalar_t* src = vl + rows[t] * H * Dh;
-          for (int64_t d = 0; d < Dh; ++d) o[d] += wt * src[d];
+          axpy<scalar_t>(wt, vl + rows[t] * H * Dh, o, Dh);
         }
       }
     }
@@ -99,13 +99,8 @@ void backward_kernel(const at::Tensor& value, const LevelLayout& lv, const at::T
           for (int64_t t = 0; t < K; ++t) {
             const scalar_t* src = v + base + rows[t] * H * Dh;
             scalar_t* dst = gv + base + rows[t] * H * Dh;
-            const scalar_t wt = w[t];
-            scalar_t dot = 0;
-            for (int64_t d = 0; d < Dh; ++d) {
-              dot += g[d] * src[d];
-              dst[d] += wt * g[d];
-            }
-            gwl[t] = dot;
+            gwl[t] = dot<scalar_t>(g, src, Dh);
+            axpy<scalar_t>(w[t], g, dst, Dh);
           }
         }
       }

@@ -12,6 +12,7 @@
 #include <cmath>
 
 #include "ops/detail/kernels.h"
+#include "ops/detail/vec.h"
 
 namespace dtcl::ops::detail {
 namespace {
@@ -87,9 +88,7 @@ void forward_kernel(const at::Tensor& value, const LevelLayout& lv, const at::Te
           const Bilinear<scalar_t> bl = bilinear(x, y, lv.height[l], lv.width[l]);
           for (int c = 0; c < 4; ++c) {
             if (!bl.valid[c]) continue;
-            const scalar_t coef = aw * bl.w[c];
-            const scalar_t* src = vl + bl.row[c] * H * Dh;
-            for (int64_t d = 0; d < Dh; ++d) o[d] += coef * src[d];
+            axpy<scalar_t>(aw * bl.w[c], vl + bl.row[c] * H * Dh, o, Dh);
           }
         }
       }
@@ -136,15 +135,11 @@ void backward_kernel(const at::Tensor& value, const LevelLayout& lv, const at::T
               if (!bl.valid[c]) continue;
               const scalar_t* src = vl + bl.row[c] * H * Dh;
               scalar_t* dst = gvl + bl.row[c] * H * Dh;
-              const scalar_t coef = aw * bl.w[c];
-              scalar_t dot = 0;
-              for (int64_t d = 0; d < Dh; ++d) {
-                dot += g[d] * src[d];
-                dst[d] += coef * g[d];
-              }
-              gwk += bl.w[c] * dot;
-              gpx += bl.dwdx[c] * dot;
-              gpy += bl.dwdy[c] * dot;
+              const scalar_t dg = dot<scalar_t>(g, src, Dh);
+              axpy<scalar_t>(aw * bl.w[c], g, dst, Dh);
+              gwk += bl.w[c] * dg;
+              gpx += bl.dwdx[c] * dg;
+              gpy += bl.dwdy[c] * dg;
             }
             gw[k] = gwk;
             gl[2 * k] = aw * gpx * wl;

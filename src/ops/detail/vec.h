@@ -1,0 +1,29 @@
+// Internal: the small dense loops the kernels share, written so that GCC
+// vectorises them at -O3 without -ffast-math (restrict pointers; the dot
+// product keeps 8 independent partial sums, which fixes its summation order).
+#pragma once
+
+#include <cstdint>
+
+namespace dtcl::ops::detail {
+
+/// Σ x[i]·y[i] over n elements.
+template <typename T>
+inline T dot(const T* __restrict__ x, const T* __restrict__ y, int64_t n) {
+  T acc[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+  int64_t i = 0;
+  for (; i + 8 <= n; i += 8) {
+    for (int k = 0; k < 8; ++k) acc[k] += x[i + k] * y[i + k];
+  }
+  T s = ((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7]));
+  for (; i < n; ++i) s += x[i] * y[i];
+  return s;
+}
+
+/// y[i] += a·x[i] over n elements; x and y must not overlap.
+template <typename T>
+inline void axpy(T a, const T* __restrict__ x, T* __restrict__ y, int64_t n) {
+  for (int64_t i = 0; i < n; ++i) y[i] += a * x[i];
+}
+
+}  // namespace dtcl::ops::detail
