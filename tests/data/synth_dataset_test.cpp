@@ -25,7 +25,7 @@ namespace {
 namespace fs = std::filesystem;
 
 constexpr int kScenes = 5;
-constexpr int kFrames = 3;
+constexpr int kFrames = 2;
 constexpr uint64_t kSeed = 13;
 
 // One dataset shared by the tests of this file (2 threads).

@@ -26,21 +26,56 @@ Eigen::Vector3f sky_colour(const ScenePlan& sc, const Eigen::Vector3d& dir) {
   return horizon * (1 - t) + zenith * t;
 }
 
-// Is the ground point (x, y) in the shadow of a box (sun from `sun`)?
-bool in_shadow(const std::vector<Box>& boxes, const Eigen::Vector3d& sun, double x, double y) {
+float hash_unit(uint64_t h) { return static_cast<float>(mix64(h) >> 40) / static_cast<float>(1 << 24); }
+
+// A box with its yaw's cosine and sine, computed once per image or sweep.
+struct PreparedBox {
+  const Box* box;
+  double c, s;
+  double reach;  // radius of a circle around the footprint
+};
+
+std::vector<PreparedBox> prepare(const std::vector<Box>& boxes) {
+  std::vector<PreparedBox> out;
+  out.reserve(boxes.size());
   for (const auto& b : boxes) {
-    // March toward the sun at half the box height: the shadow of the box's
-    // middle, which is a good-enough proxy for a box on flat ground.
+    out.push_back({&b, std::cos(b.yaw), std::sin(b.yaw),
+                   0.5 * std::hypot(b.length, b.width) + 0.2});
+  }
+  return out;
+}
+
+RayHit cast(const Eigen::Vector3d& o, const Eigen::Vector3d& d, const std::vector<PreparedBox>& boxes);
+
+// Is the ground point (x, y) in the shadow of a box (sun from `sun`)?
+// March toward the sun to half the box height: the shadow of the box's
+// middle, a good-enough proxy for a box on flat ground.
+bool in_shadow(const std::vector<PreparedBox>& boxes, const Eigen::Vector3d& sun, double x, double y) {
+  for (const auto& pb : boxes) {
+    const Box& b = *pb.box;
     const double k = 0.5 * b.height / std::max(0.2, sun.z());
     const double px = x + sun.x() * k - b.centre.x(), py = y + sun.y() * k - b.centre.y();
-    const double c = std::cos(b.yaw), s = std::sin(b.yaw);
-    const double lx = c * px + s * py, ly = -s * px + c * py;
+    if (std::abs(px) > pb.reach || std::abs(py) > pb.reach) continue;
+    const double lx = pb.c * px + pb.s * py, ly = -pb.s * px + pb.c * py;
     if (std::abs(lx) < 0.5 * b.length + 0.15 && std::abs(ly) < 0.5 * b.width + 0.15) return true;
   }
   return false;
 }
 
-float hash_unit(uint64_t h) { return static_cast<float>(mix64(h) >> 40) / static_cast<float>(1 << 24); }
+// sRGB-like gamma 1/2.2 of a linear value in [0, 1], from a table.
+struct GammaTable {
+  static constexpr int kSize = 4096;
+  float v[kSize + 1];
+  GammaTable() {
+    for (int i = 0; i <= kSize; ++i) v[i] = 255.0f * std::pow(static_cast<float>(i) / kSize, 1.0f / 2.2f);
+  }
+  float operator()(float lin) const {
+    const float x = std::clamp(lin, 0.0f, 1.0f) * kSize;
+    const int i = std::min(static_cast<int>(x), kSize - 1);
+    const float t = x - static_cast<float>(i);
+    return v[i] + (v[i + 1] - v[i]) * t;
+  }
+};
 
 }  // namespace
 
@@ -60,6 +95,12 @@ std::vector<Box> boxes_at(const World& world, const ScenePlan& scene, double t) 
 }
 
 RayHit cast_ray(const Eigen::Vector3d& o, const Eigen::Vector3d& d, const std::vector<Box>& boxes) {
+  return cast(o, d, prepare(boxes));
+}
+
+namespace {
+
+RayHit cast(const Eigen::Vector3d& o, const Eigen::Vector3d& d, const std::vector<PreparedBox>& boxes) {
   RayHit hit;
   double best = std::numeric_limits<double>::infinity();
   if (d.z() < -1e-9 && o.z() > 0) {
@@ -69,8 +110,8 @@ RayHit cast_ray(const Eigen::Vector3d& o, const Eigen::Vector3d& d, const std::v
     hit.normal = Eigen::Vector3d::UnitZ();
   }
   for (size_t i = 0; i < boxes.size(); ++i) {
-    const Box& b = boxes[i];
-    const double c = std::cos(b.yaw), s = std::sin(b.yaw);
+    const Box& b = *boxes[i].box;
+    const double c = boxes[i].c, s = boxes[i].s;
     // Ray in the box frame (x along the length, z up from the ground).
     const double ox = o.x() - b.centre.x(), oy = o.y() - b.centre.y();
     const double lo[3] = {c * ox + s * oy, -s * ox + c * oy, o.z()};
@@ -114,6 +155,8 @@ RayHit cast_ray(const Eigen::Vector3d& o, const Eigen::Vector3d& d, const std::v
   return hit;
 }
 
+}  // namespace
+
 cv::Mat render_camera(const GroundPaint& paint, const ScenePlan& scene, const RigCamera& cam,
                       const Pose3& cam2global, const std::vector<Box>& boxes, int frame,
                       int cam_index) {
@@ -133,17 +176,19 @@ cv::Mat render_camera(const GroundPaint& paint, const ScenePlan& scene, const Ri
   const uint64_t noise_seed = mix(scene.seed, 0x401, frame, cam_index);
   const uint64_t tex_seed = mix(scene.seed, 0x7e7);
   const double r2max = 0.25 * (W * W + H * H);
+  const std::vector<PreparedBox> pboxes = prepare(boxes);
+  static const GammaTable gamma;
   for (int v = 0; v < H; ++v) {
     auto* row = img.ptr<cv::Vec3b>(v);
     for (int u = 0; u < W; ++u) {
       const Eigen::Vector3d d = R * Eigen::Vector3d((u - cx) / fx, (v - cy) / fy, 1.0);
-      const RayHit hit = cast_ray(o, d, boxes);
+      const RayHit hit = cast(o, d, pboxes);
       Eigen::Vector3f c;
       if (hit.kind == RayHit::kSky) {
         c = sky_colour(scene, d);
       } else if (hit.kind == RayHit::kGround) {
         c = paint.albedo(hit.point.x(), hit.point.y(), tex_seed);
-        const bool shadow = in_shadow(boxes, sun, hit.point.x(), hit.point.y());
+        const bool shadow = in_shadow(pboxes, sun, hit.point.x(), hit.point.y());
         c *= 0.5f + (shadow ? 0.1f * sun_ground : sun_ground);
         const float dist = static_cast<float>(hit.t * d.norm());
         const float haze = 1.0f - std::exp(-dist / 260.0f);
@@ -162,11 +207,13 @@ cv::Mat render_camera(const GroundPaint& paint, const ScenePlan& scene, const Ri
       const double du = u - 0.5 * W, dv = v - 0.5 * H;
       const float vignette = static_cast<float>(1.0 - 0.22 * (du * du + dv * dv) / r2max);
       c *= gain * vignette;
-      const uint64_t pix = mix(noise_seed, static_cast<uint64_t>(v) * 65536u + static_cast<uint64_t>(u));
+      // Sensor noise: a triangular distribution (sum of two uniforms) per
+      // channel, all six 10-bit uniforms from one hash of the pixel.
+      const uint64_t pix = mix64(noise_seed ^ (static_cast<uint64_t>(v) * 65536u + static_cast<uint64_t>(u)));
       for (int k = 0; k < 3; ++k) {
-        const float lin = std::clamp(c[k], 0.0f, 1.0f);
-        const float noise = 2.2f * (hash_unit(pix + k) + hash_unit(pix + 7 + k) - 1.0f);
-        const float s = 255.0f * std::pow(lin, 1.0f / 2.2f) + noise;
+        const float n1 = static_cast<float>((pix >> (20 * k)) & 1023) / 1023.0f;
+        const float n2 = static_cast<float>((pix >> (20 * k + 10)) & 1023) / 1023.0f;
+        const float s = gamma(c[k]) + 2.2f * (n1 + n2 - 1.0f);
         row[u][2 - k] = static_cast<uint8_t>(std::clamp(std::lround(s), 0L, 255L));
       }
     }
@@ -181,12 +228,13 @@ std::vector<float> sample_lidar(const GroundPaint& paint, const Pose3& lidar2glo
   const Eigen::Matrix3d R = lidar2global.rotation.toRotationMatrix();
   const Eigen::Vector3d o = lidar2global.translation;
   constexpr double kDeg = kPi / 180.0;
+  const std::vector<PreparedBox> pboxes = prepare(boxes);
   for (int ring = 0; ring < 32; ++ring) {
     const double el = (-30.67 + ring * (41.34 / 31.0)) * kDeg;
     for (int a = 0; a < azimuth_steps; ++a) {
       const double az = 2.0 * kPi * a / azimuth_steps;
       const Eigen::Vector3d dl(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
-      const RayHit hit = cast_ray(o, R * dl, boxes);
+      const RayHit hit = cast(o, R * dl, pboxes);
       if (hit.kind == RayHit::kSky || hit.t < 1.0 || hit.t > 70.0) continue;
       const uint64_t h = mix(seed, static_cast<uint64_t>(ring), static_cast<uint64_t>(a));
       const double range = hit.t + 0.01 * (hash_unit(h) + hash_unit(h + 1) - 1.0);
