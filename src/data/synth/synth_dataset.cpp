@@ -242,7 +242,8 @@ SynthStats generate_dataset(const SynthOptions& o) {
   if (o.preview) {
     const cv::Mat sheet = contact_sheet(world, preview_images, preview_lidar);
     st.preview_path = root + "/preview.png";
-    DTCL_CHECK(cv::imwrite(st.preview_path, sheet), ErrorKind::kIo, st.preview_path,
+    DTCL_CHECK(cv::imwrite(st.preview_path, sheet, {cv::IMWRITE_PNG_COMPRESSION, 9}), ErrorKind::kIo,
+               st.preview_path,
                "cannot write PNG");
   }
   st.render_seconds = render_s;
