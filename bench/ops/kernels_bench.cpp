@@ -1,10 +1,11 @@
 // Google Benchmark of the ops layer: every kernel workload of
 // ops/kernel_bench.h (real-config shapes, forward + backward), fast and
-// reference. Run: build-*/bin/dtcl_bench_ops --benchmark_filter=decoder
+// reference. Run: DTCL_THREADS=2 build-*/bin/dtcl_bench_ops --benchmark_filter=decoder
 #include <benchmark/benchmark.h>
 
 #include <ATen/Parallel.h>
 
+#include <cstdlib>
 #include <memory>
 #include <string>
 
@@ -22,6 +23,8 @@ void bench_kernel(benchmark::State& state, const std::string& name, dtcl::ops::K
 }
 
 int register_all() {
+  // Same knob as the test main: DTCL_THREADS sets the intra-op threads.
+  if (const char* t = std::getenv("DTCL_THREADS")) at::set_num_threads(std::atoi(t));
   for (const std::string& name : dtcl::ops::kernel_benchmark_names()) {
     for (auto impl : {dtcl::ops::KernelImpl::kFast, dtcl::ops::KernelImpl::kReference}) {
       benchmark::RegisterBenchmark((name + "/" + dtcl::ops::to_string(impl)).c_str(),

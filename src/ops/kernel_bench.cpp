@@ -2,6 +2,8 @@
 // timing loop behind `dtcl bench --kernels`.
 #include "ops/kernel_bench.h"
 
+#include <ATen/Parallel.h>
+
 #include <chrono>
 #include <cstdio>
 #include <ostream>
@@ -122,6 +124,8 @@ KernelWorkload::KernelWorkload(const std::string& name) : name_(name) {
 at::Tensor KernelWorkload::run(KernelImpl impl) const { return run_(impl); }
 
 void run_kernel_benchmarks(std::ostream& out, int iters) {
+  out << "kernels (float32, CPU, " << at::get_num_threads()
+      << " threads, forward+backward, mean of " << iters << " runs after 1 warm-up):\n";
   for (const std::string& name : kernel_benchmark_names()) {
     const KernelWorkload k(name);
     at::Tensor fast_out, ref_out;
