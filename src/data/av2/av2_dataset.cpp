@@ -1,0 +1,105 @@
+#include "data/av2/av2_dataset.h"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+
+#include "core/error.h"
+#include "core/log.h"
+#include "data/av2/av2_gt.h"
+
+namespace dtcl::data::av2 {
+
+namespace fs = std::filesystem;
+
+std::string split_dir(const std::string& root, const std::string& split) {
+  for (const std::string& d : {root + "/sensor/" + split, root + "/" + split}) {
+    std::error_code ec;
+    if (fs::is_directory(d, ec)) return d;
+  }
+  DTCL_FAIL(ErrorKind::kData, root, "no Argoverse 2 split '", split, "' (expected ", root,
+            "/sensor/", split, "/<log_id>/)");
+}
+
+Av2Dataset::Av2Dataset(const DataConfig& cfg, const std::string& split)
+    : cfg_(cfg), split_(split) {
+  const std::string dir = split_dir(cfg.root, split);
+  std::vector<std::string> log_dirs;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    if (!e.is_directory()) continue;
+    const std::string id = e.path().filename().string();
+    if (cfg.av2.exclude_failed_logs && is_excluded_log(id)) continue;
+    log_dirs.push_back(e.path().string());
+  }
+  std::sort(log_dirs.begin(), log_dirs.end());
+  Av2LogOptions opt;
+  if (!cfg.cameras.empty()) opt.cameras = cfg.cameras;
+  opt.sync_tolerance_ns = static_cast<int64_t>(std::llround(cfg.av2.sync_tolerance_ms * 1e6));
+  const size_t interval = static_cast<size_t>(
+      split == cfg.train_split ? cfg.av2.train_interval : cfg.av2.val_interval);
+  for (const std::string& d : log_dirs) {
+    logs_.emplace_back(d, opt);
+    const Av2Log& log = logs_.back();
+    dropped_ += log.num_dropped();
+    for (size_t f = 0; f < log.frames().size(); f += interval) {
+      Key k{logs_.size() - 1, f, {}};
+      for (int h = 1; h <= cfg.history_frames; ++h) {
+        const size_t back = static_cast<size_t>(h) * interval;
+        k.history.push_back(f >= back ? f - back : f % interval);
+      }
+      keys_.push_back(std::move(k));
+    }
+  }
+  if (dropped_ > 0) {
+    log::warn("av2 ", split, ": ", dropped_,
+              " lidar sweeps dropped (a ring camera had no image within ",
+              cfg.av2.sync_tolerance_ms, " ms)");
+  }
+}
+
+FrameInfo Av2Dataset::frame(size_t l, size_t f) const {
+  return logs_.at(l).frame_info(logs_.at(l).frames().at(f), static_cast<int>(f));
+}
+
+std::shared_ptr<const Av2Map> Av2Dataset::map_of(size_t l) const {
+  {
+    std::lock_guard<std::mutex> lock(maps_mutex_);
+    auto it = maps_.find(l);
+    if (it != maps_.end()) return it->second;
+  }
+  // Parse outside the lock; a concurrent duplicate parse is harmless.
+  auto m = std::make_shared<const Av2Map>(read_av2_map(logs_.at(l).map_path()));
+  std::lock_guard<std::mutex> lock(maps_mutex_);
+  return maps_.emplace(l, std::move(m)).first->second;
+}
+
+std::vector<MapInstance> Av2Dataset::frame_gt(size_t l, size_t f) const {
+  Av2GtOptions opt;
+  opt.range = cfg_.pc_range;
+  opt.classes = cfg_.classes;
+  const Av2Log& log = logs_.at(l);
+  return extract_av2_gt(*map_of(l), log.poses().at(log.frames().at(f).lidar_ns), opt);
+}
+
+Sample Av2Dataset::sample(size_t i) const {
+  if (i >= keys_.size()) {
+    throw std::out_of_range("Av2Dataset::sample: index " + std::to_string(i) + " of " +
+                            std::to_string(keys_.size()));
+  }
+  const Key& k = keys_[i];
+  Sample s;
+  s.current = frame(k.log, k.frame);
+  s.gt = frame_gt(k.log, k.frame);
+  const Pose3 global2current = s.current.ego2global.inverse();
+  for (size_t h : k.history) {
+    FrameInfo hf = frame(k.log, h);
+    Pose3 h2c = global2current * hf.ego2global;  // model frame = ego frame
+    s.history2current.push_back(h2c);
+    s.history2current_se2.push_back(Pose2::from_pose3(h2c));
+    s.history_gt.push_back(frame_gt(k.log, h));
+    s.history.push_back(std::move(hf));
+  }
+  return s;
+}
+
+}  // namespace dtcl::data::av2

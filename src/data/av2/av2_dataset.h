@@ -1,0 +1,71 @@
+// Argoverse 2 sensor dataset as a data::Dataset (shared/spec/data.md §4):
+// every log of `<root>/sensor/<split>/` (or `<root>/<split>/`) minus the 6
+// excluded logs, one sample per synchronised lidar sweep, every
+// `av2.train_interval`-th sweep on the training split and every
+// `av2.val_interval`-th on the others. Model frame = the ego frame at the
+// sweep (x forward, y left), range 60 × 30 m; GT by av2_gt.h.
+//
+//   DataConfig cfg;  cfg.dataset = DatasetKind::kArgoverse2;  cfg.root = "/data/av2";
+//   cfg.pc_range = {-30, -15, 30, 15};
+//   Av2Dataset ds(cfg, "val");
+//   data::Sample s = ds.sample(0);
+//
+// History: history[k] is the sample k+1 steps back *at the split's
+// interval* (10 Hz / interval) in the same log, the first frame repeated at
+// a log start. Images are loaded by the pipeline with av2_image_geometry().
+#pragma once
+
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "data/av2/av2_log.h"
+#include "data/av2/av2_map.h"
+#include "data/dataset.h"
+
+namespace dtcl::data::av2 {
+
+/// The directory holding the split's logs: `<root>/sensor/<split>` if it
+/// exists, else `<root>/<split>`; throws dtcl::Error(kData) if neither does.
+std::string split_dir(const std::string& root, const std::string& split);
+
+class Av2Dataset : public Dataset {
+ public:
+  /// Indexes every log of the split (calibration, poses, sensor files); the
+  /// maps are read on the first sample of each log.
+  Av2Dataset(const DataConfig& cfg, const std::string& split);
+
+  std::string name() const override { return "av2:" + split_; }
+  size_t size() const override { return keys_.size(); }
+  Sample sample(size_t i) const override;
+  const std::vector<std::string>& class_names() const override { return cfg_.classes; }
+  std::vector<double> range() const override { return cfg_.pc_range; }
+
+  const std::vector<Av2Log>& logs() const { return logs_; }
+  /// Frame metadata of frame `f` of log `l` (no GT).
+  FrameInfo frame(size_t l, size_t f) const;
+  /// Vector GT of frame `f` of log `l` (raw clipped vertices, ego frame).
+  std::vector<MapInstance> frame_gt(size_t l, size_t f) const;
+  /// Sweeps dropped because a camera image was missing (all logs).
+  int num_dropped() const { return dropped_; }
+
+ private:
+  struct Key {
+    size_t log;
+    size_t frame;                 ///< index into logs_[log].frames()
+    std::vector<size_t> history;  ///< frame indices k+1 steps back (clamped)
+  };
+  std::shared_ptr<const Av2Map> map_of(size_t l) const;
+
+  DataConfig cfg_;
+  std::string split_;
+  std::vector<Av2Log> logs_;
+  std::vector<Key> keys_;
+  int dropped_ = 0;
+  mutable std::mutex maps_mutex_;
+  mutable std::map<size_t, std::shared_ptr<const Av2Map>> maps_;
+};
+
+}  // namespace dtcl::data::av2
