@@ -1,18 +1,137 @@
+#include <chrono>
+#include <iostream>
+#include <sstream>
+
 #include "cli/args.h"
 #include "cli/commands.h"
+#include "core/error.h"
+#include "core/io/atomic_file.h"
+#include "core/log.h"
+#include "eval/chamfer_ap.h"
+#include "eval/map_json.h"
+#include "eval/synthetic_input.h"
 
 namespace dtcl::cli {
+namespace {
+
+std::vector<std::string> split_list(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream ss(s);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    if (!item.empty()) out.push_back(item);
+  }
+  return out;
+}
+
+std::vector<double> parse_thresholds(const std::string& s) {
+  std::vector<double> out;
+  for (const std::string& item : split_list(s)) {
+    size_t pos = 0;
+    double v = 0.0;
+    try {
+      v = std::stod(item, &pos);
+    } catch (...) {
+      pos = 0;
+    }
+    DTCL_CHECK(pos == item.size() && pos > 0, ErrorKind::kUsage, "--thresholds",
+               "expected comma-separated metres, got '", s, "'");
+    out.push_back(v);
+  }
+  return out;
+}
+
+// Writes a deterministic nuScenes-val-like GT / results pair (the benchmark
+// input) to the two paths.
+void write_synthetic(int num_samples, const std::string& gt_path, const std::string& res_path,
+                     const std::vector<std::string>& classes) {
+  eval::SyntheticEvalSpec spec;
+  spec.num_samples = num_samples;
+  const auto samples = eval::make_synthetic_eval_input(spec);
+  eval::GtFile gt;
+  eval::ResultsFile res;
+  res.meta = eval::make_results_meta("", "", "synthetic");
+  for (const eval::EvalSample& s : samples) {
+    gt.tokens.push_back(s.token);
+    gt.vectors.push_back(s.gts);
+    res.tokens.push_back(s.token);
+    res.vectors.push_back(s.preds);
+  }
+  eval::write_gt_file(gt_path, gt, classes);
+  eval::write_results_file(res_path, res, classes);
+  log::info("wrote ", num_samples, " synthetic samples to ", gt_path, " and ", res_path);
+}
+
+}  // namespace
 
 int run_eval(const Args& args) {
   ArgParser p("eval", "Chamfer-AP evaluation: of a results file against GT, or of a checkpoint.");
   p.positional("CONFIG", "config file (with CKPT)", false);
   p.positional("CKPT", "checkpoint to run on the configured split", false);
   p.option("--results", "FILE", "results JSON (MapTR format)");
-  p.option("--gt", "FILE", "ground-truth JSON (MapTR format)");
+  p.option("--gt", "FILE", "ground-truth JSON (MapTR format, from `dtcl gt`)");
   p.option("--out", "FILE", "write metrics JSON here");
+  p.option("--classes", "A,B,..", "class names by label index",
+           "divider,ped_crossing,boundary");
+  p.option("--thresholds", "T1,T2,..", "Chamfer thresholds in metres (default: --preset)");
+  p.option("--preset", "NAME", "threshold preset: maptr (0.5,1,1.5) or smn-100x50 (1,1.5,2)",
+           "maptr");
+  p.flag("--maptrv2", "use 100-point predictions as given (MapTRv2 behaviour)");
+  p.option("--synthetic", "N",
+           "first write a deterministic nuScenes-like GT/results pair of N samples to "
+           "--gt/--results (the benchmark input)");
   p.common_config_options();
   if (!p.parse(args)) return 0;
-  return not_available(p);
+  apply_common_options(p);
+
+  if (p.num_pos() > 0) {
+    DTCL_CHECK(!p.has("--results") && !p.has("--gt"), ErrorKind::kUsage, "eval",
+               "give either CONFIG CKPT or --results/--gt, not both");
+    std::cerr << "dtcl eval CONFIG CKPT: evaluating a checkpoint needs the model and a "
+                 "checkpoint loader with inference, which this build does not provide yet; "
+                 "write a results file with your framework and run "
+                 "`dtcl eval --results R.json --gt G.json`\n";
+    return 2;
+  }
+  DTCL_CHECK(p.has("--results") && p.has("--gt"), ErrorKind::kUsage, "eval",
+             "needs --results FILE and --gt FILE (or CONFIG CKPT); see dtcl eval --help");
+
+  eval::EvalOptions opt;
+  opt.class_names = split_list(p.get("--classes"));
+  opt.thresholds = p.has("--thresholds") ? parse_thresholds(p.get("--thresholds"))
+                                         : eval::threshold_preset(p.get("--preset"));
+  opt.keep_presampled_predictions = p.has("--maptrv2");
+  if (p.has("--threads")) opt.num_threads = p.get_int("--threads");
+  opt.validate();
+
+  if (p.has("--synthetic")) {
+    const int n = p.get_int("--synthetic");
+    DTCL_CHECK(n > 0, ErrorKind::kUsage, "--synthetic", "expected a positive count, got ", n);
+    write_synthetic(n, p.get("--gt"), p.get("--results"), opt.class_names);
+  }
+
+  const auto t0 = std::chrono::steady_clock::now();
+  auto samples = eval::pair_by_token(eval::read_gt_file(p.get("--gt"), opt.class_names),
+                                     eval::read_results_file(p.get("--results"), opt.class_names));
+  const double read_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const eval::EvalResult r = eval::evaluate(samples, opt);
+  std::cout << eval::format_table(r);
+  std::cout << "read " << read_s << " s, evaluate " << r.seconds << " s; "
+            << r.counters.pairs_exact << " exact Chamfer pairs of " << r.counters.pairs << ", "
+            << r.counters.gate_geos << " GEOS gate decisions\n";
+  if (r.counters.ignored_labels > 0) {
+    log::warn(r.counters.ignored_labels, " vectors have a class outside --classes and were ignored");
+  }
+  if (p.has("--out")) {
+    nlohmann::json m = eval::metrics_to_json(r, opt);
+    m["results"] = p.get("--results");
+    m["gt"] = p.get("--gt");
+    m["read_seconds"] = read_s;
+    io::write_file_atomic(p.get("--out"), m.dump(2) + "\n");
+    log::info("metrics written to ", p.get("--out"));
+  }
+  return 0;
 }
 
 }  // namespace dtcl::cli
