@@ -1,0 +1,22 @@
+# Argoverse 2 in the ego model frame (x forward, y left): 60 x 30 m
+# (data.md §4.5). 7 ring cameras padded to 2048 x 2048, scaled by 0.3 and
+# padded to 640 x 640; training on every lidar frame (10 Hz), evaluation on
+# every 4th.
+data:
+  dataset: av2
+  train_split: train
+  val_split: val
+  pc_range: [-30.0, -15.0, 30.0, 15.0]
+  classes: [divider, ped_crossing, boundary]
+  num_points: 20
+  history_frames: 1
+  image_scale: 0.3
+  pad_divisor: 32
+  bev_h: 100
+  bev_w: 200
+  av2:
+    train_interval: 1
+    val_interval: 4
+    sync_tolerance_ms: 16.67
+    image_pad_size: 2048
+    exclude_failed_logs: true
