@@ -1,7 +1,16 @@
-// Training configuration (the `train:` section of a config file).
+// Training configuration (the `train:` section of a config file): optimiser
+// and parameter groups, learning-rate schedule, clipping, accumulation,
+// precision, checkpoints, evaluation, logging and robustness settings.
+//
+//   train:
+//     epochs: 24
+//     optimizer: {lr: 3.0e-4, weight_decay: 0.01, backbone_lr_mult: 0.1}
+//     schedule: {warmup_iters: 500, warmup_ratio: 0.3333, min_lr_ratio: 1.0e-3, by_epoch: true}
+//     clip_grad_norm: 35
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "core/config/schema.h"
 
@@ -11,18 +20,86 @@ struct OptimizerConfig {
   double lr = 3e-4;
   double weight_decay = 0.01;
   double backbone_lr_mult = 0.1;
+  std::vector<double> betas{0.9, 0.999};
+  double eps = 1e-8;
+  /// Parameters whose name contains one of these strings form the backbone
+  /// group (lr × backbone_lr_mult).
+  std::vector<std::string> backbone_keys{"backbone"};
+  bool no_decay_norm = true;       ///< no weight decay on normalisation weights
+  bool no_decay_bias = true;       ///< no weight decay on biases
+  bool no_decay_embedding = false; ///< no weight decay on embeddings
+  /// Scale lr linearly with effective batch / reference_batch (0 = off).
+  int reference_batch = 0;
 
   template <class V>
   void visit(V& v) {
     v("lr", lr, "base learning rate (for the effective batch below)");
     v("weight_decay", weight_decay, "AdamW weight decay");
     v("backbone_lr_mult", backbone_lr_mult, "lr multiplier of the image backbone");
+    v("betas", betas, "AdamW betas");
+    v("eps", eps, "AdamW epsilon");
+    v("backbone_keys", backbone_keys, "name substrings of backbone parameters");
+    v("no_decay_norm", no_decay_norm, "no weight decay on norm weights");
+    v("no_decay_bias", no_decay_bias, "no weight decay on biases");
+    v("no_decay_embedding", no_decay_embedding, "no weight decay on embeddings");
+    v("reference_batch", reference_batch,
+      "effective batch the lr is given for; lr is scaled linearly (0 = no scaling)");
   }
   void validate(const config::Key& k) const {
     config::require(lr > 0, k / "lr", "must be > 0, got ", lr);
     config::require(weight_decay >= 0, k / "weight_decay", "must be >= 0, got ", weight_decay);
     config::require(backbone_lr_mult >= 0, k / "backbone_lr_mult", "must be >= 0, got ",
                     backbone_lr_mult);
+    config::require(betas.size() == 2 && betas[0] >= 0 && betas[0] < 1 && betas[1] >= 0 &&
+                        betas[1] < 1,
+                    k / "betas", "must be two values in [0, 1)");
+    config::require(eps > 0, k / "eps", "must be > 0, got ", eps);
+    config::require(reference_batch >= 0, k / "reference_batch", "must be >= 0, got ",
+                    reference_batch);
+  }
+};
+
+struct ScheduleConfig {
+  int warmup_iters = 500;      ///< linear warm-up length in iterations (optimiser steps)
+  double warmup_ratio = 1.0 / 3.0;  ///< lr factor at iteration 0 of the warm-up
+  double min_lr_ratio = 1e-3;  ///< cosine floor as a fraction of the base lr
+  bool by_epoch = true;        ///< cosine value updated per epoch (mmcv) or per iteration
+
+  template <class V>
+  void visit(V& v) {
+    v("warmup_iters", warmup_iters, "linear warm-up iterations (0 = none)");
+    v("warmup_ratio", warmup_ratio, "lr factor at the start of the warm-up");
+    v("min_lr_ratio", min_lr_ratio, "cosine floor as a fraction of the base lr");
+    v("by_epoch", by_epoch, "cosine updated per epoch (true) or per iteration");
+  }
+  void validate(const config::Key& k) const {
+    config::require(warmup_iters >= 0, k / "warmup_iters", "must be >= 0, got ", warmup_iters);
+    config::require(warmup_ratio > 0 && warmup_ratio <= 1, k / "warmup_ratio",
+                    "must be in (0, 1], got ", warmup_ratio);
+    config::require(min_lr_ratio >= 0 && min_lr_ratio <= 1, k / "min_lr_ratio",
+                    "must be in [0, 1], got ", min_lr_ratio);
+  }
+};
+
+struct CheckpointConfig {
+  int interval_epochs = 1;  ///< save every N epochs (and at the end)
+  int interval_iters = 0;   ///< also save every N iterations (0 = off)
+  int keep_last = 3;        ///< keep the newest N periodic checkpoints (0 = all)
+  bool save_best = true;    ///< keep best.ckpt by validation mAP
+
+  template <class V>
+  void visit(V& v) {
+    v("interval_epochs", interval_epochs, "save every N epochs");
+    v("interval_iters", interval_iters, "also save every N iterations (0 = off)");
+    v("keep_last", keep_last, "keep the newest N periodic checkpoints (0 = all)");
+    v("save_best", save_best, "keep best.ckpt by validation mAP");
+  }
+  void validate(const config::Key& k) const {
+    config::require(interval_epochs >= 1, k / "interval_epochs", "must be >= 1, got ",
+                    interval_epochs);
+    config::require(interval_iters >= 0, k / "interval_iters", "must be >= 0, got ",
+                    interval_iters);
+    config::require(keep_last >= 0, k / "keep_last", "must be >= 0, got ", keep_last);
   }
 };
 
@@ -30,18 +107,55 @@ struct TrainConfig {
   int epochs = 24;
   int num_threads = 0;  ///< intra-op threads, 0 = all cores
   std::string device = "cpu";
+  int accumulate = 1;       ///< forwards per optimiser step
+  double clip_grad_norm = 35.0;  ///< global L2 norm; 0 = off
+  bool amp = false;         ///< mixed precision (CUDA only)
+  bool deterministic = false;
+  int eval_interval = 2;    ///< evaluate every N epochs (0 = only at the end)
+  int log_interval = 10;    ///< metrics.jsonl / TensorBoard every N steps
+  int nonfinite_patience = 5;  ///< stop after K non-finite steps in a row
+  double time_budget_minutes = 0;  ///< stop (and save) after this wall time; 0 = off
+  int max_iters = 0;        ///< stop after this many optimiser steps; 0 = off
+  int dist_timeout_s = 300; ///< collective timeout in distributed runs
   OptimizerConfig optimizer;
+  ScheduleConfig schedule;
+  CheckpointConfig checkpoint;
 
   template <class V>
   void visit(V& v) {
     v("epochs", epochs, "training epochs");
     v("num_threads", num_threads, "intra-op threads, 0 = all cores");
     v("device", device, "cpu | cuda | cuda:N");
+    v("accumulate", accumulate, "gradient accumulation: forwards per optimiser step");
+    v("clip_grad_norm", clip_grad_norm, "global L2 gradient-norm clip (0 = off)");
+    v("amp", amp, "mixed precision on CUDA");
+    v("deterministic", deterministic, "deterministic algorithms and seeded order");
+    v("eval_interval", eval_interval, "evaluate every N epochs (0 = only at the end)");
+    v("log_interval", log_interval, "log every N optimiser steps");
+    v("nonfinite_patience", nonfinite_patience, "stop after K non-finite steps in a row");
+    v("time_budget_minutes", time_budget_minutes, "stop and save after this time (0 = off)");
+    v("max_iters", max_iters, "stop after this many optimiser steps (0 = off)");
+    v("dist_timeout_s", dist_timeout_s, "timeout of distributed collectives, seconds");
     v("optimizer", optimizer, "AdamW settings");
+    v("schedule", schedule, "learning-rate schedule");
+    v("checkpoint", checkpoint, "checkpointing");
   }
   void validate(const config::Key& k) const {
     config::require(epochs >= 1, k / "epochs", "must be >= 1, got ", epochs);
     config::require(num_threads >= 0, k / "num_threads", "must be >= 0, got ", num_threads);
+    config::require(accumulate >= 1, k / "accumulate", "must be >= 1, got ", accumulate);
+    config::require(clip_grad_norm >= 0, k / "clip_grad_norm", "must be >= 0, got ",
+                    clip_grad_norm);
+    config::require(eval_interval >= 0, k / "eval_interval", "must be >= 0, got ",
+                    eval_interval);
+    config::require(log_interval >= 1, k / "log_interval", "must be >= 1, got ", log_interval);
+    config::require(nonfinite_patience >= 1, k / "nonfinite_patience", "must be >= 1, got ",
+                    nonfinite_patience);
+    config::require(time_budget_minutes >= 0, k / "time_budget_minutes", "must be >= 0, got ",
+                    time_budget_minutes);
+    config::require(max_iters >= 0, k / "max_iters", "must be >= 0, got ", max_iters);
+    config::require(dist_timeout_s >= 1, k / "dist_timeout_s", "must be >= 1, got ",
+                    dist_timeout_s);
   }
 };
 

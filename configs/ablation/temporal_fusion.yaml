@@ -1,0 +1,13 @@
+# Temporal fusion: none, BEV self-attention, GRU, and DTCLMapper's temporal
+# consistency losses (AIFCL + MCL) without feature fusion.
+name: temporal_fusion
+description: "Temporal fusion: none / BEV self-attention / GRU / consistency (AIFCL + MCL)."
+variants:
+  - name: none
+    set: [model.temporal_fusion=none, loss.aifcl.enabled=false, loss.mcl.enabled=false]
+  - name: self-attention
+    set: [model.temporal_fusion=self_attention, loss.aifcl.enabled=false, loss.mcl.enabled=false]
+  - name: GRU
+    set: [model.temporal_fusion=gru, loss.aifcl.enabled=false, loss.mcl.enabled=false]
+  - name: consistency
+    set: [model.temporal_fusion=none]

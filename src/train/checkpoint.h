@@ -1,0 +1,78 @@
+// Checkpoints: model parameters and buffers, optimiser state, CPU RNG state
+// and a JSON metadata record (iteration, epoch, resolved config and its hash,
+// dataset cache hash, last evaluation, best mAP), written atomically so that
+// a crash mid-write never damages the previous checkpoint.
+//
+//   CheckpointMeta meta; meta.iter = 1200; meta.config_yaml = rc.yaml; ...
+//   save_checkpoint(dir + "/iter_00001200.ckpt", model, *opt, meta);
+//   CheckpointMeta m = load_checkpoint(path, model, opt.get());   // restores RNG too
+//
+// CheckpointManager names periodic checkpoints `iter_<9 digits>.ckpt` in a
+// directory, keeps the newest N, keeps `best.ckpt` by mAP and finds the
+// latest one for `--resume auto`.
+#pragma once
+
+#include <torch/torch.h>
+
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace dtcl::train {
+
+struct CheckpointMeta {
+  int64_t iter = 0;   ///< optimiser steps completed
+  int64_t epoch = 0;  ///< epoch the next step belongs to
+  std::string config_yaml;
+  std::string config_hash;
+  std::string dataset_hash;
+  std::string command_line;
+  nlohmann::json eval;  ///< last evaluation record (null if none yet)
+  double best_map = -1.0;
+  nlohmann::json extra; ///< anything else the caller keeps (trainer state)
+
+  nlohmann::json to_json() const;
+  static CheckpointMeta from_json(const nlohmann::json& j);
+};
+
+/// Writes model, optimiser (may be null), the CPU RNG state and `meta` to
+/// `path` atomically. Throws dtcl::Error(kIo, path) if the file cannot be
+/// written (unwritable directory, full disk); the previous file survives.
+void save_checkpoint(const std::string& path, torch::nn::Module& model,
+                     torch::optim::Optimizer* opt, const CheckpointMeta& meta);
+
+/// Loads `path` into `model` (and `opt` if non-null), restores the CPU RNG
+/// state and returns the metadata. Throws dtcl::Error(kIo, path) when the
+/// file is missing or unreadable, and dtcl::Error(kData, path) when its
+/// parameters do not match the model.
+CheckpointMeta load_checkpoint(const std::string& path, torch::nn::Module& model,
+                               torch::optim::Optimizer* opt, bool restore_rng = true);
+
+/// Reads only the metadata of a checkpoint.
+CheckpointMeta read_checkpoint_meta(const std::string& path);
+
+class CheckpointManager {
+ public:
+  /// `dir` is created if absent; `keep_last` 0 keeps every checkpoint.
+  CheckpointManager(std::string dir, int keep_last);
+
+  /// Saves `iter_<meta.iter>.ckpt`, then removes the oldest periodic
+  /// checkpoints beyond keep_last. Returns the path written.
+  std::string save(torch::nn::Module& model, torch::optim::Optimizer* opt,
+                   const CheckpointMeta& meta);
+  /// Saves `best.ckpt`.
+  std::string save_best(torch::nn::Module& model, torch::optim::Optimizer* opt,
+                        const CheckpointMeta& meta);
+  /// Periodic checkpoints, oldest first (by iteration in the name).
+  std::vector<std::string> list() const;
+  /// The newest periodic checkpoint, if any.
+  std::optional<std::string> latest() const;
+  const std::string& dir() const { return dir_; }
+
+ private:
+  std::string dir_;
+  int keep_last_;
+};
+
+}  // namespace dtcl::train

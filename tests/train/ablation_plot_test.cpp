@@ -1,0 +1,100 @@
+// Ablation grids (every shipped grid loads and applies to the nuScenes
+// config), the result tables, and the PNG curves of `dtcl plot`.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <opencv2/imgcodecs.hpp>
+
+#include "core/error.h"
+#include "core/io/atomic_file.h"
+#include "core/metrics_writer.h"
+#include "test_paths.h"
+#include "train/ablation.h"
+#include "train/curve_plot.h"
+#include "train/experiment_config.h"
+
+namespace dtcl::train {
+namespace {
+namespace fs = std::filesystem;
+
+TEST(AblationGrid, EveryShippedGridAppliesToTheNuScenesConfig) {
+  const std::string base = test::source_dir() + "/configs/dtcl_b_nusc.yaml";
+  int grids = 0;
+  for (const auto& e : fs::directory_iterator(test::source_dir() + "/configs/ablation")) {
+    if (e.path().extension() != ".yaml") continue;
+    const AblationGrid g = load_ablation_grid(e.path().string());
+    EXPECT_FALSE(g.variants.empty()) << e.path();
+    for (const auto& v : g.variants) {
+      EXPECT_NO_THROW(load_experiment(base, v.set)) << e.path() << " variant " << v.name;
+    }
+    ++grids;
+  }
+  EXPECT_EQ(grids, 5);  // modules, MO loss, max v, temporal fusion, view transformer
+}
+
+TEST(AblationGrid, DuplicateNamesAreRejected) {
+  const std::string dir = test::make_temp_dir("grid");
+  io::write_file_atomic(dir + "/g.yaml",
+                        "name: g\nvariants:\n  - {name: a, set: []}\n  - {name: a, set: []}\n");
+  DTCL_EXPECT_THROW_WITH(load_ablation_grid(dir + "/g.yaml"),
+                         "variants[1].name: duplicate variant name 'a'");
+}
+
+TEST(AblationGrid, MarkdownAndJsonTables) {
+  AblationGrid g;
+  g.name = "modules";
+  g.description = "demo";
+  std::vector<AblationRow> rows = {
+      {"baseline", {"loss.mcl.enabled=false"},
+       {{"mAP", 0.4567}, {"AP", {{"divider", 0.5}, {"boundary", 0.25}}}, {"fps", 3.256}}},
+      {"+MCL", {}, {{"error", "boom"}}}};
+  const std::string md = ablation_markdown(g, {"divider", "boundary"}, rows);
+  EXPECT_EQ(md,
+            "## modules\n\ndemo\n\n| variant | AP divider | AP boundary | mAP | FPS |\n"
+            "|---|---:|---:|---:|---:|\n| baseline | 50.0 | 25.0 | 45.7 | 3.26 |\n"
+            "| +MCL | — | — | — | — |\n\nFailed variants:\n- +MCL: boom\n");
+  const auto j = ablation_json(g, rows);
+  EXPECT_EQ(j["rows"].size(), 2u);
+  EXPECT_EQ(j["rows"][0]["set"][0], "loss.mcl.enabled=false");
+  EXPECT_DOUBLE_EQ(j["rows"][0]["result"]["mAP"].get<double>(), 0.4567);
+}
+
+TEST(CurvePlot, MetricsToPngs) {
+  const std::string dir = test::make_temp_dir("plot");
+  {
+    MetricsWriter mw(dir + "/metrics.jsonl", false);
+    for (int i = 1; i <= 5; ++i) {
+      mw.write({{"kind", "train"}, {"iter", i * 10}, {"epoch", 0}, {"loss", 5.0 / i}, {"lr", 1e-3}});
+    }
+    mw.write({{"kind", "eval"}, {"iter", 50}, {"mAP", 0.3}});
+  }
+  const auto curves = curves_from_metrics(dir + "/metrics.jsonl");
+  ASSERT_EQ(curves.size(), 3u);
+  EXPECT_EQ(curves[0].name, "train_loss");
+  ASSERT_EQ(curves[0].points.size(), 5u);
+  EXPECT_DOUBLE_EQ(curves[0].points[4].first, 50.0);
+  EXPECT_DOUBLE_EQ(curves[0].points[4].second, 1.0);
+  EXPECT_EQ(curves[2].name, "val_mAP");
+  const auto files = plot_metrics(dir + "/metrics.jsonl", dir + "/plots");
+  ASSERT_EQ(files.size(), 3u);
+  const cv::Mat img = cv::imread(files[0]);
+  ASSERT_FALSE(img.empty());
+  EXPECT_EQ(img.cols, 640);
+  EXPECT_EQ(img.rows, 400);
+  // The first point (iter 10, loss 5 = the maximum) sits at the top-left
+  // corner of the plot area, drawn in the line colour.
+  const cv::Vec3b px = img.at<cv::Vec3b>(40, 70);
+  EXPECT_NEAR(px[0], 180, 40);
+  EXPECT_NEAR(px[1], 90, 40);
+  EXPECT_NEAR(px[2], 20, 40);
+}
+
+TEST(CurvePlot, EmptyMetricsIsADataError) {
+  const std::string dir = test::make_temp_dir("plot_empty");
+  io::write_file_atomic(dir + "/metrics.jsonl", "");
+  DTCL_EXPECT_THROW_WITH(plot_metrics(dir + "/metrics.jsonl", dir + "/p"),
+                         dir + "/metrics.jsonl: no train or eval records to plot");
+}
+
+}  // namespace
+}  // namespace dtcl::train
