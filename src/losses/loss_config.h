@@ -1,25 +1,213 @@
 // Loss configuration (the `loss:` section of a config file).
+//
+// Defaults follow the paper (spec decision 2); every number the release
+// hard-codes is a key so a config can reproduce it (values in brackets
+// below are the release's, model.md §5.7–§9):
+//
+//   loss:
+//     cls_weight: 2.0            # λ1
+//     layer_weights: [0.1, 1, 1, 1, 1, 1]   # release: layer 0 at 0.1
+//     first_layer_dir: false                # release: no d0 direction loss
+//     aifcl: {max_v: 6, memory_bank: true}  # release numbers
+//     mcl: {resolution: 0.3, canvas: [200, 100], variant: l1, weight: 0.1}
 #pragma once
+
+#include <vector>
 
 #include "core/config/schema.h"
 
 namespace dtcl::losses {
 
+/// The map-occupancy (MCL) discrepancy between warped history and current
+/// occupancy grids (the paper's MO-loss ablation table).
+enum class MclVariant { kL1, kDice, kIou };
+DTCL_CONFIG_ENUM(MclVariant, {MclVariant::kL1, "l1"}, {MclVariant::kDice, "dice"},
+                 {MclVariant::kIou, "iou"})
+
+/// One-to-many hybrid matching (MapTRv2, decision 6).
+struct OneToManyLossConfig {
+  bool enabled = true;   ///< uses MapPredictions::o2m_* when present
+  double weight = 1.0;   ///< λ of the one-to-many branch
+  int repeats = 6;       ///< K: GT repeated K times for the o2m matching
+
+  template <class V>
+  void visit(V& v) {
+    v("enabled", enabled, "one-to-many branch loss on/off");
+    v("weight", weight, "one-to-many loss weight");
+    v("repeats", repeats, "K, ground-truth repeats");
+  }
+  void validate(const config::Key& k) const {
+    config::require(weight >= 0, k / "weight", "must be >= 0, got ", weight);
+    config::require(repeats >= 1, k / "repeats", "must be >= 1, got ", repeats);
+  }
+};
+
+/// VPPSM supervision: discriminative instance-map loss + semantic CE (§5.7).
+struct VppsmLossConfig {
+  bool enabled = true;
+  double var_weight = 1.0;    ///< λc, pull term
+  double dist_weight = 0.1;   ///< λd, push term [release: 1.0]
+  double delta_v = 0.5;       ///< pull hinge δ_v
+  double delta_d = 3.0;       ///< push hinge: centres closer than this are pushed apart
+  double seg_weight = 0.1;    ///< semantic CE weight [release: 1 × 0.1]
+  /// CE class weights, background first (size = classes + 1).
+  std::vector<double> seg_class_weights{1.0, 3.0, 3.0, 3.0};
+
+  template <class V>
+  void visit(V& v) {
+    v("enabled", enabled, "VPPSM instance + semantic losses on/off");
+    v("var_weight", var_weight, "discriminative pull weight (lambda_c)");
+    v("dist_weight", dist_weight, "discriminative push weight (lambda_d)");
+    v("delta_v", delta_v, "pull margin");
+    v("delta_d", delta_d, "push margin between instance centres");
+    v("seg_weight", seg_weight, "semantic cross-entropy weight");
+    v("seg_class_weights", seg_class_weights, "CE weights, background first");
+  }
+  void validate(const config::Key& k) const {
+    config::require(var_weight >= 0, k / "var_weight", "must be >= 0, got ", var_weight);
+    config::require(dist_weight >= 0, k / "dist_weight", "must be >= 0, got ", dist_weight);
+    config::require(delta_v >= 0, k / "delta_v", "must be >= 0, got ", delta_v);
+    config::require(delta_d > 0, k / "delta_d", "must be > 0, got ", delta_d);
+    config::require(seg_weight >= 0, k / "seg_weight", "must be >= 0, got ", seg_weight);
+    config::require(!seg_class_weights.empty(), k / "seg_class_weights",
+                    "needs one weight per class plus background");
+  }
+};
+
+/// AIFCL, decision 4 (paper Algorithm 1, Eq. 11–14).
+struct AifclLossConfig {
+  bool enabled = true;
+  double weight = 0.1;       ///< λa
+  int max_v = 3;             ///< v per class, best instance score first [release: 6]
+  int num_negatives = 5;     ///< negatives per other label
+  double radius = 2.0;       ///< metres: positive must lie this close (after ego motion)
+  /// Also draw negatives from the previous step's v embeddings (release's
+  /// MemoryBank); needs an AifclMemory the trainer keeps across steps.
+  bool memory_bank = false;
+
+  template <class V>
+  void visit(V& v) {
+    v("enabled", enabled, "contrastive loss on/off");
+    v("weight", weight, "contrastive loss weight (lambda_a)");
+    v("max_v", max_v, "max v embeddings per class");
+    v("num_negatives", num_negatives, "negatives per other label");
+    v("radius", radius, "positive search radius in metres");
+    v("memory_bank", memory_bank, "add last step's embeddings as negatives");
+  }
+  void validate(const config::Key& k) const {
+    config::require(weight >= 0, k / "weight", "must be >= 0, got ", weight);
+    config::require(max_v >= 1, k / "max_v", "must be >= 1, got ", max_v);
+    config::require(num_negatives >= 1, k / "num_negatives", "must be >= 1, got ",
+                    num_negatives);
+    config::require(radius > 0, k / "radius", "must be > 0, got ", radius);
+  }
+};
+
+/// MCL, decision 5 (paper §III-C).
+struct MclLossConfig {
+  bool enabled = true;
+  double weight = 1.0;          ///< λb
+  double resolution = 0.15;     ///< metres per cell
+  /// Canvas [H, W] cells; H spans y, W spans x. Must cover the range at
+  /// `resolution` (checked by the criterion against the pc_range).
+  std::vector<int> canvas{400, 200};
+  double threshold = 0.4;       ///< class probability for an instance to be drawn
+  MclVariant variant = MclVariant::kL1;
+  double sigma = 0.15;          ///< metres, soft line half-width of the rasteriser
+
+  template <class V>
+  void visit(V& v) {
+    v("enabled", enabled, "map-occupancy loss on/off");
+    v("weight", weight, "map-occupancy loss weight (lambda_b)");
+    v("resolution", resolution, "metres per grid cell");
+    v("canvas", canvas, "[H, W] grid cells");
+    v("threshold", threshold, "min class probability of a drawn instance");
+    v("variant", variant, "l1 | dice | iou");
+    v("sigma", sigma, "soft rasteriser width in metres");
+  }
+  void validate(const config::Key& k) const {
+    config::require(weight >= 0, k / "weight", "must be >= 0, got ", weight);
+    config::require(resolution > 0, k / "resolution", "must be > 0, got ", resolution);
+    config::require(canvas.size() == 2 && canvas[0] > 0 && canvas[1] > 0, k / "canvas",
+                    "expected [H, W] with H, W > 0");
+    config::require(threshold >= 0 && threshold <= 1, k / "threshold",
+                    "must be in [0, 1], got ", threshold);
+    config::require(sigma > 0, k / "sigma", "must be > 0, got ", sigma);
+  }
+};
+
+/// LSS depth supervision (model.md §3.3).
+struct DepthLossConfig {
+  bool enabled = true;   ///< applied only when MapPredictions::depth is defined
+  double weight = 3.0;
+  double dmin = 1.0;     ///< first bin start (m)
+  double dmax = 35.0;    ///< last bin end (m)
+  double step = 0.5;     ///< bin width (m)
+
+  template <class V>
+  void visit(V& v) {
+    v("enabled", enabled, "depth loss on/off (LSS only)");
+    v("weight", weight, "depth loss weight");
+    v("dmin", dmin, "depth bins start, metres");
+    v("dmax", dmax, "depth bins end, metres");
+    v("step", step, "depth bin width, metres");
+  }
+  void validate(const config::Key& k) const {
+    config::require(weight >= 0, k / "weight", "must be >= 0, got ", weight);
+    config::require(step > 0, k / "step", "must be > 0, got ", step);
+    config::require(dmax > dmin, k / "dmax", "must be > dmin, got ", dmax);
+  }
+};
+
 struct LossConfig {
   double cls_weight = 2.0;   ///< λ1, focal classification
   double pts_weight = 5.0;   ///< λ2, point L1
   double dir_weight = 0.005; ///< λ3, direction
+  double focal_alpha = 0.25;
+  double focal_gamma = 2.0;
+  double match_cls_weight = 2.0;  ///< focal cost weight of the matcher
+  double match_pts_weight = 5.0;  ///< ordered point L1 cost weight of the matcher
+  /// Per decoder layer weights (index = layer, last = final). Empty = all 1.
+  std::vector<double> layer_weights;
+  /// Direction loss on decoder layer 0 too (release: false).
+  bool first_layer_dir = true;
+  OneToManyLossConfig one2many;
+  VppsmLossConfig vppsm;
+  AifclLossConfig aifcl;
+  MclLossConfig mcl;
+  DepthLossConfig depth;
 
   template <class V>
   void visit(V& v) {
     v("cls_weight", cls_weight, "focal classification weight");
     v("pts_weight", pts_weight, "point L1 weight");
     v("dir_weight", dir_weight, "direction loss weight");
+    v("focal_alpha", focal_alpha, "focal alpha");
+    v("focal_gamma", focal_gamma, "focal gamma");
+    v("match_cls_weight", match_cls_weight, "matcher focal cost weight");
+    v("match_pts_weight", match_pts_weight, "matcher point L1 cost weight");
+    v("layer_weights", layer_weights, "per decoder layer weights; empty = all 1");
+    v("first_layer_dir", first_layer_dir, "direction loss on decoder layer 0");
+    v("one2many", one2many, "one-to-many branch");
+    v("vppsm", vppsm, "VPPSM supervision");
+    v("aifcl", aifcl, "contrastive loss");
+    v("mcl", mcl, "map-occupancy loss");
+    v("depth", depth, "LSS depth supervision");
   }
   void validate(const config::Key& k) const {
     config::require(cls_weight >= 0, k / "cls_weight", "must be >= 0, got ", cls_weight);
     config::require(pts_weight >= 0, k / "pts_weight", "must be >= 0, got ", pts_weight);
     config::require(dir_weight >= 0, k / "dir_weight", "must be >= 0, got ", dir_weight);
+    config::require(focal_alpha >= 0 && focal_alpha <= 1, k / "focal_alpha",
+                    "must be in [0, 1], got ", focal_alpha);
+    config::require(focal_gamma >= 0, k / "focal_gamma", "must be >= 0, got ", focal_gamma);
+    config::require(match_cls_weight >= 0, k / "match_cls_weight", "must be >= 0, got ",
+                    match_cls_weight);
+    config::require(match_pts_weight >= 0, k / "match_pts_weight", "must be >= 0, got ",
+                    match_pts_weight);
+    for (double w : layer_weights) {
+      config::require(w >= 0, k / "layer_weights", "weights must be >= 0, got ", w);
+    }
   }
 };
 
