@@ -6,6 +6,8 @@
 #include <Eigen/Geometry>
 #include <cmath>
 #include <limits>
+#include <set>
+#include <nlohmann/json.hpp>
 
 #include "core/error.h"
 #include "data/map/nusc_map.h"
@@ -43,6 +45,42 @@ TEST(SynthWorld, DeterministicForASeed) {
   const World a = build_world(3, 4), b = build_world(3, 4), c = build_world(4, 4);
   EXPECT_EQ(map_expansion_json(a, 3), map_expansion_json(b, 3));
   EXPECT_NE(map_expansion_json(a, 3), map_expansion_json(c, 4));
+}
+
+TEST(SynthWorld, MapFileHasEveryLayerAndConsistentRecords) {
+  const World w = build_world(6, 3);
+  const auto j = nlohmann::json::parse(map_expansion_json(w, 6));
+  EXPECT_EQ(j["version"], "1.3");
+  for (const char* k : {"node", "line", "polygon", "drivable_area", "road_segment", "road_block",
+                        "lane", "ped_crossing", "walkway", "stop_line", "carpark_area",
+                        "road_divider", "lane_divider", "traffic_light", "lane_connector"}) {
+    ASSERT_TRUE(j.contains(k) && j[k].is_array()) << k;
+  }
+  EXPECT_TRUE(j["arcline_path_3"].is_object());
+  EXPECT_TRUE(j["connectivity"].is_object());
+  EXPECT_EQ(j["road_segment"].size(), w.road_segments.size());
+  EXPECT_EQ(j["lane"].size(), w.lanes.size());
+  EXPECT_EQ(j["ped_crossing"].size(), w.crossings.size());
+  size_t road = 0, lane = 0;
+  for (const auto& d : w.dividers) (d.road_divider ? road : lane)++;
+  EXPECT_EQ(j["road_divider"].size(), road);
+  EXPECT_EQ(j["lane_divider"].size(), lane);
+  EXPECT_GT(lane, 0u);
+  // 3 × 3 intersections; the drivable area lists every road segment's polygon.
+  size_t boxes = 0;
+  for (const auto& r : j["road_segment"]) boxes += r["is_intersection"].get<bool>();
+  EXPECT_EQ(boxes, 9u);
+  ASSERT_EQ(j["drivable_area"].size(), 1u);
+  EXPECT_EQ(j["drivable_area"][0]["polygon_tokens"].size(), w.road_segments.size());
+  // Nodes are shared: no two nodes at the same coordinates.
+  std::set<std::pair<double, double>> xy;
+  for (const auto& n : j["node"]) xy.insert({n["x"].get<double>(), n["y"].get<double>()});
+  EXPECT_EQ(xy.size(), j["node"].size());
+  // The reader accepts it and keeps every record of the layers MapTR uses.
+  const auto map = map::NuscMap::parse(j.dump(), "synth");
+  EXPECT_EQ(map.num_records(map::NuscMap::kPedCrossing), w.crossings.size());
+  EXPECT_EQ(map.num_records(map::NuscMap::kRoadSegment), w.road_segments.size());
+  EXPECT_EQ(map.num_records(map::NuscMap::kLaneDivider), lane);
 }
 
 TEST(SynthWorld, RejectsBadGridSize) {
