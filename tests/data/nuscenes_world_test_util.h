@@ -13,7 +13,9 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -30,6 +32,7 @@ struct NuscWorld {
   int width = 160;
   int height = 90;
   bool write_images = true;
+  bool textured = false;  ///< blurred noise instead of a flat colour (benchmarks)
   std::string version = "v1.0-mini";
   std::string scene = "scene-0061";
   std::string location = "test-town";
@@ -109,6 +112,10 @@ struct NuscWorld {
         } else if (write_images) {
           make_dirs(root + "/samples/" + ch);
           cv::Mat img(height, width, CV_8UC3, cv::Scalar(40 + 10 * c, 90, 160));
+          if (textured) {
+            cv::randu(img, cv::Scalar::all(0), cv::Scalar::all(255));
+            cv::GaussianBlur(img, img, cv::Size(7, 7), 2.0);
+          }
           cv::imwrite(root + "/" + file, img);
         }
       }

@@ -15,6 +15,7 @@
 #include <memory>
 #include <mutex>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "data/dataset.h"
@@ -35,10 +36,14 @@ class NuScenesDataset : public Dataset {
   /// Loads the tables and the split; each location's map expansion is
   /// loaded on the first sample that needs it. With cfg.skip_bad_samples, samples lacking a camera or the
   /// lidar are dropped and counted (warning); otherwise they throw.
-  NuScenesDataset(const DataConfig& cfg, const std::string& split);
+  ///
+  /// With `use_cache`, a `dtcl prepare` cache of the split (PrepareCache)
+  /// supplies the GT when its key matches; a stale or partial cache is
+  /// refused with an error; without a cache the GT is computed on the fly.
+  NuScenesDataset(const DataConfig& cfg, const std::string& split, bool use_cache = true);
   /// Same over an already loaded database (shared, e.g. by benchmarks).
   NuScenesDataset(const DataConfig& cfg, const std::string& split,
-                  std::shared_ptr<const NuScenesDb> db);
+                  std::shared_ptr<const NuScenesDb> db, bool use_cache = true);
 
   std::string name() const override;
   size_t size() const override { return keys_.size(); }
@@ -53,6 +58,8 @@ class NuScenesDataset : public Dataset {
 
   const NuScenesDb& db() const { return *db_; }
   size_t skipped() const { return skipped_; }
+  /// True when the GT comes from a prepare cache.
+  bool cached() const { return !cached_gt_.empty(); }
 
  private:
   struct Key {
@@ -69,6 +76,7 @@ class NuScenesDataset : public Dataset {
   mutable std::mutex maps_mutex_;  ///< guards maps_ (loaded on first use)
   mutable std::map<std::string, std::shared_ptr<const map::NuscMap>> maps_;
   size_t skipped_ = 0;
+  std::unordered_map<std::string, std::vector<MapInstance>> cached_gt_;
 };
 
 }  // namespace dtcl::data::nusc
