@@ -1,0 +1,135 @@
+#include "train/launcher.h"
+
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/socket.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <chrono>
+#include <cstring>
+#include <thread>
+
+#include "core/error.h"
+#include "core/log.h"
+#include "train/signals.h"
+
+extern char** environ;
+
+namespace dtcl::train {
+
+int find_free_port() {
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  DTCL_CHECK(fd >= 0, ErrorKind::kRuntime, "launcher", "socket(): ", std::strerror(errno));
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  addr.sin_port = 0;
+  socklen_t len = sizeof(addr);
+  const bool ok = ::bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof(addr)) == 0 &&
+                  ::getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &len) == 0;
+  ::close(fd);
+  DTCL_CHECK(ok, ErrorKind::kRuntime, "launcher", "no free port on 127.0.0.1");
+  return ntohs(addr.sin_port);
+}
+
+namespace {
+
+int exit_code_of(int status) {
+  if (WIFEXITED(status)) return WEXITSTATUS(status);
+  if (WIFSIGNALED(status)) return 128 + WTERMSIG(status);
+  return 1;
+}
+
+}  // namespace
+
+int launch_local_workers(int nproc, const std::string& executable,
+                         const std::vector<std::string>& argv,
+                         const std::vector<std::string>& extra_env) {
+  DTCL_CHECK(nproc >= 1, ErrorKind::kUsage, "--nproc", "must be >= 1, got ", nproc);
+  const int port = find_free_port();
+  std::vector<std::string> base_env;
+  const char* skip[] = {"RANK=", "WORLD_SIZE=", "LOCAL_RANK=", "LOCAL_WORLD_SIZE=",
+                        "MASTER_ADDR=", "MASTER_PORT="};
+  for (char** e = environ; *e != nullptr; ++e) {
+    bool drop = false;
+    for (const char* s : skip) drop = drop || std::strncmp(*e, s, std::strlen(s)) == 0;
+    if (!drop) base_env.emplace_back(*e);
+  }
+  for (const auto& e : extra_env) base_env.push_back(e);
+
+  StopSignals::install();
+  std::vector<pid_t> pids;
+  for (int r = 0; r < nproc; ++r) {
+    std::vector<std::string> env = base_env;
+    env.push_back("RANK=" + std::to_string(r));
+    env.push_back("LOCAL_RANK=" + std::to_string(r));
+    env.push_back("WORLD_SIZE=" + std::to_string(nproc));
+    env.push_back("LOCAL_WORLD_SIZE=" + std::to_string(nproc));
+    env.push_back("MASTER_ADDR=127.0.0.1");
+    env.push_back("MASTER_PORT=" + std::to_string(port));
+    std::vector<char*> cargv, cenv;
+    for (const auto& a : argv) cargv.push_back(const_cast<char*>(a.c_str()));
+    cargv.push_back(nullptr);
+    for (const auto& a : env) cenv.push_back(const_cast<char*>(a.c_str()));
+    cenv.push_back(nullptr);
+    pid_t pid = 0;
+    const int rc = ::posix_spawn(&pid, executable.c_str(), nullptr, nullptr, cargv.data(),
+                                 cenv.data());
+    if (rc != 0) {
+      for (pid_t p : pids) ::kill(p, SIGTERM);
+      for (pid_t p : pids) ::waitpid(p, nullptr, 0);
+      DTCL_FAIL(ErrorKind::kRuntime, "launcher", "cannot start worker ", r, " (", executable,
+                "): ", std::strerror(rc));
+    }
+    pids.push_back(pid);
+  }
+  log::info("launched ", nproc, " workers on 127.0.0.1:", port);
+
+  int first_failure = 0;
+  std::vector<bool> alive(nproc, true);
+  int remaining = nproc;
+  bool forwarded = false;
+  auto failure_time = std::chrono::steady_clock::time_point::max();
+  while (remaining > 0) {
+    if (StopSignals::requested() && !forwarded) {
+      for (int r = 0; r < nproc; ++r) {
+        if (alive[r]) ::kill(pids[r], SIGTERM);
+      }
+      forwarded = true;
+    }
+    int status = 0;
+    const pid_t done = ::waitpid(-1, &status, WNOHANG);
+    if (done > 0) {
+      for (int r = 0; r < nproc; ++r) {
+        if (pids[r] != done || !alive[r]) continue;
+        alive[r] = false;
+        --remaining;
+        const int code = exit_code_of(status);
+        if (code != 0 && first_failure == 0) {
+          first_failure = code;
+          log::error("worker ", r, " exited with code ", code, "; stopping the other workers");
+          for (int o = 0; o < nproc; ++o) {
+            if (alive[o]) ::kill(pids[o], SIGTERM);
+          }
+          failure_time = std::chrono::steady_clock::now();
+        }
+      }
+      continue;
+    }
+    if (done < 0 && errno == ECHILD) break;
+    // Workers that ignore SIGTERM for 30 s after a failure are killed.
+    if (std::chrono::steady_clock::now() - failure_time > std::chrono::seconds(30)) {
+      for (int r = 0; r < nproc; ++r) {
+        if (alive[r]) ::kill(pids[r], SIGKILL);
+      }
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  return first_failure;
+}
+
+}  // namespace dtcl::train
