@@ -208,7 +208,9 @@ TrainResult Trainer::run() {
       rec["kind"] = "eval";
       metrics->write(rec);
     }
-    return best;
+    // Rank 0's decision counts: every rank must agree on whether a
+    // checkpoint (with its barrier) follows.
+    return dist_.allreduce_sum(is_main && best ? 1.0 : 0.0) > 0;
   };
 
   model.train();
