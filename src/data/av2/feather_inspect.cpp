@@ -44,7 +44,7 @@ void print_feather_summary(const FeatherTable& t, const std::string& path, int r
       width[c] = std::max(width[c], cells[c].back().size());
     }
   }
-  os << "  first " << n << " rows:\n    ";
+  os << std::right << "  first " << n << " rows:\n    ";
   for (size_t c = 0; c < cells.size(); ++c) {
     os << std::setw(static_cast<int>(width[c])) << t.columns()[c].name
        << (c + 1 < cells.size() ? "  " : "\n");

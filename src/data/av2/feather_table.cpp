@@ -199,7 +199,43 @@ std::vector<T> FeatherTable::column(const std::string& name) const {
       out[i].assign(reinterpret_cast<const char*>(c.values.data()) + c.offsets[i],
                     static_cast<size_t>(c.offsets[i + 1] - c.offsets[i]));
     } else {
-      out[i] = numeric_at<T>(c, i);
+      // Numeric columns are converted below, one type switch per column.
+      break;
+    }
+  }
+  if constexpr (!std::is_same_v<T, bool> && !std::is_same_v<T, std::string>) {
+    auto convert = [&](auto tag) {
+      using S = decltype(tag);
+      const uint8_t* src = c.values.data();
+      for (size_t i = 0; i < n; ++i) {
+        S v;
+        std::memcpy(&v, src + i * sizeof(S), sizeof(S));
+        if constexpr (std::is_same_v<S, uint16_t>) {
+          out[i] = c.type == ColumnType::kFloat16 ? static_cast<T>(half_to_float(v))
+                                                   : static_cast<T>(v);
+        } else {
+          out[i] = static_cast<T>(v);
+        }
+      }
+    };
+    switch (c.type) {
+      case ColumnType::kInt8: convert(int8_t{}); break;
+      case ColumnType::kInt16: convert(int16_t{}); break;
+      case ColumnType::kInt32: convert(int32_t{}); break;
+      case ColumnType::kInt64: case ColumnType::kTimestamp: convert(int64_t{}); break;
+      case ColumnType::kUInt8: convert(uint8_t{}); break;
+      case ColumnType::kUInt16: case ColumnType::kFloat16: convert(uint16_t{}); break;
+      case ColumnType::kUInt32: convert(uint32_t{}); break;
+      case ColumnType::kUInt64: convert(uint64_t{}); break;
+      case ColumnType::kFloat32: convert(float{}); break;
+      case ColumnType::kFloat64: convert(double{}); break;
+      default: break;
+    }
+    // Nulls read as 0 (Arrow leaves their slots undefined).
+    if (!c.validity.empty()) {
+      for (size_t i = 0; i < n; ++i) {
+        if (!c.validity[i]) out[i] = T{};
+      }
     }
   }
   return out;
