@@ -29,9 +29,15 @@ struct Bilinear {
 
 template <typename scalar_t>
 inline Bilinear<scalar_t> bilinear(scalar_t x, scalar_t y, int64_t hl, int64_t wl) {
-  // Same arithmetic as grid_sample (align_corners=false): pixel = loc*W - 0.5.
-  const scalar_t px = x * static_cast<scalar_t>(wl) - scalar_t(0.5);
-  const scalar_t py = y * static_cast<scalar_t>(hl) - scalar_t(0.5);
+  // pixel = loc*W - 0.5, evaluated the way the reference gets there: ATen's
+  // AVX2 grid_sample unnormalises g = 2·loc − 1 as fma(g + 1, W/2, −0.5).
+  // At W = 200 one ulp of the pixel is 1.5e-5 px; matching the rounding took
+  // the decoder benchmark's max|fast − reference| from 9e-6 to 3e-7.
+  const scalar_t gx = x * scalar_t(2) - scalar_t(1), gy = y * scalar_t(2) - scalar_t(1);
+  const scalar_t px =
+      std::fma(gx + scalar_t(1), static_cast<scalar_t>(wl) / scalar_t(2), scalar_t(-0.5));
+  const scalar_t py =
+      std::fma(gy + scalar_t(1), static_cast<scalar_t>(hl) / scalar_t(2), scalar_t(-0.5));
   const scalar_t fx0 = std::floor(px), fy0 = std::floor(py);
   const scalar_t fx = px - fx0, fy = py - fy0;
   const int64_t x0 = static_cast<int64_t>(fx0), y0 = static_cast<int64_t>(fy0);
