@@ -25,7 +25,8 @@
 // with round = round-half-to-even (torch.round). Anchor coordinates must be
 // finite. The result is differentiable w.r.t. value and attention_weights;
 // the tap positions are piecewise constant, so the gradient w.r.t.
-// reference_points is zero (both implementations return zeros).
+// reference_points is zero (the fast kernel returns zeros; in the reference
+// the integer cast ends the graph, so autograd leaves that gradient undefined).
 #pragma once
 
 #include <ATen/core/Tensor.h>
