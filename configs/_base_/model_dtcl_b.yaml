@@ -1,0 +1,42 @@
+# DTCLMapper-b model (paper §III, model.md §3.2, §4, §5): ResNet-50 (frozen
+# stem + layer1, BN in eval mode), one-level FPN, GKT encoder with one layer,
+# VPPSM with the geometric PE, 6 decoder layers with 50 x 20 queries, 300
+# one-to-many queries (K = 6) in training. The BEV grid, the range and the
+# classes come from the data section. Set model.backbone.pretrained to a
+# torchvision ResNet-50 .pth (docs/models.md) for ImageNet initialisation.
+model:
+  embed_dims: 256
+  num_queries: 50
+  num_points_per_line: 20
+  num_decoder_layers: 6
+  contrastive_dims: 256
+  temporal_fusion: none
+  backbone:
+    depth: 50
+    frozen_stages: 1
+    norm_eval: true
+    out_indices: [3]
+  fpn_out_levels: 1
+  view_transformer:
+    kind: gkt
+    num_layers: 1
+    num_points_in_pillar: 4
+    z_range: [-2.0, 2.0]
+    ffn_dims: 512
+    dropout: 0.1
+    use_can_bus: true
+    gkt_kernel: [3, 5]
+  decoder:
+    num_heads: 8
+    num_points: 4
+    ffn_dims: 512
+    dropout: 0.1
+    decoupled_self_attention: false
+  vppsm:
+    enabled: true
+    position_encoding: true
+    weight_module: true
+    point_order: principal_axis
+  hybrid:
+    num_queries: 300
+    gt_repeat: 6

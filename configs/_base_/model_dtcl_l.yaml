@@ -1,0 +1,12 @@
+# DTCLMapper-l model: the DTCLMapper-b model with the LSS view transformer
+# (model.md §3.3): camera-aware DepthNet, 68 depth bins over [1, 35) m,
+# pooling at 0.15 m then a stride-2 block to the BEV grid; depth output for
+# the depth loss ("LSS+DepthGT").
+_base_: [model_dtcl_b.yaml]
+model:
+  view_transformer:
+    kind: lss
+    dbound: [1.0, 35.0, 0.5]
+    lss_z_range: [-10.0, 10.0]
+    lss_downsample: 2
+    lss_aspp_mid: 96

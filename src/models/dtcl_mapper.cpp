@@ -1,0 +1,211 @@
+#include "models/dtcl_mapper.h"
+
+#include "core/error.h"
+#include "models/state_dict_io.h"
+
+namespace dtcl::models {
+
+namespace nn = torch::nn;
+
+DTCLMapperImpl::DTCLMapperImpl(const DTCLMapperOptions& options) : options_(options) {
+  const ModelConfig& m = options.model();
+  const auto& vt = m.view_transformer;
+  const int64_t C = m.embed_dims, P = m.num_points_per_line;
+  const int64_t I = m.num_queries + m.hybrid.num_queries;
+  TORCH_CHECK(options.pc_range().size() == 4, "DTCLMapper: expected pc_range of 4 values");
+  backbone = register_module("backbone", ResNet(ResNetOptions(m.backbone.depth)
+                                                    .base_width(m.backbone.base_width)
+                                                    .out_indices(m.backbone.out_indices)
+                                                    .frozen_stages(m.backbone.frozen_stages)
+                                                    .norm_eval(m.backbone.norm_eval)));
+  neck = register_module("neck", Fpn(FpnOptions(backbone->out_channels(), C)
+                                         .num_outs(m.fpn_out_levels)));
+  if (vt.kind == ViewTransformerKind::kLss) {
+    lss = register_module("lss", Lss(LssOptions(C, options.bev_h(), options.bev_w(), options.pc_range())
+                                         .dbound(vt.dbound)
+                                         .z_range(vt.lss_z_range)
+                                         .downsample(vt.lss_downsample)
+                                         .aspp_mid(vt.lss_aspp_mid)));
+  } else {
+    encoder = register_module(
+        "encoder",
+        BevFormerEncoder(BevFormerEncoderOptions(C, options.bev_h(), options.bev_w(), options.pc_range())
+                             .z_range(vt.z_range)
+                             .num_layers(vt.num_layers)
+                             .num_points_in_pillar(vt.num_points_in_pillar)
+                             .num_levels(m.fpn_out_levels)
+                             .num_cams(options.num_cams())
+                             .ffn_dims(vt.ffn_dims)
+                             .dropout(vt.dropout)
+                             .use_can_bus(vt.use_can_bus)
+                             .sampling(vt.kind == ViewTransformerKind::kGkt
+                                           ? SamplingKind::kGkt
+                                           : SamplingKind::kDeformable)
+                             .kernel_h(vt.gkt_kernel[0])
+                             .kernel_w(vt.gkt_kernel[1])
+                             .tsa_heads(vt.tsa_heads)
+                             .tsa_points(vt.tsa_points)
+                             .deform_heads(vt.deform_heads)
+                             .deform_points(vt.deform_points)));
+  }
+  if (m.temporal_fusion != TemporalFusionKind::kNone) {
+    fusion = register_module(
+        "fusion", TemporalFusion(TemporalFusionOptions(C, options.bev_h(), options.bev_w(), options.pc_range())
+                                     .gru(m.temporal_fusion == TemporalFusionKind::kGru)
+                                     .num_heads(vt.tsa_heads)
+                                     .num_points(vt.tsa_points)
+                                     .dropout(vt.dropout)));
+  }
+  if (m.vppsm.enabled) {
+    vppsm = register_module(
+        "vppsm", Vppsm(VppsmOptions(C, m.num_queries, P, options.num_classes())
+                           .num_o2m_instances(m.hybrid.num_queries)
+                           .trunk_width(m.vppsm.trunk_width)
+                           .head_channels(m.vppsm.head_channels)
+                           .position_encoding(m.vppsm.position_encoding)
+                           .weight_module(m.vppsm.weight_module)
+                           .principal_axis_order(m.vppsm.point_order ==
+                                                 PointOrder::kPrincipalAxis)));
+    query_embedding = register_module("query_embedding", nn::Embedding(I * P, C));
+  } else {
+    instance_embedding = register_module("instance_embedding", nn::Embedding(I, 2 * C));
+    pts_embedding = register_module("pts_embedding", nn::Embedding(P, 2 * C));
+    reference_points = register_module("reference_points", nn::Linear(C, 2));
+    torch::NoGradGuard ng;
+    nn::init::xavier_uniform_(reference_points->weight);
+    nn::init::zeros_(reference_points->bias);
+  }
+  decoder = register_module("decoder", MapDecoder(MapDecoderOptions(C, options.num_classes())
+                                                      .num_layers(m.num_decoder_layers)
+                                                      .points_per_instance(P)
+                                                      .num_heads(m.decoder.num_heads)
+                                                      .num_points(m.decoder.num_points)
+                                                      .ffn_dims(m.decoder.ffn_dims)
+                                                      .dropout(m.decoder.dropout)
+                                                      .decoupled(m.decoder.decoupled_self_attention)
+                                                      .contrastive_dims(m.contrastive_dims)));
+}
+
+MapPredictions DTCLMapperImpl::forward(const data::FrameBatch& frame, const ForwardOptions& opts) {
+  const ModelConfig& m = options_.model();
+  const auto& images = frame.images;
+  TORCH_CHECK(images.defined() && images.dim() == 5 && images.size(2) == 3,
+              "DTCLMapper: expected images [B, N, 3, H, W], got ",
+              images.defined() ? images.sizes() : c10::IntArrayRef{});
+  const int64_t B = images.size(0), N = images.size(1), img_h = images.size(3),
+                img_w = images.size(4);
+  const int64_t C = m.embed_dims, P = m.num_points_per_line, Q = m.num_queries;
+  const int64_t Hb = options_.bev_h(), Wb = options_.bev_w();
+
+  auto feats = neck->forward(backbone->forward(images.flatten(0, 1)));
+  for (auto& f : feats) f = f.view({B, N, C, f.size(2), f.size(3)});
+
+  MapPredictions out;
+  torch::Tensor bev;  // [B, C, H, W]
+  if (lss) {
+    auto l = lss->forward(feats[0], frame.intrinsics, frame.cam2model, frame.img_aug, img_h, img_w);
+    bev = l.bev;
+    out.depth = l.depth;
+  } else {
+    auto tokens = encoder->forward(feats, frame.model2img, img_h, img_w, frame.can_bus);
+    bev = tokens.transpose(1, 2).reshape({B, C, Hb, Wb});
+  }
+  if (fusion) bev = fusion->forward(bev, opts.prev_bev, opts.prev2current);
+  out.bev = bev;
+
+  const bool o2m = m.hybrid.num_queries > 0 &&
+                   (opts.one_to_many < 0 ? is_training() : opts.one_to_many > 0);
+  const int64_t I = Q + (o2m ? m.hybrid.num_queries : 0);
+  torch::Tensor query, query_pos, ref;
+  if (vppsm) {
+    auto v = vppsm->forward(bev, options_.pc_range());
+    out.instance_maps = v.instance_maps;
+    out.semantic_logits = v.semantic_logits;
+    query_pos = v.o2o.query_pos;
+    ref = v.o2o.reference_points;
+    if (o2m) {
+      query_pos = torch::cat({query_pos, v.o2m.query_pos}, 1);
+      ref = torch::cat({ref, v.o2m.reference_points}, 1);
+    }
+    query = query_embedding->weight.narrow(0, 0, I * P).unsqueeze(0).expand({B, -1, -1});
+  } else {
+    auto inst = instance_embedding->weight.narrow(0, 0, I);
+    auto q = (inst.unsqueeze(1) + pts_embedding->weight.unsqueeze(0)).reshape({I * P, 2 * C});
+    query_pos = q.narrow(1, 0, C).unsqueeze(0).expand({B, -1, -1});
+    query = q.narrow(1, C, C).unsqueeze(0).expand({B, -1, -1});
+    ref = torch::sigmoid(reference_points(query_pos));
+  }
+  auto dec = decoder->forward(query, query_pos, ref, bev.flatten(2).transpose(1, 2), Hb, Wb,
+                              QueryGroups{Q, I});
+  out.cls_logits = dec.cls_logits.narrow(2, 0, Q);
+  out.points = dec.points.narrow(2, 0, Q);
+  out.embeddings = dec.embeddings;
+  if (o2m) {
+    out.o2m_cls_logits = dec.cls_logits.narrow(2, Q, I - Q);
+    out.o2m_points = dec.points.narrow(2, Q, I - Q);
+  }
+  return out;
+}
+
+DTCLMapper build_model(const ModelConfig& model, const data::DataConfig& data) {
+  const int cells = data.bev_h * data.bev_w;
+  DTCL_CHECK(model.num_points_per_line <= cells, ErrorKind::kConfig, "model.num_points_per_line",
+             "must be <= the BEV cells (data.bev_h x data.bev_w = ", cells,
+             ") for the VPPSM top-k, got ", model.num_points_per_line);
+  const int64_t cams = !data.cameras.empty() ? static_cast<int64_t>(data.cameras.size())
+                       : data.dataset == data::DatasetKind::kArgoverse2 ? 7
+                                                                         : 6;
+  DTCLMapper net(DTCLMapperOptions(model, data.pc_range,
+                                   static_cast<int64_t>(data.classes.size()))
+                     .bev_h(data.bev_h)
+                     .bev_w(data.bev_w)
+                     .num_cams(cams));
+  if (!model.backbone.pretrained.empty()) {
+    load_state_dict_file(*net->backbone, model.backbone.pretrained, {"fc."});
+  }
+  return net;
+}
+
+std::pair<int64_t, int64_t> count_parameters(const torch::nn::Module& m) {
+  int64_t all = 0, trainable = 0;
+  for (const auto& p : m.parameters()) {
+    all += p.numel();
+    if (p.requires_grad()) trainable += p.numel();
+  }
+  return {all, trainable};
+}
+
+std::vector<std::vector<ScoredInstance>> decode_predictions(const MapPredictions& pred,
+                                                            const std::vector<double>& pc,
+                                                            int64_t max_instances) {
+  TORCH_CHECK(pred.cls_logits.dim() == 4 && pred.points.dim() == 5,
+              "decode_predictions: expected cls_logits [L, B, Q, C] and points [L, B, Q, P, 2]");
+  auto logits = pred.cls_logits[-1].detach().to(torch::kCPU, torch::kDouble);  // [B, Q, C]
+  auto pts = pred.points[-1].detach().to(torch::kCPU, torch::kDouble);          // [B, Q, P, 2]
+  const int64_t B = logits.size(0), Q = logits.size(1), C = logits.size(2), P = pts.size(2);
+  const int64_t k = std::min(max_instances, Q * C);
+  std::vector<std::vector<ScoredInstance>> out(B);
+  for (int64_t b = 0; b < B; ++b) {
+    auto [scores, idx] = torch::sigmoid(logits[b]).flatten().topk(k);
+    const auto pts_b = pts[b].contiguous();
+    auto s = scores.accessor<double, 1>();
+    auto id = idx.accessor<int64_t, 1>();
+    auto p = pts_b.accessor<double, 3>();
+    for (int64_t i = 0; i < k; ++i) {
+      ScoredInstance inst;
+      inst.label = static_cast<int>(id[i] % C);
+      inst.score = s[i];
+      const int64_t q = id[i] / C;
+      for (int64_t j = 0; j < P; ++j) {
+        Point2 pt;
+        pt.x = p[q][j][0] * (pc[2] - pc[0]) + pc[0];
+        pt.y = p[q][j][1] * (pc[3] - pc[1]) + pc[1];
+        inst.points.push_back(pt);
+      }
+      out[b].push_back(std::move(inst));
+    }
+  }
+  return out;
+}
+
+}  // namespace dtcl::models

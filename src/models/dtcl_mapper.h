@@ -1,0 +1,102 @@
+// DTCLMapper: the whole model, composed from config (models/model_config.h):
+//   images → ResNet → FPN → view transformer (GKT / BEVFormer / LSS) →
+//   [temporal-fusion baseline] → VPPSM (or MapTR's learned queries) →
+//   decoder with per-layer heads (+ one-to-many queries in training) →
+//   MapPredictions.
+// The trainer runs each history frame through the same module under
+// torch::NoGradGuard, then the current frame with gradients.
+//
+//   auto model = build_model(cfg.model, cfg.data);
+//   MapPredictions p = model->forward(batch.current, {});
+//   auto maps = decode_predictions(p, cfg.data.pc_range);   // per sample
+#pragma once
+
+#include <torch/torch.h>
+
+#include <vector>
+
+#include "core/geometry/polyline.h"
+#include "data/batch.h"
+#include "data/data_config.h"
+#include "models/bev_former_encoder.h"
+#include "models/fpn.h"
+#include "models/lss.h"
+#include "models/map_decoder.h"
+#include "models/map_predictions.h"
+#include "models/model_config.h"
+#include "models/resnet.h"
+#include "models/temporal_fusion.h"
+#include "models/vppsm.h"
+
+namespace dtcl::models {
+
+struct ForwardOptions {
+  /// Previous frame's BEV [B, C, H, W] for the temporal-fusion baselines
+  /// (ignored when model.temporal_fusion is none; undefined = scene start).
+  torch::Tensor prev_bev;
+  /// float [B, 3, 3] SE(2) previous model frame → current model frame.
+  torch::Tensor prev2current;
+  /// Run the one-to-many queries: -1 = when training() (default), 0 / 1 force.
+  int one_to_many = -1;
+};
+
+struct DTCLMapperOptions {
+  DTCLMapperOptions(ModelConfig model, std::vector<double> pc_range, int64_t num_classes)
+      : model_(std::move(model)), pc_range_(std::move(pc_range)), num_classes_(num_classes) {}
+  TORCH_ARG(ModelConfig, model);
+  /// Model-frame range [xmin, ymin, xmax, ymax] metres (data.pc_range).
+  TORCH_ARG(std::vector<double>, pc_range);
+  TORCH_ARG(int64_t, num_classes);
+  /// BEV grid rows (↔ y) and columns (↔ x) (data.bev_h, data.bev_w).
+  TORCH_ARG(int64_t, bev_h) = 200;
+  TORCH_ARG(int64_t, bev_w) = 100;
+  /// Cameras (camera embeddings of the BEVFormer encoder).
+  TORCH_ARG(int64_t, num_cams) = 6;
+};
+
+class DTCLMapperImpl : public torch::nn::Module {
+ public:
+  explicit DTCLMapperImpl(const DTCLMapperOptions& options);
+  /// frame: images [B, N, 3, H, W] plus the matrices the view transformer
+  /// needs (model2img for gkt / bevformer; intrinsics, cam2model, img_aug for
+  /// lss) and can_bus [B, 18] (gkt / bevformer with use_can_bus).
+  MapPredictions forward(const data::FrameBatch& frame, const ForwardOptions& opts = {});
+  const DTCLMapperOptions& options() const { return options_; }
+
+  ResNet backbone{nullptr};
+  Fpn neck{nullptr};
+  BevFormerEncoder encoder{nullptr};
+  Lss lss{nullptr};
+  TemporalFusion fusion{nullptr};
+  Vppsm vppsm{nullptr};
+  /// MapTR queries (VPPSM off): instance and point embeddings of 2C, and the
+  /// reference-point Linear.
+  torch::nn::Embedding instance_embedding{nullptr}, pts_embedding{nullptr};
+  torch::nn::Linear reference_points{nullptr};
+  /// VPPSM content queries, one per point query (o2o then o2m).
+  torch::nn::Embedding query_embedding{nullptr};
+  MapDecoder decoder{nullptr};
+
+ private:
+  DTCLMapperOptions options_;
+};
+TORCH_MODULE(DTCLMapper);
+
+/// Builds the model of `model` for the dataset of `data` (pc_range, classes,
+/// bev_h × bev_w, cameras: 6 for nuScenes and 7 for AV2 when the list is
+/// empty) and loads `model.backbone.pretrained` if set. Throws
+/// dtcl::Error(kConfig) for a BEV too small for the VPPSM top-k.
+DTCLMapper build_model(const ModelConfig& model, const data::DataConfig& data);
+
+/// Number of parameters (all, and those with requires_grad).
+std::pair<int64_t, int64_t> count_parameters(const torch::nn::Module& m);
+
+/// model.md §11: sigmoid of the last layer's one-to-one logits, top
+/// `max_instances` over query × class (no score threshold), label = idx mod
+/// C, points denormalised to metres over pc_range. One vector per sample,
+/// in descending score.
+std::vector<std::vector<ScoredInstance>> decode_predictions(const MapPredictions& pred,
+                                                            const std::vector<double>& pc_range,
+                                                            int64_t max_instances = 50);
+
+}  // namespace dtcl::models

@@ -1,0 +1,154 @@
+#include "models/resnet.h"
+
+namespace dtcl::models {
+namespace {
+
+namespace nn = torch::nn;
+
+nn::Conv2d conv(int64_t in, int64_t out, int64_t k, int64_t stride, int64_t pad) {
+  return nn::Conv2d(nn::Conv2dOptions(in, out, k).stride(stride).padding(pad).bias(false));
+}
+
+}  // namespace
+
+ResNetBlockImpl::ResNetBlockImpl(int64_t in_ch, int64_t width, int64_t stride, bool bottleneck)
+    : bottleneck_(bottleneck), out_channels_(bottleneck ? width * 4 : width) {
+  // torchvision ("pytorch" style): the stride sits on the 3×3 conv.
+  if (bottleneck) {
+    conv1 = register_module("conv1", conv(in_ch, width, 1, 1, 0));
+    bn1 = register_module("bn1", nn::BatchNorm2d(width));
+    conv2 = register_module("conv2", conv(width, width, 3, stride, 1));
+    bn2 = register_module("bn2", nn::BatchNorm2d(width));
+    conv3 = register_module("conv3", conv(width, out_channels_, 1, 1, 0));
+    bn3 = register_module("bn3", nn::BatchNorm2d(out_channels_));
+  } else {
+    conv1 = register_module("conv1", conv(in_ch, width, 3, stride, 1));
+    bn1 = register_module("bn1", nn::BatchNorm2d(width));
+    conv2 = register_module("conv2", conv(width, width, 3, 1, 1));
+    bn2 = register_module("bn2", nn::BatchNorm2d(width));
+  }
+  if (stride != 1 || in_ch != out_channels_) {
+    downsample = register_module(
+        "downsample", nn::Sequential(conv(in_ch, out_channels_, 1, stride, 0),
+                                     nn::BatchNorm2d(out_channels_)));
+  }
+}
+
+torch::Tensor ResNetBlockImpl::forward(const torch::Tensor& x) {
+  auto y = torch::relu(bn1(conv1(x)));
+  if (bottleneck_) {
+    y = torch::relu(bn2(conv2(y)));
+    y = bn3(conv3(y));
+  } else {
+    y = bn2(conv2(y));
+  }
+  auto identity = downsample ? downsample->forward(x) : x;
+  return torch::relu(y + identity);
+}
+
+ResNetImpl::ResNetImpl(const ResNetOptions& options) : options_(options) {
+  const int depth = options.depth();
+  TORCH_CHECK(depth == 18 || depth == 34 || depth == 50,
+              "ResNet: expected depth 18, 34 or 50, got ", depth);
+  TORCH_CHECK(options.num_stages() >= 1 && options.num_stages() <= 4,
+              "ResNet: expected 1..4 stages, got ", options.num_stages());
+  const bool bottleneck = depth == 50;
+  const std::vector<int> blocks = depth == 18 ? std::vector<int>{2, 2, 2, 2}
+                                              : std::vector<int>{3, 4, 6, 3};
+  const int64_t w0 = options.base_width();
+  conv1 = register_module("conv1", conv(options.in_channels(), w0, 7, 2, 3));
+  bn1 = register_module("bn1", nn::BatchNorm2d(w0));
+  int64_t in_ch = w0;
+  for (int s = 0; s < options.num_stages(); ++s) {
+    const int64_t width = w0 << s;
+    nn::Sequential stage;
+    for (int b = 0; b < blocks[s]; ++b) {
+      ResNetBlock block(in_ch, width, (b == 0 && s > 0) ? 2 : 1, bottleneck);
+      in_ch = block->out_channels();
+      stage->push_back(block);
+    }
+    layers.push_back(register_module("layer" + std::to_string(s + 1), stage));
+    stage_channels_.push_back(in_ch);
+  }
+  for (int i : options.out_indices()) {
+    TORCH_CHECK(i >= 0 && i < options.num_stages(), "ResNet: out index ", i,
+                " outside the ", options.num_stages(), " built stages");
+  }
+  // torchvision init: kaiming-normal (fan_out, relu) convs, BN weight 1 bias 0.
+  for (auto& m : modules(/*include_self=*/false)) {
+    if (auto* c = m->as<nn::Conv2d>()) {
+      nn::init::kaiming_normal_(c->weight, 0.0, torch::kFanOut, torch::kReLU);
+    } else if (auto* bn = m->as<nn::BatchNorm2d>()) {
+      nn::init::ones_(bn->weight);
+      nn::init::zeros_(bn->bias);
+    }
+  }
+  if (options.zero_init_residual()) {
+    for (auto& m : modules(false)) {
+      if (auto* blk = m->as<ResNetBlockImpl>()) nn::init::zeros_(blk->last_bn()->weight);
+    }
+  }
+  freeze();
+}
+
+std::vector<int64_t> ResNetImpl::out_channels() const {
+  std::vector<int64_t> out;
+  for (int i : options_.out_indices()) out.push_back(stage_channels_.at(i));
+  return out;
+}
+
+void ResNetImpl::freeze() {
+  const int f = options_.frozen_stages();
+  if (f >= 0) {
+    for (auto& p : conv1->parameters()) p.set_requires_grad(false);
+    for (auto& p : bn1->parameters()) p.set_requires_grad(false);
+  }
+  for (int s = 0; s < f && s < static_cast<int>(layers.size()); ++s) {
+    for (auto& p : layers[s]->parameters()) p.set_requires_grad(false);
+  }
+  if (options_.norm_eval()) {
+    for (auto& m : modules(false)) {
+      if (auto* bn = m->as<nn::BatchNorm2d>()) {
+        for (auto& p : bn->parameters()) p.set_requires_grad(false);
+      }
+    }
+  }
+}
+
+void ResNetImpl::train(bool on) {
+  nn::Module::train(on);
+  if (!on) return;
+  const int f = options_.frozen_stages();
+  if (f >= 0) {
+    conv1->eval();
+    bn1->eval();
+  }
+  for (int s = 0; s < f && s < static_cast<int>(layers.size()); ++s) layers[s]->eval();
+  if (options_.norm_eval()) {
+    for (auto& m : modules(false)) {
+      if (auto* bn = m->as<nn::BatchNorm2d>()) bn->eval();
+    }
+  }
+}
+
+std::vector<torch::Tensor> ResNetImpl::forward(const torch::Tensor& x) {
+  TORCH_CHECK(x.dim() == 4 && x.size(1) == options_.in_channels(),
+              "ResNet: expected [N, ", options_.in_channels(), ", H, W], got ", x.sizes());
+  auto y = torch::relu(bn1(conv1(x)));
+  if (options_.with_maxpool()) {
+    y = torch::max_pool2d(y, /*kernel=*/3, /*stride=*/2, /*padding=*/1);
+  }
+  std::vector<torch::Tensor> out;
+  size_t next = 0;
+  const auto& idx = options_.out_indices();
+  for (int s = 0; s < static_cast<int>(layers.size()) && next < idx.size(); ++s) {
+    y = layers[s]->forward(y);
+    if (idx[next] == s) {
+      out.push_back(y);
+      ++next;
+    }
+  }
+  return out;
+}
+
+}  // namespace dtcl::models

@@ -1,0 +1,134 @@
+#include "models/spatial_cross_attention.h"
+
+#include "models/deformable_attention.h"
+#include "ops/gkt_sample.h"
+#include "ops/ms_deform_attn.h"
+
+namespace dtcl::models {
+
+namespace nn = torch::nn;
+
+torch::Tensor pillar_anchors(int64_t bev_h, int64_t bev_w, int64_t num_z,
+                             const std::vector<double>& pc, const std::vector<double>& zr,
+                             const torch::TensorOptions& o) {
+  auto xy = bev_cell_centres(bev_h, bev_w, o);  // [Q, 2] normalised
+  auto x = xy.select(1, 0) * (pc[2] - pc[0]) + pc[0];
+  auto y = xy.select(1, 1) * (pc[3] - pc[1]) + pc[1];
+  auto z = (torch::arange(num_z, o) + 0.5) / static_cast<double>(num_z) * (zr[1] - zr[0]) + zr[0];
+  const int64_t Q = xy.size(0);
+  return torch::stack({x.view({Q, 1}).expand({Q, num_z}), y.view({Q, 1}).expand({Q, num_z}),
+                       z.view({1, num_z}).expand({Q, num_z})},
+                      -1);
+}
+
+PillarProjection project_pillars(const torch::Tensor& anchors, const torch::Tensor& model2img,
+                                 int64_t img_h, int64_t img_w) {
+  TORCH_CHECK(anchors.dim() == 3 && anchors.size(2) == 3,
+              "project_pillars: expected anchors [Q, Z, 3], got ", anchors.sizes());
+  TORCH_CHECK(model2img.dim() == 4 && model2img.size(2) == 4 && model2img.size(3) == 4,
+              "project_pillars: expected model2img [B, N, 4, 4], got ", model2img.sizes());
+  const int64_t Q = anchors.size(0), Z = anchors.size(1);
+  auto hom = torch::cat({anchors, torch::ones({Q, Z, 1}, anchors.options())}, -1);  // [Q,Z,4]
+  auto m = model2img.to(anchors.scalar_type());
+  // [B, N, 4, 4] x [Q·Z, 4]ᵀ → [B, N, Q, Z, 4]
+  auto p = torch::matmul(m.unsqueeze(2), hom.view({1, 1, Q * Z, 4, 1})).squeeze(-1);
+  p = p.view({m.size(0), m.size(1), Q, Z, 4});
+  const double eps = 1e-5;
+  auto depth = p.select(-1, 2);
+  auto front = depth > eps;
+  auto uv = p.narrow(-1, 0, 2) / depth.clamp_min(eps).unsqueeze(-1);
+  auto size = torch::tensor({static_cast<double>(img_w), static_cast<double>(img_h)}, uv.options());
+  uv = uv / size;
+  auto inside = front & (uv.select(-1, 0) > 0) & (uv.select(-1, 0) < 1) &
+                (uv.select(-1, 1) > 0) & (uv.select(-1, 1) < 1);
+  // Far-away or behind-camera anchors may project to huge values; they are
+  // masked out, but the kernels need finite coordinates.
+  uv = torch::where(front.unsqueeze(-1), uv, torch::full_like(uv, -2.0)).clamp(-2.0, 3.0);
+  return {uv, inside.any(-1)};
+}
+
+SpatialCrossAttentionImpl::SpatialCrossAttentionImpl(const SpatialCrossAttentionOptions& o)
+    : options_(o) {
+  const int64_t C = o.embed_dims(), Z = o.num_anchors(), L = o.num_levels();
+  if (o.kind() == SamplingKind::kGkt) {
+    TORCH_CHECK(C % Z == 0, "SpatialCrossAttention: embed_dims ", C,
+                " not divisible by the anchors (GKT heads) ", Z);
+    attention_weights = register_module(
+        "attention_weights", nn::Linear(C, Z * L * o.kernel_h() * o.kernel_w()));
+  } else {
+    TORCH_CHECK(C % o.num_heads() == 0 && o.num_points() % Z == 0,
+                "SpatialCrossAttention: bad deformable heads / points ", o.num_heads(), " / ",
+                o.num_points());
+    const int64_t hlp = o.num_heads() * L * o.num_points();
+    sampling_offsets = register_module("sampling_offsets", nn::Linear(C, hlp * 2));
+    attention_weights = register_module("attention_weights", nn::Linear(C, hlp));
+  }
+  value_proj = register_module("value_proj", nn::Linear(C, C));
+  out_proj = register_module("output_proj", nn::Linear(C, C));
+  drop = register_module("drop", nn::Dropout(o.dropout()));
+  reset_parameters();
+}
+
+void SpatialCrossAttentionImpl::reset_parameters() {
+  torch::NoGradGuard ng;
+  // model.md §3.2: GKT's zero init is overwritten by the transformer's xavier
+  // pass; the deformable variant keeps mmcv's circle / zero init.
+  nn::init::xavier_uniform_(attention_weights->weight);
+  nn::init::zeros_(attention_weights->bias);
+  if (sampling_offsets) {
+    nn::init::zeros_(sampling_offsets->weight);
+    sampling_offsets->bias.copy_(deform_offset_bias_init(
+        options_.num_heads(), options_.num_levels(), options_.num_points()));
+    nn::init::zeros_(attention_weights->weight);
+  }
+  for (auto* lin : {value_proj.get(), out_proj.get()}) {
+    nn::init::xavier_uniform_(lin->weight);
+    nn::init::zeros_(lin->bias);
+  }
+}
+
+torch::Tensor SpatialCrossAttentionImpl::forward(const torch::Tensor& query,
+                                                 const torch::Tensor& value,
+                                                 const torch::Tensor& spatial_shapes,
+                                                 const torch::Tensor& level_start_index,
+                                                 const PillarProjection& proj) {
+  const auto& o = options_;
+  const int64_t B = query.size(0), Q = query.size(1), C = o.embed_dims();
+  const int64_t N = proj.uv.size(1), Z = o.num_anchors(), L = o.num_levels();
+  TORCH_CHECK(proj.uv.size(0) == B && proj.uv.size(2) == Q && proj.uv.size(3) == Z,
+              "SpatialCrossAttention: projection ", proj.uv.sizes(), " does not match query ",
+              query.sizes(), " and ", Z, " anchors");
+  TORCH_CHECK(value.dim() == 3 && value.size(0) == B * N && value.size(2) == C,
+              "SpatialCrossAttention: expected value [", B * N, ", S, ", C, "], got ",
+              value.sizes());
+  auto ref = proj.uv.reshape({B * N, Q, Z, 2});
+  torch::Tensor out;
+  if (o.kind() == SamplingKind::kGkt) {
+    const int64_t K = o.kernel_h() * o.kernel_w();
+    auto v = value_proj(value).view({B * N, value.size(1), Z, C / Z});
+    auto w = torch::softmax(attention_weights(query).view({B, 1, Q, Z, L, K}), -1)
+                 .expand({B, N, Q, Z, L, K})
+                 .reshape({B * N, Q, Z, L, K});
+    out = ops::gkt_sample(v, spatial_shapes, level_start_index, ref, w,
+                          ops::GktKernelSize{o.kernel_h(), o.kernel_w()}, o.impl());
+  } else {
+    const int64_t H = o.num_heads(), P = o.num_points();
+    auto offsets = sampling_offsets(query).view({B, 1, Q, H, L, Z, P / Z, 2});
+    auto w = torch::softmax(attention_weights(query).view({B, 1, Q, H, L * P}), -1)
+                 .expand({B, N, Q, H, L * P})
+                 .reshape({B * N, Q, H, L, P});
+    auto wh = torch::stack({spatial_shapes.select(1, 1), spatial_shapes.select(1, 0)}, -1)
+                  .to(query.options())
+                  .view({1, 1, 1, 1, L, 1, 1, 2});
+    auto loc = proj.uv.view({B, N, Q, 1, 1, Z, 1, 2}) + offsets / wh;
+    loc = loc.reshape({B * N, Q, H, L, P, 2});
+    auto v = value_proj(value).view({B * N, value.size(1), H, C / H});
+    out = ops::ms_deform_attn(v, spatial_shapes, level_start_index, loc, w, o.impl());
+  }
+  auto hit = proj.hit.to(out.scalar_type()).unsqueeze(-1);         // [B, N, Q, 1]
+  auto summed = (out.view({B, N, Q, C}) * hit).sum(1);              // [B, Q, C]
+  auto count = hit.sum(1).clamp_min(1.0);
+  return query + drop(out_proj(summed / count));
+}
+
+}  // namespace dtcl::models
