@@ -35,12 +35,17 @@ std::string find_repo_root() {
 }  // namespace
 
 int run_synth(const Args& args) {
-  ArgParser p("synth", "Generate the synthetic driving world as a nuScenes dataset.");
+  ArgParser p("synth",
+              "Generate the synthetic driving world as a nuScenes dataset or Argoverse 2 logs.");
   p.option("--out", "DIR", "output dataset root");
+  p.option("--format", "nuscenes|av2", "dataset layout to write", "nuscenes");
   p.option("--scenes", "N", "number of scenes", "8");
-  p.option("--frames", "N", "key frames per scene (2 Hz)", "10");
+  p.option("--frames", "N", "key frames per scene (2 Hz); av2: lidar sweeps per log (10 Hz)",
+           "10");
   p.option("--seed", "S", "random seed", "0");
-  p.option("--size", "tiny|small|full", "image size: 384x216, 800x450 or 1600x900", "tiny");
+  p.option("--size", "tiny|small|full",
+           "image size: 384x216, 800x450 or 1600x900 (av2: 384x291, 1024x775 or 2048x1550)",
+           "tiny");
   p.option("--base-config", "FILE",
            "config that DIR/config.yaml inherits (default <repo>/configs/dtcl_tiny_synth.yaml)", "");
   p.option("--threads", "N", "render threads (0 = all cores)", "0");
@@ -51,6 +56,7 @@ int run_synth(const Args& args) {
   data::synth::SynthOptions o;
   o.out = p.get("--out");
   DTCL_CHECK(!o.out.empty(), ErrorKind::kUsage, "--out", "an output directory is required");
+  o.format = data::synth::parse_format(p.get("--format"));
   o.scenes = p.get_int("--scenes");
   o.frames = p.get_int("--frames");
   const int seed = p.get_int("--seed");
@@ -72,13 +78,14 @@ int run_synth(const Args& args) {
   const auto st = data::synth::generate_dataset(o);
   if (!p.has("--quiet")) {
     const std::string root = fs::absolute(o.out).lexically_normal().string();
-    std::printf("synth: %d scenes x %d key frames (%d images %s, %d lidar sweeps) -> %s\n",
-                st.scenes, o.frames, st.images, data::synth::size_name(o.size), st.sweeps,
-                root.c_str());
+    const bool av2 = o.format == data::synth::OutputFormat::kAv2;
+    std::printf("synth: %d %s x %d %s (%d images %s, %d lidar sweeps) -> %s\n", st.scenes,
+                av2 ? "av2 logs" : "scenes", o.frames, av2 ? "sweeps" : "key frames", st.images,
+                data::synth::size_name(o.size), st.sweeps, root.c_str());
     std::printf("synth: %.2f s total; rendering %.1f images/s on %d threads\n", st.seconds,
                 st.images_per_second, st.threads);
-    std::printf("synth: splits train %d / val %d scenes; config %s/config.yaml\n", st.train_scenes,
-                st.val_scenes, root.c_str());
+    std::printf("synth: splits train %d / val %d %s; config %s/config.yaml\n", st.train_scenes,
+                st.val_scenes, av2 ? "logs" : "scenes", root.c_str());
     if (!st.preview_path.empty()) std::printf("synth: preview %s\n", st.preview_path.c_str());
   }
   return 0;

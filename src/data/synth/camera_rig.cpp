@@ -2,6 +2,7 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <string>
 
 #include "core/error.h"
 
@@ -27,6 +28,31 @@ constexpr CamSpec kSpecs[] = {
     {"CAM_BACK_LEFT", 1256.7, 792.1, 492.8, 1.04, 0.81, 1.56, 110.0, 45.0},
     {"CAM_BACK_RIGHT", 1259.5, 807.3, 501.2, 1.07, -0.87, 1.55, -110.0, 79.0},
 };
+
+// Argoverse 2 ring cameras at 2048×1550 (front centre 1550×2048), modelled
+// on an AV2 calibration: ~62° (front centre ~47°) horizontal field of view.
+constexpr CamSpec kAv2Specs[] = {
+    {"ring_front_center", 1773.0, 775.0, 1024.0, 1.63, 0.00, 1.40, 0.0, 0.0},
+    {"ring_front_right", 1687.0, 1024.0, 775.0, 1.56, -0.27, 1.40, -45.0, 2.0},
+    {"ring_front_left", 1687.0, 1024.0, 775.0, 1.56, 0.27, 1.40, 45.0, 4.0},
+    {"ring_rear_right", 1687.0, 1024.0, 775.0, -0.05, -0.28, 1.42, -153.0, 6.0},
+    {"ring_rear_left", 1687.0, 1024.0, 775.0, -0.05, 0.28, 1.42, 153.0, 8.0},
+    {"ring_side_right", 1687.0, 1024.0, 775.0, 1.28, -0.50, 1.40, -99.0, 10.0},
+    {"ring_side_left", 1687.0, 1024.0, 775.0, 1.28, 0.50, 1.40, 99.0, 12.0},
+};
+
+RigCamera make_camera(const CamSpec& c, int w, int h, double s) {
+  RigCamera cam;
+  cam.channel = c.channel;
+  cam.width = w;
+  cam.height = h;
+  cam.K << c.f * s, 0, c.cx * s, 0, c.f * s, c.cy * s, 0, 0, 1;
+  cam.cam2ego.rotation = Eigen::Quaterniond(camera_rotation(c.yaw_deg * kDeg, 0.5 * kDeg));
+  cam.cam2ego.rotation.normalize();
+  cam.cam2ego.translation = Eigen::Vector3d(c.tx, c.ty, c.tz);
+  cam.time_offset_s = c.time_offset_ms * 1e-3;
+  return cam;
+}
 
 }  // namespace
 
@@ -64,21 +90,32 @@ Rig make_rig(SizePreset size) {
   const int h = size == SizePreset::kTiny ? 216 : size == SizePreset::kSmall ? 450 : 900;
   const double s = w / 1600.0;
   Rig rig;
-  for (const auto& c : kSpecs) {
-    RigCamera cam;
-    cam.channel = c.channel;
-    cam.width = w;
-    cam.height = h;
-    cam.K << c.f * s, 0, c.cx * s, 0, c.f * s, c.cy * s, 0, 0, 1;
-    cam.cam2ego.rotation = Eigen::Quaterniond(camera_rotation(c.yaw_deg * kDeg, 0.5 * kDeg));
-    cam.cam2ego.rotation.normalize();
-    cam.cam2ego.translation = Eigen::Vector3d(c.tx, c.ty, c.tz);
-    cam.time_offset_s = c.time_offset_ms * 1e-3;
-    rig.cameras.push_back(cam);
-  }
+  for (const auto& c : kSpecs) rig.cameras.push_back(make_camera(c, w, h, s));
   rig.lidar2ego.rotation = Eigen::Quaterniond(Eigen::AngleAxisd(-90.0 * kDeg, Eigen::Vector3d::UnitZ()));
   rig.lidar2ego.translation = Eigen::Vector3d(0.943713, 0.0, 1.84023);
   return rig;
+}
+
+double av2_scale(SizePreset size) {
+  return size == SizePreset::kTiny ? 0.1875 : size == SizePreset::kSmall ? 0.5 : 1.0;
+}
+
+Rig make_av2_rig(SizePreset size) {
+  const double s = av2_scale(size);
+  const int wide = static_cast<int>(std::lround(2048 * s));
+  const int narrow = static_cast<int>(std::lround(1550 * s));
+  Rig rig;
+  for (const auto& c : kAv2Specs) {
+    const bool portrait = std::string(c.channel) == "ring_front_center";
+    rig.cameras.push_back(make_camera(c, portrait ? narrow : wide, portrait ? wide : narrow, s));
+  }
+  rig.lidar2ego.translation = Eigen::Vector3d(1.35, 0.0, 1.95);
+  rig.lidar_name = "up_lidar";
+  return rig;
+}
+
+int lidar_azimuth_steps(SizePreset s) {
+  return s == SizePreset::kTiny ? 360 : s == SizePreset::kSmall ? 720 : 1080;
 }
 
 }  // namespace dtcl::data::synth

@@ -183,4 +183,15 @@ std::vector<Vec2> paint_sample_points(const World& world, double spacing) {
   return out;
 }
 
+GroundPaint paint_around(const World& world, const std::vector<Pose3>& poses, double margin) {
+  double x0 = 1e30, y0 = 1e30, x1 = -1e30, y1 = -1e30;
+  for (const Pose3& p : poses) {
+    x0 = std::min(x0, p.translation.x());
+    y0 = std::min(y0, p.translation.y());
+    x1 = std::max(x1, p.translation.x());
+    y1 = std::max(y1, p.translation.y());
+  }
+  return GroundPaint(world, x0 - margin, y0 - margin, x1 + margin, y1 + margin);
+}
+
 }  // namespace dtcl::data::synth

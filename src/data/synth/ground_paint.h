@@ -12,6 +12,9 @@
 #include <cstdint>
 #include <opencv2/core.hpp>
 
+#include <vector>
+
+#include "core/geometry/pose.h"
 #include "data/synth/road_network.h"
 
 namespace dtcl::data::synth {
@@ -36,6 +39,11 @@ class GroundPaint {
   cv::Mat mat_;  // CV_8UC1 of Material
   double x0_, y0_, res_;
 };
+
+/// The paint of the bounding box of `poses` (their translations) grown by
+/// `margin` metres on every side: what every camera and sweep taken from
+/// those poses can see.
+GroundPaint paint_around(const World& world, const std::vector<Pose3>& poses, double margin = 75.0);
 
 /// Base colour of a material (RGB, linear [0, 1]).
 Eigen::Vector3f material_colour(Material m);

@@ -209,13 +209,13 @@ World build_world(uint64_t seed, int num_nodes) {
 
       // Centre divider(s).
       if (g.median == 0.0) {
-        w.dividers.push_back({sample_line(g, ua, ub, 0.0), true, seg_index});
+        w.dividers.push_back({sample_line(g, ua, ub, 0.0), true, seg_index, li, ua, ub, 0.0});
         for (double d : {-0.1, 0.1}) {
           w.paint.push_back({sample_line(g, ua, ub, d), 0.1, PaintKind::kYellowSolid});
         }
       } else {
         for (double d : {-m, m}) {
-          w.dividers.push_back({sample_line(g, ua, ub, d), true, seg_index});
+          w.dividers.push_back({sample_line(g, ua, ub, d), true, seg_index, li, ua, ub, d});
           w.paint.push_back({sample_line(g, ua, ub, d), 0.15, PaintKind::kYellowSolid});
         }
         for (double u = ua + 1.0; u + 0.35 + g.median <= ub; u += 4.0) {
@@ -228,7 +228,7 @@ World build_world(uint64_t seed, int num_nodes) {
       for (int k = 1; k < g.lanes; ++k) {
         for (int side : {-1, 1}) {
           const double d = side * (m + k * lw);
-          w.dividers.push_back({sample_line(g, ua, ub, d), false, seg_index});
+          w.dividers.push_back({sample_line(g, ua, ub, d), false, seg_index, li, ua, ub, d});
           PaintLine pl{sample_line(g, ua, ub, d), 0.15, PaintKind::kWhiteDashed, 3.0, 5.0};
           w.paint.push_back(pl);
         }

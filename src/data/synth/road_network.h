@@ -77,6 +77,9 @@ struct MapLine {
   std::vector<Vec2> line;
   bool road_divider = false;  ///< true: road_divider layer; false: lane_divider
   int road_segment = -1;      ///< index into World::road_segments
+  int grid_line = -1;         ///< owner line
+  double ua = 0, ub = 0;      ///< axis extent on its line
+  double d = 0;               ///< lateral offset on its line
 };
 
 struct MapPolygon {

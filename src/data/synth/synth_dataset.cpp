@@ -2,15 +2,12 @@
 
 #include <algorithm>
 #include <array>
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <exception>
 #include <filesystem>
 #include <fstream>
 #include <memory>
-#include <mutex>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <thread>
@@ -18,9 +15,11 @@
 #include "core/error.h"
 #include "core/io/atomic_file.h"
 #include "core/log.h"
+#include "data/synth/av2_output.h"
 #include "data/synth/ground_paint.h"
 #include "data/synth/map_writer.h"
 #include "data/synth/nusc_tables.h"
+#include "data/synth/parallel.h"
 #include "data/synth/preview.h"
 #include "data/synth/renderer.h"
 #include "data/synth/road_network.h"
@@ -37,30 +36,6 @@ double since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-// Runs fn(i) for i in [0, n) on `threads` threads; rethrows the first error.
-template <typename Fn>
-void parallel_for(int n, int threads, Fn fn) {
-  std::atomic<int> next{0};
-  std::exception_ptr error;
-  std::mutex mu;
-  auto worker = [&] {
-    for (int i = next++; i < n; i = next++) {
-      try {
-        fn(i);
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(mu);
-        if (!error) error = std::current_exception();
-        next = n;
-      }
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
-  worker();
-  for (auto& t : pool) t.join();
-  if (error) std::rethrow_exception(error);
-}
-
 void write_binary(const std::string& path, const std::vector<float>& data) {
   std::ofstream f(path, std::ios::binary);
   DTCL_CHECK(f.good(), ErrorKind::kIo, path, "cannot open for writing");
@@ -74,15 +49,30 @@ void write_jpeg(const std::string& path, const cv::Mat& img) {
              "cannot write JPEG");
 }
 
-int lidar_steps(SizePreset s) {
-  return s == SizePreset::kTiny ? 360 : s == SizePreset::kSmall ? 720 : 1080;
-}
-
 std::string blob_name(const std::string& log, const char* channel, int64_t ts, const char* ext) {
   return std::string("samples/") + channel + "/" + log + "__" + channel + "__" + std::to_string(ts) + ext;
 }
 
 }  // namespace
+
+OutputFormat parse_format(const std::string& name) {
+  if (name == "nuscenes") return OutputFormat::kNuscenes;
+  if (name == "av2") return OutputFormat::kAv2;
+  DTCL_FAIL(ErrorKind::kUsage, "--format", "expected nuscenes | av2, got '", name, "'");
+}
+
+std::string config_yaml_head(const SynthOptions& o, const std::string& root) {
+  std::string yaml = "# Written by dtcl synth (seed " + std::to_string(o.seed) + ", " +
+                     std::to_string(o.scenes) + " scenes, size " + size_name(o.size) + ").\n";
+  yaml += "_base_: " + o.base_config + "\n";
+  yaml += "data:\n";
+  yaml += "  root: " + root + "\n";
+  return yaml;
+}
+
+int render_threads(const SynthOptions& o) {
+  return o.threads > 0 ? o.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+}
 
 std::vector<int> val_scene_indices(int scenes) {
   std::vector<int> out;
@@ -99,10 +89,14 @@ SynthStats generate_dataset(const SynthOptions& o) {
   DTCL_CHECK(!o.out.empty(), ErrorKind::kUsage, "--out", "an output directory is required");
   DTCL_CHECK(o.scenes >= 1, ErrorKind::kUsage, "--scenes", "must be >= 1, got ", o.scenes);
   DTCL_CHECK(o.frames >= 2, ErrorKind::kUsage, "--frames", "must be >= 2, got ", o.frames);
+  if (o.format == OutputFormat::kAv2) {
+    DTCL_CHECK(!o.preview, ErrorKind::kUsage, "--preview", "is only available with --format nuscenes");
+    return generate_av2_logs(o);
+  }
   const auto t_start = Clock::now();
   const std::string root = fs::absolute(o.out).lexically_normal().string();
   io::make_dirs(root);
-  const int threads = o.threads > 0 ? o.threads : std::max(1u, std::thread::hardware_concurrency());
+  const int threads = render_threads(o);
 
   const World world = build_world(o.seed, world_nodes_for(o.scenes));
   const Rig rig = make_rig(o.size);
@@ -139,7 +133,7 @@ SynthStats generate_dataset(const SynthOptions& o) {
     std::vector<std::array<Capture, kNumChannels>> caps(o.frames);
     std::vector<std::vector<Annotation>> anns(o.frames);
     std::vector<double> cap_time(static_cast<size_t>(o.frames) * kNumChannels);
-    double x0 = 1e30, y0 = 1e30, x1 = -1e30, y1 = -1e30;
+    std::vector<Pose3> positions;
     for (int f = 0; f < o.frames; ++f) {
       const double t_kf = f * kKeyFramePeriod;
       const int64_t ts_kf = sc.t0_us + static_cast<int64_t>(f) * 500000;
@@ -153,11 +147,7 @@ SynthStats generate_dataset(const SynthOptions& o) {
         cap.filename = blob_name(log_name, NuscTables::channel(c), cap.timestamp,
                                  c < 6 ? ".jpg" : ".pcd.bin");
         cap_time[static_cast<size_t>(f) * kNumChannels + c] = t;
-        const Eigen::Vector3d& p = cap.ego2global.translation;
-        x0 = std::min(x0, p.x());
-        y0 = std::min(y0, p.y());
-        x1 = std::max(x1, p.x());
-        y1 = std::max(y1, p.y());
+        positions.push_back(cap.ego2global);
       }
       const Eigen::Vector3d ego = caps[f][6].ego2global.translation;
       const std::vector<Box> boxes = boxes_at(world, sc, t_kf);
@@ -176,8 +166,7 @@ SynthStats generate_dataset(const SynthOptions& o) {
         anns[f].push_back(a);
       }
     }
-    const double margin = 75.0;
-    const GroundPaint paint(world, x0 - margin, y0 - margin, x1 + margin, y1 + margin);
+    const GroundPaint paint = paint_around(world, positions);
 
     const auto t_render = Clock::now();
     parallel_for(o.frames * kNumChannels, threads, [&](int job) {
@@ -193,7 +182,7 @@ SynthStats generate_dataset(const SynthOptions& o) {
         if (o.preview && s == 0 && f == preview_frame) preview_images[c] = img;
       } else {
         const Pose3 lidar2global = cap.ego2global * rig.lidar2ego;
-        write_binary(path, sample_lidar(paint, lidar2global, boxes, lidar_steps(o.size),
+        write_binary(path, sample_lidar(paint, lidar2global, boxes, lidar_azimuth_steps(o.size),
                                         mix(sc.seed, 0x11da, f)));
       }
     });
@@ -227,11 +216,7 @@ SynthStats generate_dataset(const SynthOptions& o) {
   st.val_scenes = static_cast<int>(val_names.size());
 
   if (!o.base_config.empty()) {
-    std::string yaml = "# Written by dtcl synth (seed " + std::to_string(o.seed) + ", " +
-                       std::to_string(o.scenes) + " scenes, size " + size_name(o.size) + ").\n";
-    yaml += "_base_: " + o.base_config + "\n";
-    yaml += "data:\n";
-    yaml += "  root: " + root + "\n";
+    std::string yaml = config_yaml_head(o, root);
     yaml += "  version: v1.0-mini\n";
     yaml += "  splits_file: " + root + "/splits.json\n";
     yaml += "  train_split: train\n";

@@ -24,16 +24,23 @@
 
 namespace dtcl::data::synth {
 
+/// What `dtcl synth` writes: a nuScenes dataset or Argoverse 2 sensor logs.
+enum class OutputFormat { kNuscenes, kAv2 };
+
+/// Parses "nuscenes" | "av2"; throws dtcl::Error(kUsage, "--format").
+OutputFormat parse_format(const std::string& name);
+
 struct SynthOptions {
   std::string out;              ///< dataset root (created)
   int scenes = 8;               ///< number of scenes (>= 1)
-  int frames = 10;              ///< key frames per scene (>= 2)
+  int frames = 10;              ///< key frames per scene (>= 2); AV2: lidar sweeps per log (10 Hz)
   uint64_t seed = 0;
   SizePreset size = SizePreset::kTiny;
   int threads = 0;              ///< render threads; 0 = all cores
   /// Absolute path written as `_base_` into config.yaml ("" = no config.yaml).
   std::string base_config;
-  bool preview = false;         ///< also write <out>/preview.png (contact sheet)
+  bool preview = false;         ///< also write <out>/preview.png (contact sheet; nuScenes only)
+  OutputFormat format = OutputFormat::kNuscenes;
 };
 
 struct SynthStats {
@@ -46,9 +53,17 @@ struct SynthStats {
   std::string preview_path;      ///< set when options.preview
 };
 
-/// Generates the dataset. Throws dtcl::Error(kUsage) for bad options and
-/// dtcl::Error(kIo) when a file cannot be written.
+/// Generates the dataset in `options.format` (AV2: see av2_output.h).
+/// Throws dtcl::Error(kUsage) for bad options and dtcl::Error(kIo) when a
+/// file cannot be written.
 SynthStats generate_dataset(const SynthOptions& options);
+
+/// The first lines of DIR/config.yaml: a comment naming the generator
+/// options, `_base_: <options.base_config>`, `data:` and `  root: <root>`.
+std::string config_yaml_head(const SynthOptions& options, const std::string& root);
+
+/// Render threads for `options.threads` (0 = all cores).
+int render_threads(const SynthOptions& options);
 
 /// Scene names of the validation split for `scenes` scenes: every fifth
 /// scene (scene-0005, scene-0010, ...); with fewer than 5 scenes the last
