@@ -1,6 +1,7 @@
 #include "data/dataset.h"
 
 #include "core/error.h"
+#include "data/av2/av2_dataset.h"
 #include "data/nuscenes/nuscenes_dataset.h"
 
 namespace dtcl::data {
@@ -10,10 +11,9 @@ std::unique_ptr<Dataset> make_dataset(const DataConfig& cfg, const std::string& 
     case DatasetKind::kNuScenes:
       return std::make_unique<nusc::NuScenesDataset>(cfg, split);
     case DatasetKind::kArgoverse2:
-      break;
+      return std::make_unique<av2::Av2Dataset>(cfg, split);
   }
-  DTCL_FAIL(ErrorKind::kConfig, "data.dataset",
-            "this build has no Argoverse 2 reader yet (src/data/av2/av2_dataset.h)");
+  DTCL_FAIL(ErrorKind::kConfig, "data.dataset", "unknown dataset kind");
 }
 
 }  // namespace dtcl::data
