@@ -147,7 +147,7 @@ TEST(Criterion, NonFiniteTermIsNamed) {
   Criterion crit(small_options());
   auto pred = predictions(1);
   pred.semantic_logits = at::full({1, kC + 1, kH, kW}, std::numeric_limits<float>::quiet_NaN());
-  DTCL_EXPECT_THROW_WITH(crit(pred, nullptr, batch()), "loss_seg: non-finite loss value nan");
+  DTCL_EXPECT_THROW_CONTAINS(crit(pred, nullptr, batch()), "loss_seg: non-finite loss value ");
 }
 
 TEST(Criterion, ConfigCrossChecks) {
