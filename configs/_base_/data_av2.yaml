@@ -20,3 +20,7 @@ data:
     sync_tolerance_ms: 16.67
     image_pad_size: 2048
     exclude_failed_logs: true
+    # Vector GT rules (data.md 4.6): maptrv2 (default; lane-graph dividers,
+    # merged parallel crossings, optional `centerline` class) or maptr (MapTR
+    # main branch: painted lane marks, crossings kept apart).
+    gt_rules: maptrv2

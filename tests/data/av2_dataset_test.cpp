@@ -186,8 +186,9 @@ TEST_F(Av2DatasetTest, VectorGtInTheEgoFrame) {
   Sample s = ds.sample(0);  // ego at x = 0
   int n[3] = {0, 0, 0};
   for (const MapInstance& g : s.gt) ++n[g.label];
-  // The painted left boundary only (the right one is NONE), the crossing,
-  // and both long sides of the drivable area cut by the shrunk box.
+  // MapTRv2 rules (default): the right boundary only (a right neighbour is
+  // set, no left one; mark types ignored), the crossing, and both long sides
+  // of the drivable area cut by the shrunk box.
   EXPECT_EQ(n[0], 1);
   EXPECT_EQ(n[1], 1);
   EXPECT_EQ(n[2], 2);
@@ -195,7 +196,7 @@ TEST_F(Av2DatasetTest, VectorGtInTheEgoFrame) {
     if (g.label == 0) {
       ASSERT_EQ(g.points.size(), 2u);
       EXPECT_NEAR(std::fabs(g.points[0].x), 30.0, 1e-9);
-      EXPECT_NEAR(g.points[0].y, 1.75, 1e-9);
+      EXPECT_NEAR(g.points[0].y, -1.75, 1e-9);
     }
     if (g.label == 1) {
       EXPECT_EQ(g.points.size(), 5u);
@@ -213,6 +214,18 @@ TEST_F(Av2DatasetTest, VectorGtInTheEgoFrame) {
   EXPECT_NEAR(min_x2, 8.0, 1e-9);
   ASSERT_EQ(later.history_gt.size(), 1u);
   EXPECT_EQ(later.history_gt[0].size(), later.gt.size());
+  // MapTR main rules: the painted left boundary instead (the right is NONE).
+  DataConfig main_cfg = config(*root_);
+  main_cfg.av2.gt_rules = "maptr";
+  Sample m = Av2Dataset(main_cfg, "train").sample(0);
+  int dividers = 0;
+  for (const MapInstance& g : m.gt) {
+    if (g.label != 0) continue;
+    ++dividers;
+    ASSERT_EQ(g.points.size(), 2u);
+    EXPECT_NEAR(g.points[0].y, 1.75, 1e-9);
+  }
+  EXPECT_EQ(dividers, 1);
 }
 
 TEST_F(Av2DatasetTest, CollatesIntoABatch) {

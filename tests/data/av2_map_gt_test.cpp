@@ -94,7 +94,9 @@ TEST(Av2Gt, DummyMapByHand) {
   Av2Map m = read_av2_map(dummy_map());
   // Ego at (895, -102), no rotation: patch x ∈ [865, 925], y ∈ [-117, -87].
   Pose3 ego2city = Pose3::from_wxyz({1, 0, 0, 0}, {895.0, -102.0, -19.6});
-  std::vector<MapInstance> gt = extract_av2_gt(m, ego2city);
+  Av2GtOptions main_rules;
+  main_rules.rules = Av2GtRules::kMapTR;
+  std::vector<MapInstance> gt = extract_av2_gt(m, ego2city, main_rules);
   int n[3] = {0, 0, 0};
   for (const MapInstance& g : gt) ++n[g.label];
   // Dividers: 93269421.left; 93269421.right + 93269520.left merged at their
@@ -140,7 +142,9 @@ TEST(Av2Gt, RealMapAtLidarPose) {
   Av2Log log(log_dir());
   Av2Map m = read_av2_map(log.map_path());
   const Pose3& pose = log.poses().at(315966265259836000);
-  std::vector<MapInstance> gt = extract_av2_gt(m, pose);
+  Av2GtOptions main_rules;
+  main_rules.rules = Av2GtRules::kMapTR;
+  std::vector<MapInstance> gt = extract_av2_gt(m, pose, main_rules);
   int n[3] = {0, 0, 0}, closed_crossings = 0;
   for (const MapInstance& g : gt) {
     ASSERT_GE(g.points.size(), 2u);
@@ -159,7 +163,7 @@ TEST(Av2Gt, RealMapAtLidarPose) {
   EXPECT_GT(n[2], 0);
   EXPECT_GT(closed_crossings, 0);
   // A configured class list selects and relabels.
-  Av2GtOptions opt;
+  Av2GtOptions opt = main_rules;
   opt.classes = {"boundary", "lane_centerline"};
   std::vector<MapInstance> only = extract_av2_gt(m, pose, opt);
   EXPECT_EQ(static_cast<int>(only.size()), n[2]);

@@ -1,6 +1,8 @@
 // Argoverse 2 options (the `data.av2:` section).
 #pragma once
 
+#include <string>
+
 #include "core/config/schema.h"
 
 namespace dtcl::data {
@@ -16,6 +18,9 @@ struct Av2Config {
   int image_pad_size = 2048;
   /// Skip the 6 logs MapTR excludes (map changes, converter failures).
   bool exclude_failed_logs = true;
+  /// Vector-GT rule set (data.md §4.6): "maptrv2" (default) or "maptr"
+  /// (MapTR main branch).
+  std::string gt_rules = "maptrv2";
 
   template <class V>
   void visit(V& v) {
@@ -24,6 +29,7 @@ struct Av2Config {
     v("sync_tolerance_ms", sync_tolerance_ms, "camera-to-lidar matching tolerance (ms)");
     v("image_pad_size", image_pad_size, "pad images to this square before resizing");
     v("exclude_failed_logs", exclude_failed_logs, "skip the 6 logs MapTR excludes");
+    v("gt_rules", gt_rules, "vector GT rules: maptrv2 (default) or maptr");
   }
   void validate(const config::Key& k) const {
     config::require(train_interval >= 1, k / "train_interval", "must be >= 1, got ",
@@ -33,6 +39,8 @@ struct Av2Config {
                     sync_tolerance_ms);
     config::require(image_pad_size >= 1, k / "image_pad_size", "must be >= 1, got ",
                     image_pad_size);
+    config::require(gt_rules == "maptrv2" || gt_rules == "maptr", k / "gt_rules",
+                    "expected 'maptrv2' or 'maptr', got '", gt_rules, "'");
   }
 };
 

@@ -75,6 +75,7 @@ std::shared_ptr<const Av2Map> Av2Dataset::map_of(size_t l) const {
 
 std::vector<MapInstance> Av2Dataset::frame_gt(size_t l, size_t f) const {
   Av2GtOptions opt;
+  opt.rules = parse_av2_gt_rules(cfg_.av2.gt_rules, "data.av2.gt_rules");
   opt.range = cfg_.pc_range;
   opt.classes = cfg_.classes;
   const Av2Log& log = logs_.at(l);

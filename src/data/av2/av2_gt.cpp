@@ -2,8 +2,12 @@
 
 #include <geos_c.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
+#include <set>
+#include <tuple>
 
 #include "core/error.h"
 #include "data/map/geos_context.h"
@@ -133,7 +137,227 @@ std::vector<Geom> polygon_to_ego(GeosContext& g, const Polyline3& ring3, const G
   return out;
 }
 
+
+// ---- MapTRv2 rules ------------------------------------------------------------
+
+bool intersects(GeosContext& g, const Geom& a, const Geom& b) {
+  const char r = GEOSIntersects_r(g.handle(), a.get(), b.get());
+  DTCL_CHECK(r != 2, ErrorKind::kRuntime, "GEOS", "GEOSIntersects failed");
+  return r == 1;
+}
+
+double area(GeosContext& g, const Geom& a) {
+  double v = 0.0;
+  if (!a || GEOSArea_r(g.handle(), a.get(), &v) == 0) return 0.0;
+  return v;
+}
+
+Geom owned(GeosContext& g, GEOSGeometry* p, const char* what) {
+  DTCL_CHECK(p != nullptr, ErrorKind::kRuntime, "GEOS", what, " failed");
+  return Geom(g.handle(), p);
+}
+
+// Root→leaf paths of the directed graph whose nodes are the lines' points
+// rounded to 1 mm and whose edges join consecutive points. Paths come in the
+// order of their roots' first appearance.
+std::vector<Polyline3> chain_paths(const std::vector<Polyline3>& lines) {
+  using Key = std::tuple<int64_t, int64_t, int64_t>;
+  auto key_of = [](const Eigen::Vector3d& p) {
+    return Key{std::llround(p.x() * 1000.0), std::llround(p.y() * 1000.0),
+               std::llround(p.z() * 1000.0)};
+  };
+  std::map<Key, int> index;
+  std::vector<Eigen::Vector3d> nodes;
+  std::vector<std::vector<int>> succ;
+  std::vector<int> in_degree;
+  auto node = [&](const Eigen::Vector3d& p) {
+    auto [it, added] = index.emplace(key_of(p), static_cast<int>(nodes.size()));
+    if (added) {
+      const Key& k = it->first;
+      nodes.emplace_back(std::get<0>(k) / 1000.0, std::get<1>(k) / 1000.0,
+                         std::get<2>(k) / 1000.0);
+      succ.emplace_back();
+      in_degree.push_back(0);
+    }
+    return it->second;
+  };
+  for (const Polyline3& l : lines) {
+    int prev = -1;
+    for (const auto& p : l) {
+      const int n = node(p);
+      if (prev >= 0 && prev != n &&
+          std::find(succ[prev].begin(), succ[prev].end(), n) == succ[prev].end()) {
+        succ[prev].push_back(n);
+        ++in_degree[n];
+      }
+      prev = n;
+    }
+  }
+  std::vector<Polyline3> out;
+  std::vector<int> path;
+  std::vector<char> on_path(nodes.size(), 0);
+  // Depth-first enumeration of simple paths; a path ends at a node without
+  // successors (a cycle back onto the path is not followed).
+  auto dfs = [&](auto&& self, int n) -> void {
+    path.push_back(n);
+    on_path[n] = 1;
+    if (succ[n].empty()) {
+      Polyline3 l;
+      for (int i : path) l.push_back(nodes[i]);
+      out.push_back(std::move(l));
+    }
+    for (int m : succ[n]) {
+      if (!on_path[m]) self(self, m);
+    }
+    on_path[n] = 0;
+    path.pop_back();
+  };
+  for (size_t n = 0; n < nodes.size(); ++n) {
+    if (in_degree[n] == 0 && !succ[n].empty()) dfs(dfs, static_cast<int>(n));
+  }
+  return out;
+}
+
+// simplify(0.2) → clip to the patch → ego → drop lines whose 1 m flat-cap
+// buffer has IoU >= 0.9 with an earlier kept line's.
+std::vector<Polyline> paths_to_ego(GeosContext& g, const std::vector<Polyline3>& paths,
+                                   const Geom& patch, const EgoTransform& tf) {
+  std::vector<Polyline> out;
+  std::vector<Geom> kept;
+  for (const Polyline3& path : paths) {
+    Geom line = g.line_string(flat(path));
+    if (!line) continue;
+    Geom simple = owned(g, GEOSTopologyPreserveSimplify_r(g.handle(), line.get(), 0.2),
+                        "GEOSTopologyPreserveSimplify");
+    Geom cut = g.intersection(simple, patch);
+    if (g.is_empty(cut)) continue;
+    for (const Polyline& piece : g.lines_of(cut)) {
+      Polyline ego = tf.apply(piece, {&path});
+      Geom e = g.line_string(ego);
+      if (!e) continue;
+      Geom buf = owned(g,
+                       GEOSBufferWithStyle_r(g.handle(), e.get(), 1.0, 8, GEOSBUF_CAP_FLAT,
+                                             GEOSBUF_JOIN_ROUND, 5.0),
+                       "GEOSBuffer");
+      bool duplicate = false;
+      for (const Geom& k : kept) {
+        if (!intersects(g, buf, k)) continue;
+        const double inter = area(g, g.intersection(buf, k));
+        const double uni = area(g, g.union2(buf, k));
+        if (uni > 0.0 && inter / uni >= 0.9) {
+          duplicate = true;
+          break;
+        }
+      }
+      if (duplicate) continue;
+      kept.push_back(std::move(buf));
+      out.push_back(std::move(ego));
+    }
+  }
+  return out;
+}
+
+bool lane_meets_patch(GeosContext& g, const LaneSegment& lane, const Geom& patch) {
+  Geom poly = g.polygon({flat(lane.polygon()), {}});
+  return poly && intersects(g, poly, patch);
+}
+
+std::vector<Polyline> dividers_v2(GeosContext& g, const Av2Map& m, const Geom& patch,
+                                  const EgoTransform& tf) {
+  std::vector<Polyline3> lines;
+  std::set<std::pair<int64_t, int64_t>> shared;  // neighbour pairs already taken
+  auto take = [&](int64_t a, int64_t b, const Polyline3& line) {
+    if (!shared.insert({std::min(a, b), std::max(a, b)}).second) return;
+    if (line.size() >= 2) lines.push_back(line);
+  };
+  for (const auto& [id, lane] : m.lanes) {
+    if (lane.is_intersection || !lane_meets_patch(g, lane, patch)) continue;
+    if (lane.left_neighbor) take(id, *lane.left_neighbor, lane.left_boundary);
+    if (lane.right_neighbor) take(id, *lane.right_neighbor, lane.right_boundary);
+  }
+  return paths_to_ego(g, chain_paths(lines), patch, tf);
+}
+
+std::vector<Polyline> centerlines_v2(GeosContext& g, const Av2Map& m, const Geom& patch,
+                                     const EgoTransform& tf) {
+  std::vector<Polyline3> lines;
+  for (const auto& [id, lane] : m.lanes) {
+    if (lane_meets_patch(g, lane, patch)) lines.push_back(lane.centerline(10));
+  }
+  return paths_to_ego(g, chain_paths(lines), patch, tf);
+}
+
+// Unit direction of the longest side of the minimum rotated rectangle.
+Eigen::Vector2d main_direction(GeosContext& g, const Geom& poly) {
+  Geom rect = owned(g, GEOSMinimumRotatedRectangle_r(g.handle(), poly.get()),
+                    "GEOSMinimumRotatedRectangle");
+  std::vector<Polyline> rings;
+  for (const PolygonRings& pr : g.polygons_of(rect)) rings.push_back(pr.exterior);
+  if (rings.empty()) rings = g.lines_of(rect);
+  Eigen::Vector2d best(1.0, 0.0);
+  double best_len = -1.0;
+  for (const Polyline& r : rings) {
+    for (size_t i = 0; i + 1 < r.size(); ++i) {
+      const Eigen::Vector2d d(r[i + 1].x - r[i].x, r[i + 1].y - r[i].y);
+      if (d.norm() > best_len) {
+        best_len = d.norm();
+        best = d;
+      }
+    }
+  }
+  return best_len > 0.0 ? Eigen::Vector2d(best / best_len) : best;
+}
+
+std::vector<Polyline> crossings_v2(GeosContext& g, const Av2Map& m, const Geom& patch,
+                                   const EgoTransform& tf, double xmin, double ymin,
+                                   double xmax, double ymax) {
+  std::vector<Geom> polys;
+  for (const auto& [id, pc] : m.crossings) {
+    for (Geom& p : polygon_to_ego(g, pc.polygon(), patch, tf)) polys.push_back(std::move(p));
+  }
+  // Greedy merge: a crossing joins the first earlier one it overlaps and is
+  // parallel to; repeat until nothing merges.
+  for (bool changed = true; changed;) {
+    changed = false;
+    for (size_t i = 0; i < polys.size() && !changed; ++i) {
+      for (size_t j = i + 1; j < polys.size(); ++j) {
+        if (!intersects(g, polys[i], polys[j])) continue;
+        const double c = std::fabs(main_direction(g, polys[i]).dot(main_direction(g, polys[j])));
+        if (1.0 - c >= 0.01) continue;
+        polys[i] = g.union2(polys[i], polys[j]);
+        polys.erase(polys.begin() + static_cast<std::ptrdiff_t>(j));
+        changed = true;
+        break;
+      }
+    }
+  }
+  std::vector<Polyline> out;
+  Geom box = g.box(xmin + 0.2, ymin + 0.2, xmax - 0.2, ymax - 0.2);
+  for (const Geom& p : polys) {
+    for (PolygonRings& pr : g.polygons_of(p)) {
+      Polyline ring = pr.exterior;
+      if (!map::is_ccw(ring)) std::reverse(ring.begin(), ring.end());
+      if (ring.size() >= 2 && !(ring.front() == ring.back())) ring.push_back(ring.front());
+      Geom line = g.line_string(ring);
+      if (!line) continue;
+      Geom cut = g.intersection(line, box);
+      if (g.is_empty(cut)) continue;
+      std::vector<Polyline> pieces = g.lines_of(g.line_merge(cut));
+      Polyline joined;
+      for (const Polyline& piece : pieces) joined.insert(joined.end(), piece.begin(), piece.end());
+      if (joined.size() >= 2) out.push_back(std::move(joined));
+    }
+  }
+  return out;
+}
+
 }  // namespace
+
+Av2GtRules parse_av2_gt_rules(const std::string& name, const std::string& key) {
+  if (name == "maptrv2") return Av2GtRules::kMapTRv2;
+  if (name == "maptr") return Av2GtRules::kMapTR;
+  throw Error(ErrorKind::kConfig, key, "expected 'maptrv2' or 'maptr', got '" + name + "'");
+}
 
 std::vector<MapInstance> extract_av2_gt(const Av2Map& map, const Pose3& ego2city,
                                         const Av2GtOptions& opt) {
@@ -153,10 +377,17 @@ std::vector<MapInstance> extract_av2_gt(const Av2Map& map, const Pose3& ego2city
   auto emit = [&](int label, std::vector<Polyline> lines) {
     for (Polyline& l : lines) out.push_back({label, std::move(l)});
   };
+  const bool v2 = opt.rules == Av2GtRules::kMapTRv2;
   for (size_t k = 0; k < opt.classes.size(); ++k) {
     const int label = static_cast<int>(k);
     const std::string& name = opt.classes[k];
-    if (name == "divider") {
+    if (v2 && name == "divider") {
+      emit(label, dividers_v2(g, map, patch, tf));
+    } else if (v2 && name == "ped_crossing") {
+      emit(label, crossings_v2(g, map, patch, tf, xmin, ymin, xmax, ymax));
+    } else if (v2 && name == "centerline") {
+      emit(label, centerlines_v2(g, map, patch, tf));
+    } else if (name == "divider") {
       emit(label, dividers(g, map, patch, tf));
     } else if (name == "ped_crossing") {
       // Each crossing on its own (no union), ring ∩ box enlarged by 0.2 m.

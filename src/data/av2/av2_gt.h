@@ -1,5 +1,22 @@
 // Argoverse 2 vector ground truth in the ego frame (x forward, y left),
-// MapTR's rules (main branch, `CustomAV2LocalMapDataset`; data.md §4.6):
+// with MapTRv2's rules (default) or MapTR's main-branch rules (data.md §4.6).
+// MapTRv2 (`Av2GtRules::kMapTRv2`):
+//   divider      — boundaries of non-intersection lane segments whose polygon
+//                  meets the patch: the left one when a left neighbour is
+//                  set, the right one when a right neighbour is set (the
+//                  boundary two neighbours share is taken once), chained into
+//                  root→leaf paths of the graph on their points (rounded to
+//                  1 mm; predecessor / successor boundaries share end points),
+//                  simplify(0.2), clipped, to ego, near-duplicates dropped
+//                  (1 m flat-cap buffers with IoU >= 0.9);
+//   ped_crossing — crossings clipped, to ego, overlapping parallel ones
+//                  merged (longest side of the minimum rotated rectangle,
+//                  1 - |cos| < 0.01); exterior CCW ∩ the box shrunk by 0.2 m,
+//                  line-merged, pieces concatenated into one line;
+//   boundary     — as main;
+//   centerline   — av2 centrelines of every lane meeting the patch, chained
+//                  like the dividers (optional class, not in the default set).
+// MapTR main (`Av2GtRules::kMapTR`, `CustomAV2LocalMapDataset`):
 //   divider      — lane boundaries with a painted mark (type != NONE),
 //                  clipped, to ego, unary_union + repeated linemerge;
 //   ped_crossing — each crossing polygon (edge1/edge2), valid only, clipped,
@@ -24,11 +41,17 @@
 
 namespace dtcl::data::av2 {
 
+enum class Av2GtRules { kMapTRv2, kMapTR };
+
+/// "maptrv2" / "maptr" → the rule set; anything else throws kConfig naming `key`.
+Av2GtRules parse_av2_gt_rules(const std::string& name, const std::string& key);
+
 struct Av2GtOptions {
+  Av2GtRules rules = Av2GtRules::kMapTRv2;
   /// Model-frame range [xmin, ymin, xmax, ymax] (metres), centred on the ego.
   std::vector<double> range{-30.0, -15.0, 30.0, 15.0};
-  /// Class names in label order; known: divider, ped_crossing, boundary.
-  /// Other names get no instances.
+  /// Class names in label order; known: divider, ped_crossing, boundary
+  /// and (MapTRv2 rules only) centerline. Other names get no instances.
   std::vector<std::string> classes{"divider", "ped_crossing", "boundary"};
 };
 
