@@ -11,6 +11,7 @@
 #include "data/av2/av2_dataset.h"
 #include "data/av2/av2_image.h"
 #include "data/av2/av2_log_writer.h"
+#include "data/dataset.h"
 #include "data/loader/data_loader.h"
 #include "test_paths.h"
 
@@ -123,6 +124,15 @@ class Av2DatasetTest : public ::testing::Test {
   static std::string* root_;
 };
 std::string* Av2DatasetTest::root_ = nullptr;
+
+TEST_F(Av2DatasetTest, FactoryBuildsAnAv2Dataset) {
+  std::unique_ptr<Dataset> ds = make_dataset(config(*root_), "train");
+  ASSERT_NE(dynamic_cast<Av2Dataset*>(ds.get()), nullptr);
+  EXPECT_EQ(ds->size(), 5u);  // as the direct construction below
+  EXPECT_EQ(ds->range(), (std::vector<double>{-30, -15, 30, 15}));
+  Av2Dataset direct(config(*root_), "train");
+  EXPECT_EQ(ds->sample(0).gt.size(), direct.sample(0).gt.size());
+}
 
 TEST_F(Av2DatasetTest, TrainUsesEveryFrameAndDropsUnsyncedSweeps) {
   Av2Dataset ds(config(*root_), "train");
