@@ -256,6 +256,27 @@ TEST_F(Av2DatasetTest, CollatesIntoABatch) {
   EXPECT_FALSE(at::allclose(b.current.images[0][0], b.current.images[0][3]));
 }
 
+TEST_F(Av2DatasetTest, LidarDepthFromTheFeatherSweep) {
+  DataConfig cfg = config(*root_);
+  cfg.depth = true;
+  Av2Dataset ds(cfg, "train");
+  Batch b = collate({ds.sample(0)}, {0}, cfg, /*training=*/false, 0);
+  ASSERT_TRUE(b.current.depth.defined());
+  ASSERT_EQ(b.current.depth.sizes(), (std::vector<int64_t>{1, 7, 32, 32}));
+  // Sweep point (5, 0.5, -1) (ego = model frame) seen by ring_front_center
+  // (camera 0, at (1, 0, 1.5) looking along +x, f = 20, portrait 30 × 40):
+  // camera (right, down, forward) = (-0.5, 2.5, 4), pixel (15 - 2.5, 20 + 12.5)
+  // = (12.5, 32.5), × 0.5 → (6.25, 16.25) → (6, 16), depth 4.
+  const at::Tensor d = b.current.depth[0][0];
+  EXPECT_FLOAT_EQ(d[16][6].item<float>(), 4.0f);
+  EXPECT_EQ(d.ne(0).sum().item<int64_t>(), 1);
+  // The other point (-3, 2, 0.25) lies behind camera 0: camera 0 has only
+  // the one return; the depth elsewhere is within the configured range.
+  const at::Tensor all = b.current.depth;
+  EXPECT_GT(all.ne(0).sum().item<int64_t>(), 0);
+  EXPECT_TRUE(all.masked_select(all.ne(0)).ge(cfg.depth_min).all().item<bool>());
+}
+
 TEST(Av2Image, PaddedSquareCanvas) {
   pipeline::ImageOptions opt;
   opt.scale = 0.3;

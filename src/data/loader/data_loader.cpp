@@ -9,6 +9,7 @@
 
 #include "core/error.h"
 #include "core/log.h"
+#include "data/av2/av2_log.h"
 #include "data/map/instance_targets.h"
 #include "data/map/raster_targets.h"
 #include "data/pipeline/image_pipeline.h"
@@ -23,6 +24,22 @@ uint64_t mix(uint64_t a, uint64_t b) {
   z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
   z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
   return z ^ (z >> 31);
+}
+
+// The key frame's LiDAR returns in the model frame: nuScenes `.pcd.bin`
+// (LIDAR_TOP = model frame) or an Argoverse 2 `.feather` sweep (float16
+// x y z in the ego frame = model frame).
+std::vector<pipeline::LidarPoint> lidar_points(const std::string& path) {
+  const std::string ext = ".feather";
+  if (path.size() < ext.size() || path.compare(path.size() - ext.size(), ext.size(), ext) != 0)
+    return pipeline::read_pcd_bin(path);
+  const av2::LidarSweep s = av2::read_sweep(path);
+  std::vector<pipeline::LidarPoint> pts(s.xyz.size() / 3);
+  for (size_t i = 0; i < pts.size(); ++i) {
+    const float intensity = i < s.intensity.size() ? static_cast<float>(s.intensity[i]) : 0.0f;
+    pts[i] = {s.xyz[3 * i], s.xyz[3 * i + 1], s.xyz[3 * i + 2], intensity, 0.0f};
+  }
+  return pts;
 }
 
 void put4(float* dst, const Eigen::Matrix4d& m) {
@@ -165,7 +182,7 @@ FrameBatch frame_batch(const std::vector<const FrameInfo*>& frames,
     can_bus(f, prevs[static_cast<size_t>(b)], fb.can_bus.data_ptr<float>() + b * 18);
     std::mt19937_64 rng(mix(seeds[static_cast<size_t>(b)], 0xC0FFEE));
     std::vector<pipeline::LidarPoint> pts;
-    if (with_depth) pts = pipeline::read_pcd_bin(f.lidar_path);
+    if (with_depth) pts = lidar_points(f.lidar_path);
     for (int64_t n = 0; n < N; ++n) {
       const CameraInfo& c = f.cameras[static_cast<size_t>(n)];
       const pipeline::ImageGeometry& g = geo[static_cast<size_t>(b)][static_cast<size_t>(n)];
