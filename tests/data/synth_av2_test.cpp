@@ -184,48 +184,58 @@ TEST(SynthAv2, VectorGtLiesOnTheGeneratorsRoadsAndCoversItsDividers) {
     ring.push_back(c.ring.front());
     crossings.push_back(ring);
   }
-  int count[3] = {0, 0, 0};
-  for (const std::string& split : {cfg.train_split, cfg.val_split}) {
-    av2::Av2Dataset ds(cfg, split);
-    for (size_t i = 0; i < ds.size(); ++i) {
-      const Sample s = ds.sample(i);
-      const Pose3& pose = s.current.ego2global;
-      const auto div_ego = to_ego(dividers, pose), cross_ego = to_ego(crossings, pose);
-      const auto curb_ego = to_ego(world.curbs, pose);
-      std::vector<std::vector<Vec2>> gt_div;
-      for (const MapInstance& g : s.gt) {
-        ASSERT_GE(g.label, 0);
-        ASSERT_LT(g.label, 3);
-        ++count[g.label];
-        std::vector<Vec2> pts;
-        for (const Point2& p : g.points) {
-          const Vec2 q(p.x, p.y);
-          pts.push_back(q);
-          if (g.label == 0) {
-            EXPECT_LT(distance_to_any(q, div_ego), 0.01) << q.transpose();
-          } else if (g.label == 1) {
-            EXPECT_TRUE(distance_to_any(q, cross_ego) < 0.01 || on_box_edge(p, 30.2, 15.2, 0.01))
-                << q.transpose();
-          } else {
-            EXPECT_TRUE(distance_to_any(q, curb_ego) < 0.01 || on_box_edge(p, 29.8, 14.8, 0.01))
-                << q.transpose();
+  for (const char* rules : {"maptrv2", "maptr"}) {
+    SCOPED_TRACE(rules);
+    DataConfig rcfg = cfg;
+    rcfg.av2.gt_rules = rules;
+    int count[3] = {0, 0, 0};
+    for (const std::string& split : {cfg.train_split, cfg.val_split}) {
+      av2::Av2Dataset ds(rcfg, split);
+      for (size_t i = 0; i < ds.size(); ++i) {
+        const Sample s = ds.sample(i);
+        const Pose3& pose = s.current.ego2global;
+        const auto div_ego = to_ego(dividers, pose), cross_ego = to_ego(crossings, pose);
+        const auto curb_ego = to_ego(world.curbs, pose);
+        std::vector<std::vector<Vec2>> gt_div;
+        for (const MapInstance& g : s.gt) {
+          ASSERT_GE(g.label, 0);
+          ASSERT_LT(g.label, 3);
+          ++count[g.label];
+          std::vector<Vec2> pts;
+          for (const Point2& p : g.points) {
+            const Vec2 q(p.x, p.y);
+            pts.push_back(q);
+            if (g.label == 0) {
+              // MapTRv2 simplifies dividers (0.2 m) before clipping, so a cut
+              // point can sit on a chord of a bend; lanes are >= 3.2 m apart.
+              EXPECT_LT(distance_to_any(q, div_ego), 0.21) << q.transpose();
+            } else if (g.label == 1) {
+              // The patch border is enlarged (MapTR) or shrunk (MapTRv2) by 0.2 m.
+              EXPECT_TRUE(distance_to_any(q, cross_ego) < 0.01 || on_box_edge(p, 30.2, 15.2, 0.01) ||
+                          on_box_edge(p, 29.8, 14.8, 0.01))
+                  << q.transpose();
+            } else {
+              EXPECT_TRUE(distance_to_any(q, curb_ego) < 0.01 || on_box_edge(p, 29.8, 14.8, 0.01))
+                  << q.transpose();
+            }
           }
+          if (g.label == 0) gt_div.push_back(pts);
         }
-        if (g.label == 0) gt_div.push_back(pts);
-      }
-      // Every painted divider vertex inside the range is covered by the GT.
-      for (const auto& l : div_ego) {
-        for (const Vec2& p : l) {
-          if (std::fabs(p.x()) < 29.5 && std::fabs(p.y()) < 14.5) {
-            EXPECT_LT(distance_to_any(p, gt_div), 0.01) << p.transpose();
+        // Every painted divider vertex inside the range is covered by the GT
+        // (MapTRv2 simplifies dividers with a 0.2 m tolerance).
+        for (const auto& l : div_ego) {
+          for (const Vec2& p : l) {
+            if (std::fabs(p.x()) < 29.5 && std::fabs(p.y()) < 14.5) {
+              EXPECT_LT(distance_to_any(p, gt_div), 0.21) << p.transpose();
+            }
           }
         }
       }
     }
+    EXPECT_GT(count[0], 0);
+    EXPECT_GT(count[1], 0);
+    EXPECT_GT(count[2], 0);
   }
-  EXPECT_GT(count[0], 0);
-  EXPECT_GT(count[1], 0);
-  EXPECT_GT(count[2], 0);
 }
 
 TEST(SynthAv2, MapMarksOnlyThePaintedLaneBoundaries) {
@@ -268,6 +278,29 @@ TEST(SynthAv2, CollatesIntoABatch) {
   EXPECT_EQ(b.current.images.sizes(), (std::vector<int64_t>{2, 7, 3, 192, 192}));
   ASSERT_EQ(b.current.targets.labels.size(), 2u);
   EXPECT_GT(b.current.targets.labels[0].size(0), 0);
+}
+
+TEST(SynthAv2, ASingleLogIsInBothSplits) {
+  SynthOptions o;
+  o.out = test::make_temp_dir("synth_av2_one");
+  o.scenes = 1;
+  o.frames = 2;
+  o.threads = 2;
+  o.format = OutputFormat::kAv2;
+  const SynthStats st = generate_dataset(o);
+  EXPECT_EQ(st.train_scenes, 1);
+  EXPECT_EQ(st.val_scenes, 1);
+  EXPECT_FALSE(fs::exists(o.out + "/config.yaml"));  // no base config given
+  DataConfig cfg;
+  cfg.dataset = DatasetKind::kArgoverse2;
+  cfg.root = o.out;
+  cfg.pc_range = {-30, -15, 30, 15};
+  cfg.cameras = av2::ring_cameras();
+  av2::Av2Dataset train(cfg, "train"), val(cfg, "val");
+  EXPECT_EQ(train.size(), 2u);
+  EXPECT_EQ(val.size(), 1u);
+  EXPECT_EQ(train.sample(0).current.token, val.sample(0).current.token);
+  fs::remove_all(o.out);
 }
 
 TEST(SynthAv2, BadFormatAndPreviewAreUsageErrors) {

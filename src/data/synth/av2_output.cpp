@@ -65,18 +65,23 @@ std::string av2_map_json(const World& world) {
       } else {
         spans = {{p.u0, p.u1, false}};
       }
+      // Ids first, so that lanes can name their neighbours: ids[side][k][span].
+      const int n_spans = static_cast<int>(spans.size());
+      auto lane_id = [&](int side, int k, int span) {
+        return next_id + ((side > 0 ? 1 : 0) * g.lanes + k) * n_spans + span;
+      };
       for (int side : {-1, 1}) {
         // Right-hand traffic: the lanes right of +u (side -1) travel +u;
         // either way the inner edge is the lane's left boundary.
-        std::vector<Span> order = spans;
-        if (side > 0) std::reverse(order.begin(), order.end());
         for (int k = 0; k < g.lanes; ++k) {
           const double inner = side * (m + k * lw), outer = side * (m + (k + 1) * lw);
           const char* inner_mark =
               k > 0 ? "DASHED_WHITE" : g.median == 0.0 ? "DOUBLE_SOLID_YELLOW" : "SOLID_YELLOW";
           const char* outer_mark = k + 1 < g.lanes ? "DASHED_WHITE" : "NONE";
           int64_t prev = 0;
-          for (const Span& s : order) {
+          for (int step = 0; step < n_spans; ++step) {
+            const int si = side > 0 ? n_spans - 1 - step : step;  // travel order
+            const Span& s = spans[static_cast<size_t>(si)];
             if (s.ub - s.ua < 1e-6) continue;
             std::vector<Vec2> left = sample_line(g, s.ua, s.ub, inner);
             std::vector<Vec2> right = sample_line(g, s.ua, s.ub, outer);
@@ -84,11 +89,19 @@ std::string av2_map_json(const World& world) {
               std::reverse(left.begin(), left.end());
               std::reverse(right.begin(), right.end());
             }
-            const int64_t id = next_id++;
+            const int64_t id = lane_id(side, k, si);
             json pred = json::array();
             if (prev != 0) {
               pred.push_back(prev);
               lanes[std::to_string(prev)]["successors"].push_back(id);
+            }
+            // Neighbours only where the boundary is painted: the inner one
+            // (the next lane in, or the oncoming lane across the centre)
+            // and the outer one (the next lane out).
+            json left_nb = nullptr, right_nb = nullptr;
+            if (s.painted) {
+              left_nb = k > 0 ? lane_id(side, k - 1, si) : lane_id(-side, 0, si);
+              if (k + 1 < g.lanes) right_nb = lane_id(side, k + 1, si);
             }
             lanes[std::to_string(id)] = {
                 {"id", id},
@@ -98,14 +111,15 @@ std::string av2_map_json(const World& world) {
                 {"right_lane_boundary", points_json(right)},
                 {"left_lane_mark_type", s.painted ? inner_mark : "NONE"},
                 {"right_lane_mark_type", s.painted ? outer_mark : "NONE"},
-                {"left_neighbor_id", nullptr},
-                {"right_neighbor_id", nullptr},
+                {"left_neighbor_id", left_nb},
+                {"right_neighbor_id", right_nb},
                 {"predecessors", pred},
                 {"successors", json::array()}};
             prev = id;
           }
         }
       }
+      next_id += 2 * g.lanes * n_spans;
     }
   }
   for (const Crossing& c : world.crossings) {

@@ -37,10 +37,13 @@ constexpr int64_t kAv2SweepPeriodNs = 100'000'000;
 ///    divider paints DOUBLE_SOLID_YELLOW (centre line), SOLID_YELLOW
 ///    (median edge) or DASHED_WHITE (between lanes), other boundaries
 ///    (kerbs, the unpainted ends at crossings) NONE; successors and
-///    predecessors chain the pieces of one lane;
+///    predecessors chain the pieces of one lane; on the painted pieces,
+///    left_neighbor_id / right_neighbor_id name the lane across each
+///    painted boundary (the oncoming lane across the centre), so MapTRv2's
+///    neighbour-based divider rule finds the same dividers;
 ///  - pedestrian_crossings: edge1 / edge2 are the two kerb-to-kerb sides;
 ///  - drivable_areas: one per road piece and intersection box.
-/// Ids are consecutive from 1 (lanes, then crossings, then areas).
+/// Ids are unique positive integers (lanes, then crossings, then areas).
 std::string av2_map_json(const World& world);
 
 /// Writes the AV2 logs for validated options (called by generate_dataset).
