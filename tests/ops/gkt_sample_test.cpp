@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "grad_check.h"
+#include "level_layout.h"
 #include "ops/gkt_sample.h"
 
 namespace dtcl::ops {
@@ -36,20 +37,14 @@ struct GktInputs {
 };
 
 GktInputs make_inputs(const GktCase& c, at::ScalarType dtype) {
-  std::vector<int64_t> flat, starts;
-  int64_t s = 0;
-  for (const auto& [h, w] : c.levels) {
-    flat.push_back(h);
-    flat.push_back(w);
-    starts.push_back(s);
-    s += h * w;
-  }
-  const int64_t L = static_cast<int64_t>(c.levels.size());
+  const test::LevelLayout layout = test::make_level_layout(c.levels);
+  const int64_t s = layout.total;
+  const int64_t L = layout.levels;
   const auto opt = at::TensorOptions().dtype(dtype);
   GktInputs in;
   in.value = at::randn({c.batch, s, c.heads, c.head_dim}, opt);
-  in.shapes = at::tensor(flat, at::kLong).view({L, 2});
-  in.starts = at::tensor(starts, at::kLong);
+  in.shapes = layout.shapes;
+  in.starts = layout.starts;
   in.ref = at::rand({c.batch, c.queries, c.heads, 2}, opt) * (c.ref_hi - c.ref_lo) + c.ref_lo;
   const std::vector<int64_t> wshape = {c.batch, c.queries, c.heads, L, c.kernel.taps()};
   in.weights = c.zero_weights ? at::zeros(wshape, opt) : at::rand(wshape, opt).softmax(-1);

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "grad_check.h"
+#include "level_layout.h"
 #include "ops/ms_deform_attn.h"
 
 namespace dtcl::ops {
@@ -36,20 +37,14 @@ struct MsdaInputs {
 };
 
 MsdaInputs make_inputs(const MsdaCase& c, at::ScalarType dtype) {
-  std::vector<int64_t> flat, starts;
-  int64_t s = 0;
-  for (const auto& [h, w] : c.levels) {
-    flat.push_back(h);
-    flat.push_back(w);
-    starts.push_back(s);
-    s += h * w;
-  }
-  const int64_t L = static_cast<int64_t>(c.levels.size());
+  const test::LevelLayout layout = test::make_level_layout(c.levels);
+  const int64_t s = layout.total;
+  const int64_t L = layout.levels;
   const auto opt = at::TensorOptions().dtype(dtype);
   MsdaInputs in;
   in.value = at::randn({c.batch, s, c.heads, c.head_dim}, opt);
-  in.shapes = at::tensor(flat, at::kLong).view({L, 2});
-  in.starts = at::tensor(starts, at::kLong);
+  in.shapes = layout.shapes;
+  in.starts = layout.starts;
   in.loc = at::rand({c.batch, c.queries, c.heads, L, c.points, 2}, opt) * (c.loc_hi - c.loc_lo) +
            c.loc_lo;
   in.weights = c.zero_weights ? at::zeros({c.batch, c.queries, c.heads, L, c.points}, opt)
