@@ -12,6 +12,7 @@
 #include "data/av2/av2_image.h"
 #include "data/av2/av2_log_writer.h"
 #include "data/dataset.h"
+#include "data/nuscenes/gt_export.h"
 #include "data/loader/data_loader.h"
 #include "test_paths.h"
 
@@ -132,6 +133,20 @@ TEST_F(Av2DatasetTest, FactoryBuildsAnAv2Dataset) {
   EXPECT_EQ(ds->range(), (std::vector<double>{-30, -15, 30, 15}));
   Av2Dataset direct(config(*root_), "train");
   EXPECT_EQ(ds->sample(0).gt.size(), direct.sample(0).gt.size());
+}
+
+TEST_F(Av2DatasetTest, GtExportAsDtclGtDoes) {
+  // What `dtcl gt CONFIG --split train` runs: factory, collect_gt, JSON.
+  DataConfig cfg = config(*root_);
+  cfg.history_frames = 0;
+  std::unique_ptr<Dataset> ds = make_dataset(cfg, "train");
+  const std::vector<SampleGt> gts = collect_gt(*ds, 2, nullptr);
+  ASSERT_EQ(gts.size(), 5u);
+  // Per sample: 1 divider, 1 crossing, 2 boundaries (MapTRv2 rules).
+  EXPECT_EQ(count_per_class(gts, 3), (std::vector<int64_t>{5, 5, 10}));
+  const std::string json = gt_annotations_json(gts, ds->class_names());
+  EXPECT_NE(json.find("ped_crossing"), std::string::npos);
+  EXPECT_NE(json.find(gts[0].token), std::string::npos);
 }
 
 TEST_F(Av2DatasetTest, TrainUsesEveryFrameAndDropsUnsyncedSweeps) {
