@@ -1,6 +1,9 @@
 # DTCLMapper-tiny on the built-in synthetic world (`dtcl synth`, `dtcl demo`):
 # a model small enough to train on 2 CPU cores in minutes. `dtcl synth DIR`
 # writes DIR/config.yaml with `_base_:` pointing here and data.root = DIR.
+# Small ResNet-18 (width 16), a 50 x 25 BEV (1.2 m cells over 30 x 60 m,
+# matched by data.bev_h / bev_w for the rasters), 2 decoder layers, 20
+# queries of 10 points, half-size tiny images (192 x 108 padded to 192 x 128).
 _base_: [_base_/default_runtime.yaml, _base_/data_nusc.yaml]
 name: dtcl_tiny_synth
 data:
@@ -13,11 +16,31 @@ data:
   bev_h: 50
   bev_w: 25
   raster_thickness: 1
+  max_orderings: 10
 model:
   embed_dims: 64
   num_queries: 20
   num_points_per_line: 10
   num_decoder_layers: 2
+  contrastive_dims: 32
+  backbone:
+    depth: 18
+    base_width: 16
+    frozen_stages: -1
+    norm_eval: false
+  view_transformer:
+    kind: gkt
+    num_layers: 1
+    ffn_dims: 128
+    dropout: 0.0
+  decoder:
+    num_heads: 4
+    num_points: 4
+    ffn_dims: 128
+    dropout: 0.0
+  vppsm:
+    trunk_width: 16
+    head_channels: 32
 train:
   epochs: 12
   num_threads: 2

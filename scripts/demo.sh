@@ -1,7 +1,14 @@
 #!/usr/bin/env bash
-# The main job on the built-in default: synthesise the dataset if absent,
-# train the tiny DTCLMapper config, evaluate, and write pictures.
+# The end-to-end demo: builds dtcl (build-demo/), synthesises the built-in
+# dataset if absent, trains the tiny config within a time budget, evaluates
+# and draws. Usage: scripts/demo.sh [MINUTES] [extra dtcl demo options...]
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash scripts/build.sh
-exec build/bin/dtcl demo "$@"
+minutes="${1:-25}"
+shift || true
+build="${DTCL_BUILD_DIR:-build-demo}"
+if [ ! -x "$build/dtcl" ]; then
+  cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release
+fi
+ninja -C "$build" -j"${JOBS:-2}" dtcl
+exec "$build/dtcl" demo --minutes "$minutes" --data data/synth_demo --work-dir work_dirs/demo "$@"

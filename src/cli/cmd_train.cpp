@@ -1,5 +1,12 @@
+#include <cstdlib>
+#include <iostream>
+
 #include "cli/args.h"
 #include "cli/commands.h"
+#include "core/error.h"
+#include "train/launcher.h"
+#include "train/map_task.h"
+#include "train/run_training.h"
 
 namespace dtcl::cli {
 
@@ -13,7 +20,51 @@ int run_train(const Args& args) {
   p.flag("--deterministic", "deterministic algorithms and seeded loader order");
   p.common_config_options();
   if (!p.parse(args)) return 0;
-  return not_available(p);
+  apply_common_options(p);
+
+  const int nproc = p.get_int("--nproc");
+  DTCL_CHECK(nproc >= 1, ErrorKind::kUsage, "--nproc", "must be >= 1, got ", nproc);
+  std::string command_line = "dtcl train";
+  for (const auto& a : args) command_line += " " + a;
+  if (nproc > 1 && std::getenv("WORLD_SIZE") == nullptr) {
+    // Re-run this command in nproc workers with torchrun's environment.
+    std::vector<std::string> argv{"dtcl", "train"};
+    for (size_t i = 0; i < args.size(); ++i) {
+      if (args[i] == "--nproc") {
+        ++i;
+        continue;
+      }
+      if (args[i].rfind("--nproc=", 0) == 0) continue;
+      argv.push_back(args[i]);
+    }
+    return train::launch_local_workers(nproc, "/proc/self/exe", argv);
+  }
+
+  const auto rc = train::load_experiment(p.pos(0), p.all("--set"));
+  train::RunOptions o;
+  o.work_dir = p.get("--work-dir");
+  if (o.work_dir.empty()) o.work_dir = train::default_work_dir(rc.config);
+  o.resume = p.get("--resume");
+  o.device = p.get("--device");
+  o.deterministic = p.has("--deterministic");
+  o.command_line = command_line;
+  train::MapTaskOptions mo;
+  mo.results_dir = o.work_dir + "/results";
+  mo.config_hash = rc.hash;
+  const train::TrainResult r = train::run_training(rc, o, train::map_task_factory(mo));
+  const char* rank = std::getenv("RANK");
+  if (rank == nullptr || std::string(rank) == "0") {
+    std::cout << "train: steps " << r.start_iter << " -> " << r.end_iter << " of " << r.total_iters
+              << " in " << r.wall_seconds << " s"
+              << (r.skipped_steps > 0 ? ", skipped " + std::to_string(r.skipped_steps) : "")
+              << (r.interrupted ? " (interrupted)" : "") << "\n";
+    if (!r.last_eval.is_null() && r.last_eval.contains("mAP")) {
+      std::cout << "train: last evaluation mAP " << r.last_eval["mAP"].get<double>() << "\n";
+    }
+    if (!r.last_checkpoint.empty()) std::cout << "train: checkpoint " << r.last_checkpoint << "\n";
+    std::cout << "train: work dir " << o.work_dir << "\n";
+  }
+  return r.interrupted ? 130 : 0;
 }
 
 }  // namespace dtcl::cli

@@ -1,0 +1,79 @@
+// Inference with a DTCLMapper: a batch moved to a device, the forward of a
+// batch with its history (the temporal-fusion baselines get the previous
+// frame's BEV), a whole split predicted and scored by the Chamfer-AP
+// evaluator, and the MapTR results JSON written with provenance.
+//
+//   auto model = models::build_model(cfg.model, cfg.data);
+//   load_model_weights("work_dirs/x/best.ckpt", *model);
+//   auto ds = data::make_dataset(cfg.data, cfg.data.val_split);
+//   SplitPredictions p = predict_split(model, *ds, cfg, device);
+//   eval::EvalResult r = evaluate_predictions(p, cfg);
+//   write_results_json("results.json", p, cfg, config_hash, ds_hash, ckpt);
+#pragma once
+
+#include <c10/core/Device.h>
+
+#include <string>
+#include <vector>
+
+#include "core/geometry/polyline.h"
+#include "data/batch.h"
+#include "data/dataset.h"
+#include "eval/chamfer_ap.h"
+#include "models/dtcl_mapper.h"
+#include "train/checkpoint.h"
+#include "train/experiment_config.h"
+
+namespace dtcl::train {
+
+/// Moves every tensor of the batch (targets included) to `device`.
+data::Batch batch_to(const data::Batch& b, const c10::Device& device);
+
+/// The model's predictions for the current frame of `batch`. The history
+/// frames (oldest first) run under no-grad; with a temporal-fusion model
+/// each feeds its BEV to the next frame. `history_out` (may be null) gets
+/// the predictions of history[0], the frame before the current one
+/// (undefined tensors when the batch has no history).
+models::MapPredictions forward_with_history(models::DTCLMapper& model, const data::Batch& batch,
+                                            models::MapPredictions* history_out);
+
+/// Predictions and GT of a split, in dataset order.
+struct SplitPredictions {
+  std::vector<std::string> tokens;
+  std::vector<std::vector<ScoredInstance>> preds;
+  std::vector<std::vector<MapInstance>> gts;
+  double forward_seconds = 0;  ///< model forward + decode only
+  double fps() const {
+    return forward_seconds > 0 ? static_cast<double>(tokens.size()) / forward_seconds : 0.0;
+  }
+};
+
+/// Runs the model (eval mode, no grad) over `ds` in batches of
+/// data.batch_size; `max_samples` > 0 keeps only the first ones. Keeps the
+/// top `max_instances` predictions per sample (decode_predictions).
+SplitPredictions predict_split(models::DTCLMapper& model, const data::Dataset& ds,
+                               const ExperimentConfig& cfg, const c10::Device& device,
+                               int64_t max_samples = 0, int64_t max_instances = 50);
+
+/// Chamfer-AP of the predictions against their GT with the `eval:`
+/// thresholds and the config's classes.
+eval::EvalResult evaluate_predictions(const SplitPredictions& p, const ExperimentConfig& cfg);
+eval::EvalOptions eval_options(const ExperimentConfig& cfg);
+
+/// {"mAP", "AP": {class: AP averaged over thresholds}, "fps"}.
+nlohmann::json eval_summary(const eval::EvalResult& r, double fps);
+
+/// Writes the MapTR results JSON of `p` (meta: config hash, dataset hash,
+/// checkpoint) atomically.
+void write_results_json(const std::string& path, const SplitPredictions& p,
+                        const ExperimentConfig& cfg, const std::string& config_hash,
+                        const std::string& dataset_hash, const std::string& checkpoint);
+
+/// Hash of a split's identity: its dataset name and sample tokens in order.
+std::string split_hash(const std::string& dataset_name, const std::vector<std::string>& tokens);
+
+/// Loads only the model parameters of a training checkpoint (no optimiser,
+/// RNG untouched) and returns its metadata.
+CheckpointMeta load_model_weights(const std::string& path, models::DTCLMapper& model);
+
+}  // namespace dtcl::train

@@ -1,0 +1,70 @@
+// The DTCLMapper training task (train/trainer.h's TrainTask): the model of
+// the config, the training split batched with data::collate on the indices
+// the trainer chooses, the Criterion over the current frame (with gradient)
+// and history[0] (same model, no-grad), and evaluation on the validation
+// split with the Chamfer-AP evaluator.
+//
+//   TrainTask interface for run_training:
+//     run_training(rc, opts, map_task_factory({work_dir + "/results", rc.hash}));
+//
+// evaluate() returns {"mAP", "AP": {class: AP}, "fps", "num_samples"} and,
+// when MapTaskOptions::results_dir is set, writes the MapTR results JSON of
+// the split there (results_iter_<N>.json and results_latest.json) with the
+// config hash, the dataset hash and the iteration in meta.
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "data/dataset.h"
+#include "losses/criterion.h"
+#include "models/dtcl_mapper.h"
+#include "train/experiment_config.h"
+#include "train/run_training.h"
+#include "train/trainer.h"
+
+namespace dtcl::train {
+
+struct MapTaskOptions {
+  std::string results_dir;  ///< "" = write no results file
+  std::string config_hash;
+  /// Validation samples evaluated (0 = the whole split).
+  int64_t max_eval_samples = 0;
+};
+
+class MapTask : public TrainTask {
+ public:
+  MapTask(const ExperimentConfig& cfg, const c10::Device& device, MapTaskOptions opts = {});
+
+  torch::nn::Module& model() override { return *model_; }
+  int64_t num_train_samples() const override;
+  void load(const std::vector<int64_t>& indices) override;
+  LossTerms forward_loss(Distributed& dist) override;
+  nlohmann::json evaluate(Distributed& dist) override;
+  std::string dataset_hash() const override { return dataset_hash_; }
+
+  models::DTCLMapper& mapper() { return model_; }
+  const data::Batch& batch() const { return batch_; }
+
+ private:
+  ExperimentConfig cfg_;
+  c10::Device device_;
+  MapTaskOptions opts_;
+  models::DTCLMapper model_{nullptr};
+  std::unique_ptr<data::Dataset> train_ds_;
+  std::unique_ptr<data::Dataset> val_ds_;  ///< opened on the first evaluate()
+  std::unique_ptr<losses::Criterion> criterion_;
+  std::string dataset_hash_;
+  data::Batch batch_;
+  int64_t loads_ = 0;
+  int64_t evals_ = 0;
+  Distributed* dist_ = nullptr;  ///< of the latest forward_loss (for reduce_num_pos)
+};
+
+/// TaskFactory for run_training / run_ablation.
+TaskFactory map_task_factory(MapTaskOptions opts);
+/// The factory without results files.
+std::unique_ptr<TrainTask> make_map_task(const ExperimentConfig& cfg, const c10::Device& device,
+                                         Distributed& dist);
+
+}  // namespace dtcl::train

@@ -1,0 +1,83 @@
+// Inference helpers: batches moved to a device keep every field, results
+// files round-trip through the MapTR reader with provenance, a saved
+// checkpoint reproduces the predictions, and the summary's layout.
+#include <gtest/gtest.h>
+
+#include "eval/map_json.h"
+#include "test_paths.h"
+#include "train/checkpoint.h"
+#include "train/inference.h"
+
+namespace dtcl::train {
+namespace {
+
+TEST(Inference, SplitHashDependsOnNameAndTokenOrder) {
+  EXPECT_EQ(split_hash("a", {"x", "y"}), split_hash("a", {"x", "y"}));
+  EXPECT_NE(split_hash("a", {"x", "y"}), split_hash("a", {"y", "x"}));
+  EXPECT_NE(split_hash("a", {"x", "y"}), split_hash("b", {"x", "y"}));
+  // Token boundaries count: ["xy"] is not ["x", "y"].
+  EXPECT_NE(split_hash("a", {"xy"}), split_hash("a", {"x", "y"}));
+}
+
+TEST(Inference, BatchToKeepsEveryField) {
+  data::Batch b;
+  b.current.images = torch::rand({1, 2, 3, 4, 4});
+  b.current.model2img = torch::rand({1, 2, 4, 4});
+  b.current.targets.labels = {torch::tensor({0, 2}, torch::kLong)};
+  b.current.targets.points = {torch::rand({2, 2, 3, 2})};
+  b.current.tokens = {"t0"};
+  b.history.push_back(b.current);
+  b.history2current_se2 = torch::eye(3).reshape({1, 1, 3, 3});
+  const data::Batch o = batch_to(b, torch::kCPU);
+  EXPECT_TRUE(o.current.images.equal(b.current.images));
+  EXPECT_TRUE(o.current.targets.labels[0].equal(b.current.targets.labels[0]));
+  EXPECT_EQ(o.current.tokens, b.current.tokens);
+  ASSERT_EQ(o.history.size(), 1u);
+  EXPECT_TRUE(o.history[0].model2img.equal(b.current.model2img));
+  EXPECT_FALSE(o.current.depth.defined());
+  EXPECT_FALSE(o.history2current.defined());
+  EXPECT_TRUE(o.history2current_se2.equal(b.history2current_se2));
+}
+
+TEST(Inference, ResultsJsonRoundTripsWithProvenance) {
+  ExperimentConfig cfg;
+  SplitPredictions p;
+  p.tokens = {"s0", "s1"};
+  p.preds = {{{2, 0.75, {{1.0, 2.0}, {3.0, 4.0}}}}, {}};
+  p.gts = {{}, {}};
+  const std::string path = test::make_temp_dir("inference_results") + "/r.json";
+  write_results_json(path, p, cfg, "cfg123", "ds456", "ckpt.ckpt");
+  const auto rf = eval::read_results_file(path, cfg.data.classes);
+  EXPECT_EQ(rf.tokens, p.tokens);
+  ASSERT_EQ(rf.vectors[0].size(), 1u);
+  EXPECT_EQ(rf.vectors[0][0].label, 2);
+  EXPECT_DOUBLE_EQ(rf.vectors[0][0].score, 0.75);
+  EXPECT_DOUBLE_EQ(rf.vectors[0][0].points[1].y, 4.0);
+  EXPECT_TRUE(rf.vectors[1].empty());
+  EXPECT_EQ(rf.meta["config_hash"], "cfg123");
+  EXPECT_EQ(rf.meta["dataset_cache_hash"], "ds456");
+  EXPECT_EQ(rf.meta["checkpoint"], "ckpt.ckpt");
+}
+
+TEST(Inference, SummaryAveragesThresholdsPerClass) {
+  eval::EvalResult r;
+  r.class_names = {"divider", "boundary"};
+  r.ap_mean = {0.25, 0.5};
+  r.map = 0.375;
+  const nlohmann::json j = eval_summary(r, 12.5);
+  EXPECT_DOUBLE_EQ(j["mAP"].get<double>(), 0.375);
+  EXPECT_DOUBLE_EQ(j["AP"]["divider"].get<double>(), 0.25);
+  EXPECT_DOUBLE_EQ(j["AP"]["boundary"].get<double>(), 0.5);
+  EXPECT_DOUBLE_EQ(j["fps"].get<double>(), 12.5);
+}
+
+TEST(Inference, FpsCountsSamplesPerForwardSecond) {
+  SplitPredictions p;
+  EXPECT_EQ(p.fps(), 0.0);
+  p.tokens = {"a", "b", "c", "d"};
+  p.forward_seconds = 2.0;
+  EXPECT_DOUBLE_EQ(p.fps(), 2.0);
+}
+
+}  // namespace
+}  // namespace dtcl::train

@@ -1,0 +1,134 @@
+// The DTCLMapper TrainTask on a tiny generated synthetic dataset: real
+// optimiser steps of the tiny model, batches built on the trainer's indices,
+// the history frame, the non-finite guard hook and evaluation.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+
+#include "data/synth/synth_dataset.h"
+#include "test_paths.h"
+#include "eval/map_json.h"
+#include "train/inference.h"
+#include "train/map_task.h"
+
+namespace dtcl::train {
+namespace {
+
+namespace fs = std::filesystem;
+
+// Two scenes of two key frames, shared by the tests of this file.
+const std::string& dataset_root() {
+  static const std::string root = [] {
+    data::synth::SynthOptions o;
+    o.out = test::make_temp_dir("map_task_ds");
+    o.scenes = 2;
+    o.frames = 2;
+    o.seed = 0;
+    o.threads = 2;
+    o.base_config = test::source_dir() + "/configs/dtcl_tiny_synth.yaml";
+    data::synth::generate_dataset(o);
+    return o.out;
+  }();
+  return root;
+}
+
+ExperimentConfig tiny_config(std::vector<std::string> extra = {}) {
+  std::vector<std::string> sets{"data.batch_size=1", "model.num_queries=8",
+                                "data.image_scale=0.25", "model.embed_dims=32"};
+  sets.insert(sets.end(), extra.begin(), extra.end());
+  return load_experiment(dataset_root() + "/config.yaml", sets).config;
+}
+
+std::vector<torch::Tensor> snapshot(torch::nn::Module& m) {
+  std::vector<torch::Tensor> v;
+  for (const auto& p : m.parameters()) v.push_back(p.detach().clone());
+  return v;
+}
+
+TEST(MapTask, LoadBuildsTheRequestedSamplesWithHistory) {
+  const ExperimentConfig cfg = tiny_config();
+  MapTask task(cfg, torch::kCPU);
+  ASSERT_GE(task.num_train_samples(), 2);
+  auto ds = data::make_dataset(cfg.data, cfg.data.train_split);
+  task.load({1});
+  const data::Batch& b = task.batch();
+  ASSERT_EQ(b.batch_size(), 1);
+  EXPECT_EQ(b.current.tokens.at(0), ds->sample(1).current.token);
+  // data.history_frames = 1: one history frame, the previous key frame.
+  ASSERT_EQ(b.history.size(), 1u);
+  EXPECT_EQ(b.history[0].images.sizes(), b.current.images.sizes());
+  EXPECT_EQ(b.history2current.sizes(), (std::vector<int64_t>{1, 1, 4, 4}));
+}
+
+TEST(MapTask, HistoryPredictionsAreComputedWithoutGradient) {
+  const ExperimentConfig cfg = tiny_config();
+  MapTask task(cfg, torch::kCPU);
+  task.load({1});
+  models::MapPredictions hist;
+  const models::MapPredictions cur = forward_with_history(task.mapper(), task.batch(), &hist);
+  ASSERT_TRUE(hist.cls_logits.defined());
+  EXPECT_FALSE(hist.cls_logits.requires_grad());
+  EXPECT_TRUE(cur.cls_logits.requires_grad());
+  EXPECT_EQ(hist.cls_logits.sizes(), cur.cls_logits.sizes());
+  // history[0] is a different frame, so its predictions differ.
+  EXPECT_GT((hist.cls_logits - cur.cls_logits.detach()).abs().max().item<double>(), 0.0);
+}
+
+TEST(MapTask, RealStepsChangeParametersAndLowerTheLoss) {
+  const ExperimentConfig cfg = tiny_config();
+  MapTask task(cfg, torch::kCPU);
+  DistEnv env;
+  Distributed single(env, std::chrono::seconds(10));
+  torch::optim::Adam opt(task.model().parameters(), torch::optim::AdamOptions(1e-3));
+  const auto before = snapshot(task.model());
+  std::vector<double> losses;
+  for (int step = 0; step < 3; ++step) {
+    task.load({0});
+    LossTerms t = task.forward_loss(single);
+    ASSERT_TRUE(t.total.defined());
+    const double v = t.total.item<double>();
+    ASSERT_TRUE(std::isfinite(v)) << "step " << step;
+    bool has_cls = false;
+    for (const auto& [name, term] : t.terms) {
+      EXPECT_TRUE(std::isfinite(term.item<double>())) << name;
+      has_cls |= name == "loss_cls";
+    }
+    EXPECT_TRUE(has_cls);
+    losses.push_back(v);
+    opt.zero_grad();
+    t.total.backward();
+    opt.step();
+  }
+  EXPECT_LT(losses.back(), losses.front());
+  const auto after = snapshot(task.model());
+  double changed = 0;
+  for (size_t i = 0; i < before.size(); ++i) changed += (after[i] - before[i]).abs().sum().item<double>();
+  EXPECT_GT(changed, 0.0);
+}
+
+TEST(MapTask, EvaluateScoresTheValSplitAndWritesResults) {
+  const ExperimentConfig cfg = tiny_config();
+  MapTaskOptions mo;
+  mo.results_dir = test::make_temp_dir("map_task_results");
+  mo.config_hash = "abc";
+  MapTask task(cfg, torch::kCPU, mo);
+  DistEnv env;
+  Distributed single(env, std::chrono::seconds(10));
+  const nlohmann::json j = task.evaluate(single);
+  ASSERT_TRUE(j.contains("mAP"));
+  const double m = j["mAP"].get<double>();
+  EXPECT_GE(m, 0.0);
+  EXPECT_LE(m, 1.0);
+  for (const auto& c : cfg.data.classes) EXPECT_TRUE(j["AP"].contains(c)) << c;
+  EXPECT_GT(j["fps"].get<double>(), 0.0);
+  auto val = data::make_dataset(cfg.data, cfg.data.val_split);
+  EXPECT_EQ(j["num_samples"].get<int64_t>(), static_cast<int64_t>(val->size()));
+  const auto rf = eval::read_results_file(mo.results_dir + "/results_latest.json", cfg.data.classes);
+  EXPECT_EQ(rf.tokens.size(), val->size());
+  EXPECT_EQ(rf.meta["config_hash"], "abc");
+  EXPECT_EQ(rf.tokens.at(0), val->sample(0).current.token);
+}
+
+}  // namespace
+}  // namespace dtcl::train
