@@ -10,6 +10,10 @@
 #include "eval/chamfer_ap.h"
 #include "eval/map_json.h"
 #include "eval/synthetic_input.h"
+#include "core/device.h"
+#include "data/dataset.h"
+#include "train/inference.h"
+#include "train/experiment_config.h"
 
 namespace dtcl::cli {
 namespace {
@@ -62,12 +66,62 @@ void write_synthetic(int num_samples, const std::string& gt_path, const std::str
   log::info("wrote ", num_samples, " synthetic samples to ", gt_path, " and ", res_path);
 }
 
+
+// `dtcl eval CONFIG CKPT`: the checkpoint's predictions on the config's
+// val split (data.val_split, or --split), scored with the config's
+// thresholds (or --thresholds); --write-results keeps the
+// MapTR results JSON.
+int eval_checkpoint(const ArgParser& p) {
+  const auto rc = train::load_experiment(p.pos(0), p.all("--set"));
+  const auto& cfg = rc.config;
+  const std::string split = p.get("--split").empty() ? cfg.data.val_split : p.get("--split");
+  const c10::Device device = parse_device(cfg.train.device);
+  auto model = models::build_model(cfg.model, cfg.data);
+  const train::CheckpointMeta meta = train::load_model_weights(p.pos(1), model);
+  if (!meta.config_hash.empty() && meta.config_hash != rc.hash) {
+    log::warn("checkpoint config hash ", meta.config_hash, " differs from the config's ", rc.hash);
+  }
+  model->to(device);
+  auto ds = data::make_dataset(cfg.data, split);
+  const train::SplitPredictions pred = train::predict_split(model, *ds, cfg, device);
+  eval::EvalOptions opt = train::eval_options(cfg);
+  if (p.has("--thresholds")) opt.thresholds = parse_thresholds(p.get("--thresholds"));
+  if (p.has("--threads")) opt.num_threads = p.get_int("--threads");
+  opt.validate();
+  std::vector<eval::EvalSample> samples(pred.tokens.size());
+  for (size_t i = 0; i < samples.size(); ++i) {
+    samples[i] = {pred.tokens[i], pred.gts[i], pred.preds[i]};
+  }
+  const eval::EvalResult r = eval::evaluate(samples, opt);
+  std::cout << eval::format_table(r);
+  std::cout << "split " << split << ": " << pred.tokens.size() << " samples, " << pred.fps()
+            << " FPS (forward + decode, " << device.str() << ")\n";
+  const std::string ds_hash = train::split_hash(ds->name(), pred.tokens);
+  if (p.has("--write-results")) {
+    train::write_results_json(p.get("--write-results"), pred, cfg, rc.hash, ds_hash, p.pos(1));
+    log::info("results written to ", p.get("--write-results"));
+  }
+  if (p.has("--out")) {
+    nlohmann::json m = eval::metrics_to_json(r, opt);
+    m["checkpoint"] = p.pos(1);
+    m["config_hash"] = rc.hash;
+    m["dataset_hash"] = ds_hash;
+    m["split"] = split;
+    m["fps"] = pred.fps();
+    io::write_file_atomic(p.get("--out"), m.dump(2) + "\n");
+    log::info("metrics written to ", p.get("--out"));
+  }
+  return 0;
+}
+
 }  // namespace
 
 int run_eval(const Args& args) {
   ArgParser p("eval", "Chamfer-AP evaluation: of a results file against GT, or of a checkpoint.");
   p.positional("CONFIG", "config file (with CKPT)", false);
   p.positional("CKPT", "checkpoint to run on the configured split", false);
+  p.option("--split", "NAME", "CONFIG CKPT: split to evaluate (default data.val_split)");
+  p.option("--write-results", "FILE", "CONFIG CKPT: also write the MapTR results JSON");
   p.option("--results", "FILE", "results JSON (MapTR format)");
   p.option("--gt", "FILE", "ground-truth JSON (MapTR format, from `dtcl gt`)");
   p.option("--out", "FILE", "write metrics JSON here");
@@ -87,11 +141,8 @@ int run_eval(const Args& args) {
   if (p.num_pos() > 0) {
     DTCL_CHECK(!p.has("--results") && !p.has("--gt"), ErrorKind::kUsage, "eval",
                "give either CONFIG CKPT or --results/--gt, not both");
-    std::cerr << "dtcl eval CONFIG CKPT: evaluating a checkpoint needs the model and a "
-                 "checkpoint loader with inference, which this build does not provide yet; "
-                 "write a results file with your framework and run "
-                 "`dtcl eval --results R.json --gt G.json`\n";
-    return 2;
+    DTCL_CHECK(p.num_pos() == 2, ErrorKind::kUsage, "CKPT", "CONFIG CKPT needs a checkpoint");
+    return eval_checkpoint(p);
   }
   DTCL_CHECK(p.has("--results") && p.has("--gt"), ErrorKind::kUsage, "eval",
              "needs --results FILE and --gt FILE (or CONFIG CKPT); see dtcl eval --help");
