@@ -7,7 +7,11 @@ function(dtcl_target_flags target)
     target_compile_options(${target} PRIVATE -Wall -Wextra -Wno-unused-parameter)
   endif()
   if(DTCL_FATAL_WARNINGS)
-    target_compile_options(${target} PRIVATE -Werror)
+    # GCC 12's -Wmaybe-uninitialized and -Wdangling-pointer report false
+    # positives inside inlined libtorch / yaml-cpp / std::function code; they
+    # stay visible as warnings but do not fail the build.
+    target_compile_options(${target} PRIVATE -Werror -Wno-error=maybe-uninitialized
+                           -Wno-error=dangling-pointer)
   endif()
   if(DTCL_SANITIZE_ADDRESS)
     target_compile_options(${target} PRIVATE -fsanitize=address,undefined -fno-omit-frame-pointer)

@@ -68,6 +68,10 @@ torch::Tensor LearnedPositionalEncodingImpl::forward() {
   return torch::cat({col, row}, -1).reshape({h * w, -1});
 }
 
+void append_modules(nn::Sequential& dst, nn::Sequential src) {
+  for (const auto& m : *src) dst->push_back(m);
+}
+
 nn::Sequential conv_bn_relu(int64_t in, int64_t out, int64_t k, int64_t stride) {
   return nn::Sequential(
       nn::Conv2d(nn::Conv2dOptions(in, out, k).stride(stride).padding(k / 2).bias(false)),

@@ -73,6 +73,10 @@ TORCH_MODULE(LearnedPositionalEncoding);
 /// Conv2d(k, stride, pad = k/2, no bias) → BN → ReLU.
 torch::nn::Sequential conv_bn_relu(int64_t in, int64_t out, int64_t k, int64_t stride = 1);
 
+/// Appends the modules of `src` to `dst` (both stay valid; `src` is taken by
+/// value so a temporary holder outlives the copy).
+void append_modules(torch::nn::Sequential& dst, torch::nn::Sequential src);
+
 /// Xavier-uniform on every ≥ 2-D parameter of `m` (biases untouched), as
 /// MapTR's transformer init_weights does before the attention modules re-run
 /// their own init.

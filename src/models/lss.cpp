@@ -109,8 +109,8 @@ LssImpl::LssImpl(const LssOptions& o) : options_(o) {
   const int64_t C = o.embed_dims();
   depthnet = register_module("depthnet", DepthNet(C, C, C, num_bins_, o.aspp_mid()));
   downsample = register_module("downsample", conv_bn_relu(C, C, 3, 1));
-  for (const auto& m : *conv_bn_relu(C, C, 3, o.downsample())) downsample->push_back(m);
-  for (const auto& m : *conv_bn_relu(C, C, 3, 1)) downsample->push_back(m);
+  append_modules(downsample, conv_bn_relu(C, C, 3, o.downsample()));
+  append_modules(downsample, conv_bn_relu(C, C, 3, 1));
 }
 
 LssOutput LssImpl::forward(const torch::Tensor& feats, const torch::Tensor& intrinsics,

@@ -34,7 +34,7 @@ torch::Tensor upsample_to(const torch::Tensor& x, int64_t h, int64_t w) {
 
 VppsmUpImpl::VppsmUpImpl(int64_t in_channels, int64_t out_channels) {
   conv = conv_bn_relu(in_channels, out_channels, 3);
-  for (const auto& m : *conv_bn_relu(out_channels, out_channels, 3)) conv->push_back(m);
+  append_modules(conv, conv_bn_relu(out_channels, out_channels, 3));
   register_module("conv", conv);
 }
 
