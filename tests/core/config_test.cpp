@@ -181,3 +181,25 @@ TEST(EditDistance, MatchesHandComputedValues) {
 
 }  // namespace
 }  // namespace dtcl
+
+namespace dtcl {
+namespace {
+
+TEST(ConfigValues, IntegerRangesFollowTheFieldType) {
+  int i = 0;
+  config::read_value(YAML::Load("-3"), i, "a");
+  EXPECT_EQ(i, -3);
+  int8_t s = 0;
+  config::read_value(YAML::Load("-128"), s, "c");
+  EXPECT_EQ(s, -128);
+  uint8_t u = 0;
+  DTCL_EXPECT_THROW_WITH(config::read_value(YAML::Load("-1"), u, "b"),
+                         "b: expected an integer in range, got '-1'");
+  DTCL_EXPECT_THROW_WITH(config::read_value(YAML::Load("300"), u, "b"),
+                         "b: expected an integer in range, got '300'");
+  DTCL_EXPECT_THROW_WITH(config::read_value(YAML::Load("-129"), s, "c"),
+                         "c: expected an integer in range, got '-129'");
+}
+
+}  // namespace
+}  // namespace dtcl

@@ -180,10 +180,15 @@ void read_value(const YAML::Node& n, T& out, const std::string& path) {
     out = detail::parse_bool(n, path);
   } else if constexpr (std::is_integral_v<T>) {
     const int64_t v = detail::parse_int(n, path);
-    if (v < static_cast<int64_t>(std::numeric_limits<T>::min()) ||
-        static_cast<uint64_t>(v) > static_cast<uint64_t>(std::numeric_limits<T>::max())) {
-      detail::type_error(path, "an integer in range", n);
+    bool in_range;
+    if constexpr (std::is_signed_v<T>) {
+      in_range = v >= static_cast<int64_t>(std::numeric_limits<T>::min()) &&
+                 v <= static_cast<int64_t>(std::numeric_limits<T>::max());
+    } else {
+      in_range = v >= 0 &&
+                 static_cast<uint64_t>(v) <= static_cast<uint64_t>(std::numeric_limits<T>::max());
     }
+    if (!in_range) detail::type_error(path, "an integer in range", n);
     out = static_cast<T>(v);
   } else if constexpr (std::is_floating_point_v<T>) {
     out = static_cast<T>(detail::parse_double(n, path));
