@@ -64,16 +64,16 @@ torch::Tensor MapDecoderLayerImpl::forward(const torch::Tensor& query,
                 " points");
     // Inter-instance: sequences over instances, one per (sample, point index).
     auto to_inst = [&](const torch::Tensor& t) {
-      return t.view({B, I, P, C}).permute({1, 0, 2, 3}).reshape({I, B * P, C});
+      return t.reshape({B, I, P, C}).permute({1, 0, 2, 3}).reshape({I, B * P, C});
     };
     auto from_inst = [&](const torch::Tensor& t) {
-      return t.view({I, B, P, C}).permute({1, 0, 2, 3}).reshape({B, T, C});
+      return t.reshape({I, B, P, C}).permute({1, 0, 2, 3}).reshape({B, T, C});
     };
     auto mask = hybrid_attention_mask(groups, 1, query.device());
     x = norm1(from_inst(attend(self_attn, to_inst(query), to_inst(query_pos), mask)));
     // Intra-instance: sequences over the points of one instance.
     auto to_pts = [&](const torch::Tensor& t) {
-      return t.view({B * I, P, C}).transpose(0, 1);
+      return t.reshape({B * I, P, C}).transpose(0, 1);
     };
     auto y = attend(point_attn, to_pts(x), to_pts(query_pos), {});
     x = norm_point(y.transpose(0, 1).reshape({B, T, C}));

@@ -16,8 +16,8 @@ torch::Tensor pillar_anchors(int64_t bev_h, int64_t bev_w, int64_t num_z,
   auto y = xy.select(1, 1) * (pc[3] - pc[1]) + pc[1];
   auto z = (torch::arange(num_z, o) + 0.5) / static_cast<double>(num_z) * (zr[1] - zr[0]) + zr[0];
   const int64_t Q = xy.size(0);
-  return torch::stack({x.view({Q, 1}).expand({Q, num_z}), y.view({Q, 1}).expand({Q, num_z}),
-                       z.view({1, num_z}).expand({Q, num_z})},
+  return torch::stack({x.reshape({Q, 1}).expand({Q, num_z}), y.reshape({Q, 1}).expand({Q, num_z}),
+                       z.reshape({1, num_z}).expand({Q, num_z})},
                       -1);
 }
 
@@ -31,8 +31,8 @@ PillarProjection project_pillars(const torch::Tensor& anchors, const torch::Tens
   auto hom = torch::cat({anchors, torch::ones({Q, Z, 1}, anchors.options())}, -1);  // [Q,Z,4]
   auto m = model2img.to(anchors.scalar_type());
   // [B, N, 4, 4] x [Q·Z, 4]ᵀ → [B, N, Q, Z, 4]
-  auto p = torch::matmul(m.unsqueeze(2), hom.view({1, 1, Q * Z, 4, 1})).squeeze(-1);
-  p = p.view({m.size(0), m.size(1), Q, Z, 4});
+  auto p = torch::matmul(m.unsqueeze(2), hom.reshape({1, 1, Q * Z, 4, 1})).squeeze(-1);
+  p = p.reshape({m.size(0), m.size(1), Q, Z, 4});
   const double eps = 1e-5;
   auto depth = p.select(-1, 2);
   auto front = depth > eps;
@@ -105,28 +105,28 @@ torch::Tensor SpatialCrossAttentionImpl::forward(const torch::Tensor& query,
   torch::Tensor out;
   if (o.kind() == SamplingKind::kGkt) {
     const int64_t K = o.kernel_h() * o.kernel_w();
-    auto v = value_proj(value).view({B * N, value.size(1), Z, C / Z});
-    auto w = torch::softmax(attention_weights(query).view({B, 1, Q, Z, L, K}), -1)
+    auto v = value_proj(value).reshape({B * N, value.size(1), Z, C / Z});
+    auto w = torch::softmax(attention_weights(query).reshape({B, 1, Q, Z, L, K}), -1)
                  .expand({B, N, Q, Z, L, K})
                  .reshape({B * N, Q, Z, L, K});
     out = ops::gkt_sample(v, spatial_shapes, level_start_index, ref, w,
                           ops::GktKernelSize{o.kernel_h(), o.kernel_w()}, o.impl());
   } else {
     const int64_t H = o.num_heads(), P = o.num_points();
-    auto offsets = sampling_offsets(query).view({B, 1, Q, H, L, Z, P / Z, 2});
-    auto w = torch::softmax(attention_weights(query).view({B, 1, Q, H, L * P}), -1)
+    auto offsets = sampling_offsets(query).reshape({B, 1, Q, H, L, Z, P / Z, 2});
+    auto w = torch::softmax(attention_weights(query).reshape({B, 1, Q, H, L * P}), -1)
                  .expand({B, N, Q, H, L * P})
                  .reshape({B * N, Q, H, L, P});
     auto wh = torch::stack({spatial_shapes.select(1, 1), spatial_shapes.select(1, 0)}, -1)
                   .to(query.options())
-                  .view({1, 1, 1, 1, L, 1, 1, 2});
-    auto loc = proj.uv.view({B, N, Q, 1, 1, Z, 1, 2}) + offsets / wh;
+                  .reshape({1, 1, 1, 1, L, 1, 1, 2});
+    auto loc = proj.uv.reshape({B, N, Q, 1, 1, Z, 1, 2}) + offsets / wh;
     loc = loc.reshape({B * N, Q, H, L, P, 2});
-    auto v = value_proj(value).view({B * N, value.size(1), H, C / H});
+    auto v = value_proj(value).reshape({B * N, value.size(1), H, C / H});
     out = ops::ms_deform_attn(v, spatial_shapes, level_start_index, loc, w, o.impl());
   }
   auto hit = proj.hit.to(out.scalar_type()).unsqueeze(-1);         // [B, N, Q, 1]
-  auto summed = (out.view({B, N, Q, C}) * hit).sum(1);              // [B, Q, C]
+  auto summed = (out.reshape({B, N, Q, C}) * hit).sum(1);              // [B, Q, C]
   auto count = hit.sum(1).clamp_min(1.0);
   return query + drop(out_proj(summed / count));
 }

@@ -92,7 +92,9 @@ class StateDictUnpickler {
         }
         case 'c': {                                                 // GLOBAL
           auto v = make(Value::kGlobal);
-          v->s = line() + "." + line();
+          // Two statements: the operands of + are evaluated in unspecified order.
+          const std::string module = line();
+          v->s = module + "." + line();
           push(v);
           break;
         }

@@ -20,7 +20,7 @@ torch::Tensor align_bev(const torch::Tensor& prev, const torch::Tensor& prev2cur
   // grid_sample coordinates in [-1, 1] (align_corners = false).
   auto gx = (p.select(1, 0) - pc[0]) / (pc[2] - pc[0]) * 2.0 - 1.0;
   auto gy = (p.select(1, 1) - pc[1]) / (pc[3] - pc[1]) * 2.0 - 1.0;
-  auto grid = torch::stack({gx, gy}, -1).view({B, H, W, 2});
+  auto grid = torch::stack({gx, gy}, -1).reshape({B, H, W, 2});
   return nn::functional::grid_sample(prev, grid, nn::functional::GridSampleFuncOptions()
                                                      .mode(torch::kBilinear)
                                                      .padding_mode(torch::kZeros)

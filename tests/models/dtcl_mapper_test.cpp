@@ -113,13 +113,13 @@ TEST(DTCLMapper, ConfigErrorsNameTheKey) {
   auto m = tiny_config();
   m.fpn_out_levels = 2;
   m.backbone.out_indices = {2, 3};
-  DTCL_EXPECT_THROW_WITH(m.validate(config::Key("model")),
+  DTCL_EXPECT_THROW_WITH(config::Validator::run(m, config::Key("model")),
                          "model.fpn_out_levels: gkt and lss use one feature level, got 2");
   m = tiny_config();
   m.view_transformer.deform_points = 6;
   m.view_transformer.num_points_in_pillar = 4;
   DTCL_EXPECT_THROW_WITH(
-      m.validate(config::Key("model")),
+      config::Validator::run(m, config::Key("model")),
       "model.view_transformer.deform_points: must be a multiple of num_points_in_pillar (4), got 6");
 }
 
