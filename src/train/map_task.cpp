@@ -10,6 +10,15 @@
 
 namespace dtcl::train {
 
+losses::CriterionOptions criterion_options(const ExperimentConfig& cfg) {
+  losses::CriterionOptions co;
+  co.loss = cfg.loss;
+  const auto& pc = cfg.data.pc_range;
+  co.range = {pc[0], pc[1], pc[2], pc[3]};
+  co.num_classes = static_cast<int64_t>(cfg.data.classes.size());
+  return co;
+}
+
 MapTask::MapTask(const ExperimentConfig& cfg, const c10::Device& device, MapTaskOptions opts)
     : cfg_(cfg), device_(device), opts_(std::move(opts)) {
   train_ds_ = data::make_dataset(cfg_.data, cfg_.data.train_split);
@@ -17,11 +26,7 @@ MapTask::MapTask(const ExperimentConfig& cfg, const c10::Device& device, MapTask
              "training split '", cfg_.data.train_split, "' has no samples");
   model_ = models::build_model(cfg_.model, cfg_.data);
   model_->to(device_);
-  losses::CriterionOptions co;
-  co.loss = cfg_.loss;
-  const auto& pc = cfg_.data.pc_range;
-  co.range = {pc[0], pc[1], pc[2], pc[3]};
-  co.num_classes = static_cast<int64_t>(cfg_.data.classes.size());
+  losses::CriterionOptions co = criterion_options(cfg_);
   // The positive count is averaged over processes (MapTR's reduce_mean).
   co.reduce_num_pos = [this](double n) {
     return dist_ != nullptr ? dist_->allreduce_sum(n) / dist_->world_size() : n;

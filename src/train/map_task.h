@@ -25,6 +25,10 @@
 
 namespace dtcl::train {
 
+/// The Criterion options of a config (the `loss:` section, data.pc_range,
+/// the class count); reduce_num_pos is left empty (single process).
+losses::CriterionOptions criterion_options(const ExperimentConfig& cfg);
+
 struct MapTaskOptions {
   std::string results_dir;  ///< "" = write no results file
   std::string config_hash;

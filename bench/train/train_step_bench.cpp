@@ -1,0 +1,203 @@
+// Training-step benchmark: seconds per iteration of a config's full
+// DTCLMapper step (batch loading, history forward without gradient, current
+// forward, Criterion, backward, AdamW), split into phases, with the
+// data-wait share and the peak resident memory.
+//
+//   dtcl_bench_train CONFIG [--iters N] [--warmup N] [--set KEY=VALUE ...]
+//                    [--profile trace.json] [--op-shapes N]
+//
+// CONFIG needs a dataset: a synthetic one works for every config, e.g.
+//   dtcl synth --out /tmp/s --scenes 4
+//   dtcl_bench_train /tmp/s/config.yaml                          # the tiny config
+//   dtcl_bench_train configs/dtcl_b_nusc.yaml --iters 2 --warmup 1
+//       --set data.root=/tmp/s --set data.version=v1.0-mini
+//       --set data.splits_file=/tmp/s/splits.json --set data.train_split=train
+// --profile writes a chrome://tracing file of the timed iterations (libtorch's
+// legacy profiler: one event per ATen op); --op-shapes N prints the N ops
+// (name and input shapes) with the largest inclusive time instead.
+#include <sys/resource.h>
+#include <torch/csrc/autograd/profiler_legacy.h>
+#include <torch/torch.h>
+
+#include <algorithm>
+#include <chrono>
+#include <map>
+#include <sstream>
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/error.h"
+#include "core/threads.h"
+#include "train/experiment_config.h"
+#include "train/inference.h"
+#include "train/map_task.h"
+#include "train/optimizer.h"
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
+
+double peak_rss_mib() {
+  rusage ru{};
+  getrusage(RUSAGE_SELF, &ru);
+  return static_cast<double>(ru.ru_maxrss) / 1024.0;  // KiB on Linux
+}
+
+std::string shapes_text(const std::vector<std::vector<int64_t>>& shapes) {
+  std::ostringstream os;
+  for (const auto& s : shapes) {
+    os << "[";
+    for (size_t i = 0; i < s.size(); ++i) os << (i ? "," : "") << s[i];
+    os << "]";
+  }
+  return os.str();
+}
+
+// Inclusive time per (op, input shapes) from the legacy profiler's
+// push/pop events, largest first.
+void print_op_shapes(const torch::autograd::profiler::thread_event_lists& lists, int top) {
+  using torch::autograd::profiler::EventKind;
+  using torch::autograd::profiler::LegacyEvent;
+  struct Stat {
+    int64_t count = 0;
+    double us = 0;
+  };
+  std::map<std::string, Stat> stats;
+  for (const auto& events : lists) {
+    std::vector<const LegacyEvent*> stack;
+    for (const LegacyEvent& e : events) {
+      if (e.kind() == EventKind::PushRange) {
+        stack.push_back(&e);
+      } else if (e.kind() == EventKind::PopRange && !stack.empty()) {
+        const LegacyEvent* b = stack.back();
+        stack.pop_back();
+        Stat& st = stats[std::string(b->name()) + " " + shapes_text(b->shapes())];
+        ++st.count;
+        st.us += b->cpuElapsedUs(e);
+      }
+    }
+  }
+  std::vector<std::pair<std::string, Stat>> v(stats.begin(), stats.end());
+  std::sort(v.begin(), v.end(), [](const auto& a, const auto& b) { return a.second.us > b.second.us; });
+  std::printf("  ops by inclusive time (ms, calls, op and input shapes):\n");
+  for (int i = 0; i < top && i < static_cast<int>(v.size()); ++i) {
+    std::printf("  %10.1f %6lld  %s\n", v[i].second.us / 1e3,
+                static_cast<long long>(v[i].second.count), v[i].first.c_str());
+  }
+}
+
+struct Phases {
+  double load = 0, forward = 0, loss = 0, backward = 0, step = 0;
+  double total() const { return load + forward + loss + backward + step; }
+};
+
+int run(int argc, char** argv) {
+  std::string config, profile;
+  int iters = 5, warmup = 1, op_shapes = 0;
+  std::vector<std::string> sets;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto next = [&]() -> std::string {
+      DTCL_CHECK(i + 1 < argc, dtcl::ErrorKind::kUsage, a, "expects a value");
+      return argv[++i];
+    };
+    if (a == "--iters") iters = std::stoi(next());
+    else if (a == "--warmup") warmup = std::stoi(next());
+    else if (a == "--set") sets.push_back(next());
+    else if (a == "--profile") profile = next();
+    else if (a == "--op-shapes") op_shapes = std::stoi(next());
+    else if (!a.empty() && a[0] == '-') DTCL_FAIL(dtcl::ErrorKind::kUsage, a, "unknown option");
+    else config = a;
+  }
+  DTCL_CHECK(!config.empty(), dtcl::ErrorKind::kUsage, "dtcl_bench_train",
+             "usage: dtcl_bench_train CONFIG [--iters N] [--warmup N] [--set K=V] [--profile F]");
+  DTCL_CHECK(iters >= 1 && warmup >= 0, dtcl::ErrorKind::kUsage, "--iters",
+             "needs --iters >= 1 and --warmup >= 0");
+  const auto rc = dtcl::train::load_experiment(config, sets);
+  const auto& cfg = rc.config;
+  dtcl::configure_threads(static_cast<int>(cfg.train.num_threads));
+  const c10::Device device(c10::kCPU);
+  torch::manual_seed(static_cast<uint64_t>(cfg.seed));
+  dtcl::train::MapTask task(cfg, device);
+  dtcl::losses::Criterion criterion(dtcl::train::criterion_options(cfg));
+  auto& model = task.mapper();
+  model->train();
+  const auto groups = dtcl::train::make_param_groups(*model, cfg.train.optimizer,
+                                                     cfg.train.optimizer.lr);
+  auto opt = dtcl::train::build_adamw(groups, cfg.train.optimizer);
+  const int64_t n = task.num_train_samples();
+  const int64_t B = cfg.data.batch_size;
+
+  Phases sum;
+  std::unique_ptr<torch::autograd::profiler::RecordProfile> prof;
+  for (int it = 0; it < warmup + iters; ++it) {
+    if (it == warmup && !profile.empty()) {
+      prof = std::make_unique<torch::autograd::profiler::RecordProfile>(profile);
+    }
+    if (it == warmup && op_shapes > 0) {
+      torch::autograd::profiler::enableProfilerLegacy(torch::profiler::impl::ProfilerConfig(
+          torch::profiler::impl::ProfilerState::CPU, /*report_input_shapes=*/true));
+    }
+    Phases ph;
+    std::vector<int64_t> idx;
+    for (int64_t b = 0; b < B; ++b) idx.push_back((it * B + b) % n);
+    auto t = Clock::now();
+    task.load(idx);
+    ph.load = since(t);
+    t = Clock::now();
+    dtcl::models::MapPredictions hist;
+    const auto pred = dtcl::train::forward_with_history(model, task.batch(), &hist);
+    ph.forward = since(t);
+    t = Clock::now();
+    auto terms = criterion(pred, hist.cls_logits.defined() ? &hist : nullptr, task.batch());
+    ph.loss = since(t);
+    t = Clock::now();
+    opt->zero_grad();
+    terms.total.backward();
+    ph.backward = since(t);
+    t = Clock::now();
+    opt->step();
+    ph.step = since(t);
+    if (it >= warmup) {
+      sum.load += ph.load;
+      sum.forward += ph.forward;
+      sum.loss += ph.loss;
+      sum.backward += ph.backward;
+      sum.step += ph.step;
+    }
+    std::printf("  iter %d%s: %.3f s (load %.3f, forward %.3f, loss %.3f, backward %.3f, step %.3f)\n",
+                it, it < warmup ? " (warm-up)" : "", ph.total(), ph.load, ph.forward, ph.loss,
+                ph.backward, ph.step);
+  }
+  prof.reset();
+  if (op_shapes > 0) print_op_shapes(torch::autograd::profiler::disableProfilerLegacy(), op_shapes);
+  const double k = 1.0 / iters;
+  std::printf("%s: threads %d, batch %lld, history %lld, %d timed iterations after %d warm-up\n",
+              cfg.name.c_str(), at::get_num_threads(), static_cast<long long>(B),
+              static_cast<long long>(cfg.data.history_frames), iters, warmup);
+  std::printf("  %.3f s/iter: load %.3f (data-wait share %.1f%%), forward %.3f, loss %.3f, "
+              "backward %.3f, optimizer %.3f\n",
+              sum.total() * k, sum.load * k, 100.0 * sum.load / sum.total(), sum.forward * k,
+              sum.loss * k, sum.backward * k, sum.step * k);
+  std::printf("  peak RSS %.0f MiB\n", peak_rss_mib());
+  if (!profile.empty()) std::printf("  profile: %s\n", profile.c_str());
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return run(argc, argv);
+  } catch (const std::exception& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 1;
+  }
+}
