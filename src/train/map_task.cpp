@@ -37,7 +37,7 @@ MapTask::MapTask(const ExperimentConfig& cfg, const c10::Device& device, MapTask
 
 int64_t MapTask::num_train_samples() const { return static_cast<int64_t>(train_ds_->size()); }
 
-void MapTask::load(const std::vector<int64_t>& indices) {
+data::Batch MapTask::build_batch(const std::vector<int64_t>& indices) const {
   std::vector<data::Sample> samples;
   std::vector<size_t> ids;
   samples.reserve(indices.size());
@@ -47,10 +47,27 @@ void MapTask::load(const std::vector<int64_t>& indices) {
   }
   // The per-sample augmentation is seeded by (seed, sample index), so a
   // resumed run draws the same augmentation for the same sample.
-  batch_ = batch_to(data::collate(samples, ids, cfg_.data, /*training=*/true,
-                                  static_cast<uint64_t>(cfg_.seed)),
-                    device_);
+  return data::collate(samples, ids, cfg_.data, /*training=*/true,
+                       static_cast<uint64_t>(cfg_.seed));
+}
+
+void MapTask::load(const std::vector<int64_t>& indices) {
+  data::Batch cpu;
+  if (pending_.valid()) {
+    // get() rethrows an error of the background build; a prefetch of other
+    // indices is finished and dropped.
+    data::Batch b = pending_.get();
+    if (pending_indices_ == indices) cpu = std::move(b);
+  }
+  if (cpu.batch_size() == 0) cpu = build_batch(indices);
+  batch_ = batch_to(cpu, device_);
   ++loads_;
+}
+
+void MapTask::prefetch(const std::vector<int64_t>& indices) {
+  if (pending_.valid()) pending_.wait();
+  pending_indices_ = indices;
+  pending_ = std::async(std::launch::async, [this, indices] { return build_batch(indices); });
 }
 
 LossTerms MapTask::forward_loss(Distributed& dist) {

@@ -13,8 +13,10 @@
 // config hash, the dataset hash and the iteration in meta.
 #pragma once
 
+#include <future>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "data/dataset.h"
 #include "losses/criterion.h"
@@ -42,7 +44,10 @@ class MapTask : public TrainTask {
 
   torch::nn::Module& model() override { return *model_; }
   int64_t num_train_samples() const override;
+  /// Uses the batch prefetch() built for the same indices, else builds it.
   void load(const std::vector<int64_t>& indices) override;
+  /// Builds the batch of `indices` on a background thread (one at a time).
+  void prefetch(const std::vector<int64_t>& indices) override;
   LossTerms forward_loss(Distributed& dist) override;
   nlohmann::json evaluate(Distributed& dist) override;
   std::string dataset_hash() const override { return dataset_hash_; }
@@ -51,6 +56,8 @@ class MapTask : public TrainTask {
   const data::Batch& batch() const { return batch_; }
 
  private:
+  data::Batch build_batch(const std::vector<int64_t>& indices) const;
+
   ExperimentConfig cfg_;
   c10::Device device_;
   MapTaskOptions opts_;
@@ -60,6 +67,10 @@ class MapTask : public TrainTask {
   std::unique_ptr<losses::Criterion> criterion_;
   std::string dataset_hash_;
   data::Batch batch_;
+  /// The batch being built by prefetch() (CPU tensors) and its indices;
+  /// declared after the dataset so it is finished before the dataset goes.
+  std::future<data::Batch> pending_;
+  std::vector<int64_t> pending_indices_;
   int64_t loads_ = 0;
   int64_t evals_ = 0;
   Distributed* dist_ = nullptr;  ///< of the latest forward_loss (for reduce_num_pos)

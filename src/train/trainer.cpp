@@ -226,6 +226,11 @@ TrainResult Trainer::run() {
       const auto t_data = Clock::now();
       task_.load(idx);
       data_s += seconds_since(t_data);
+      if (a + 1 < A) {
+        task_.prefetch(shard_indices(n, opts_.seed, iter, ipe, a + 1, A, dist_.rank(), W, B));
+      } else if (iter + 1 < total) {
+        task_.prefetch(shard_indices(n, opts_.seed, iter + 1, ipe, 0, A, dist_.rank(), W, B));
+      }
       LossTerms lt;
       {
         if (amp) at::autocast::set_enabled(true);

@@ -50,6 +50,10 @@ class TrainTask {
   /// Loads the training samples `indices` for the next forward_loss (timed
   /// by the trainer as data wait).
   virtual void load(const std::vector<int64_t>& indices) = 0;
+  /// Hint: `indices` are those of the next load(). A task may start
+  /// building that batch in the background so the next load() only waits
+  /// for what is left (the default does nothing).
+  virtual void prefetch(const std::vector<int64_t>& indices) { (void)indices; }
   /// Forward and loss of the loaded samples, in training mode. `dist` lets a
   /// loss all-reduce its normaliser (number of positives).
   virtual LossTerms forward_loss(Distributed& dist) = 0;

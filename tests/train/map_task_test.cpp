@@ -61,6 +61,29 @@ TEST(MapTask, LoadBuildsTheRequestedSamplesWithHistory) {
   EXPECT_EQ(b.history2current.sizes(), (std::vector<int64_t>{1, 1, 4, 4}));
 }
 
+TEST(MapTask, PrefetchedBatchEqualsTheSynchronousOne) {
+  const ExperimentConfig cfg = tiny_config({"data.photometric_aug=true"});
+  MapTask task(cfg, torch::kCPU);
+  ASSERT_GE(task.num_train_samples(), 2);
+  task.load({1});
+  const data::Batch direct = task.batch();
+  // Prefetched for the same indices: the same tensors (augmentation seeded
+  // by the sample index, not by the thread that builds it).
+  task.prefetch({1});
+  task.load({1});
+  EXPECT_EQ(task.batch().current.tokens, direct.current.tokens);
+  EXPECT_TRUE(torch::equal(task.batch().current.images, direct.current.images));
+  EXPECT_TRUE(torch::equal(task.batch().current.targets.points.at(0), direct.current.targets.points.at(0)));
+  // A prefetch of other indices is dropped: load() still returns what it was asked for.
+  task.prefetch({0});
+  task.load({1});
+  EXPECT_EQ(task.batch().current.tokens, direct.current.tokens);
+  EXPECT_TRUE(torch::equal(task.batch().current.images, direct.current.images));
+  task.prefetch({0});
+  task.load({0});
+  EXPECT_NE(task.batch().current.tokens, direct.current.tokens);
+}
+
 TEST(MapTask, HistoryPredictionsAreComputedWithoutGradient) {
   const ExperimentConfig cfg = tiny_config();
   MapTask task(cfg, torch::kCPU);
