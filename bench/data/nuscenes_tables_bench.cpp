@@ -123,7 +123,8 @@ void BM_NuscenesParseTrainvalTables(benchmark::State& state) {
   state.counters["samples"] = 34000;
   state.counters["peak_rss_MB"] = static_cast<double>(ru.ru_maxrss) / 1024.0;
 }
-BENCHMARK(BM_NuscenesParseTrainvalTables)->Unit(benchmark::kSecond)->Iterations(1);
+// CPU time of both parse threads, not only the calling one.
+BENCHMARK(BM_NuscenesParseTrainvalTables)->Unit(benchmark::kSecond)->Iterations(1)->MeasureProcessCPUTime();
 
 // A 2 km × 2 km city: a road every 50 m in x and y (10 m wide road
 // segments, one lane polygon each side), a lane divider along each road

@@ -98,7 +98,8 @@ TEST(SynthDataset, ReaderLoadsScenesChainsAndBlobs) {
         ASSERT_NE(sd, nusc::kNone) << ch;
         const auto& d = db.sample_data()[sd];
         EXPECT_EQ(db.channel_of(sd), ch);
-        const std::string path = root + "/" + d.filename;
+        const std::string path = db.path_of(sd);
+        EXPECT_EQ(path, root + "/" + std::string(d.filename));
         ASSERT_TRUE(fs::exists(path)) << path;
         if (std::string(ch) == "LIDAR_TOP") {
           EXPECT_EQ(d.timestamp, row.timestamp);

@@ -92,7 +92,7 @@ void NuScenesDataset::build(const std::string& split) {
         for (const std::string& cam : cfg_.cameras) {
           const uint32_t sd = db_->sample_data_of(s, cam);
           ok = ok && sd != kNone &&
-               std::filesystem::exists(db_->root() + "/" + db_->sample_data()[sd].filename);
+               std::filesystem::exists(db_->path_of(sd));
         }
         if (!ok) {
           ++skipped_;
@@ -133,7 +133,7 @@ FrameInfo NuScenesDataset::frame(uint32_t s, int frame_index) const {
   const SampleDataRow& lsd = db.sample_data()[lidar];
   f.model2ego = db.calibrated_sensors()[lsd.calibrated_sensor].sensor2ego;
   f.ego2global = db.ego_poses()[lsd.ego_pose].ego2global;
-  f.lidar_path = db.root() + "/" + lsd.filename;
+  f.lidar_path = db.path_of(lidar);
   const Pose3 global2model = (f.ego2global * f.model2ego).inverse();
   DTCL_CHECK(!cfg_.cameras.empty(), ErrorKind::kConfig, "data.cameras", "no cameras configured");
   for (const std::string& cam : cfg_.cameras) {
@@ -145,7 +145,7 @@ FrameInfo NuScenesDataset::frame(uint32_t s, int frame_index) const {
                "calibrated_sensor of ", cam, " has no camera_intrinsic");
     CameraInfo c;
     c.name = cam;
-    c.image_path = db.root() + "/" + csd.filename;
+    c.image_path = db.path_of(sd);
     c.width = csd.width;
     c.height = csd.height;
     for (int i = 0; i < 9; ++i) c.intrinsics(i / 3, i % 3) = cs.intrinsic[static_cast<size_t>(i)];

@@ -14,20 +14,27 @@
 // sensor, log (map.json is optional). Tolerated quirks: float timestamps,
 // missing width/height, dangling prev/next links, tokens of any length.
 // sample_data prev/next (the sweep chains) are not kept.
+//
+// Speed (v1.0-trainval: 2.6 M sample_data + 2.6 M ego_pose rows): the two
+// big tables are parsed on two threads; sample_data tokens and file names
+// live in one StringArena and every token index is a TokenIndex over
+// string views, so a row costs no allocation (docs/data_nuscenes.md).
 #pragma once
 
 #include <array>
 #include <cstdint>
-#include <limits>
+#include <memory>
+#include <mutex>
 #include <string>
+#include <string_view>
 #include <unordered_map>
 #include <vector>
 
 #include "core/geometry/pose.h"
+#include "data/nuscenes/string_arena.h"
+#include "data/nuscenes/token_index.h"
 
 namespace dtcl::data::nusc {
-
-constexpr uint32_t kNone = std::numeric_limits<uint32_t>::max();
 
 struct SensorRow {
   std::string token, channel, modality;
@@ -61,10 +68,11 @@ struct SampleRow {
   /// index → sample_data row), built from is_key_frame rows only.
   std::vector<std::pair<uint32_t, uint32_t>> data;
 };
+/// `token` and `filename` view characters owned by the NuScenesDb.
 struct SampleDataRow {
-  std::string token;
+  std::string_view token;
   uint32_t sample = kNone, ego_pose = kNone, calibrated_sensor = kNone;
-  std::string filename;
+  std::string_view filename;
   int width = 0, height = 0;
   int64_t timestamp = 0;
   bool is_key_frame = false;
@@ -90,12 +98,14 @@ class NuScenesDb {
 
   /// Row index of a token, or kNone. table: "scene", "sample",
   /// "sample_data", "calibrated_sensor", "ego_pose", "sensor", "log".
-  uint32_t find(const std::string& table, const std::string& token) const;
+  uint32_t find(std::string_view table, std::string_view token) const;
   /// Row index of a token; throws dtcl::Error(kData, token, "unknown <table> token").
-  uint32_t at(const std::string& table, const std::string& token) const;
+  uint32_t at(std::string_view table, std::string_view token) const;
 
   /// The key-frame sample_data row of `sample` for `channel`, or kNone.
   uint32_t sample_data_of(uint32_t sample, const std::string& channel) const;
+  /// `<root>/<filename>` of a sample_data row.
+  std::string path_of(uint32_t sample_data) const;
   /// Channel of a sample_data row (through calibrated_sensor → sensor).
   const std::string& channel_of(uint32_t sample_data) const;
   /// The scene's samples from first_sample_token along `next` (stops at ""
@@ -115,7 +125,13 @@ class NuScenesDb {
   std::vector<EgoPoseRow> ego_poses_;
   std::vector<SensorRow> sensors_;
   std::vector<LogRow> logs_;
-  std::unordered_map<std::string, std::unordered_map<std::string, uint32_t>> index_;
+  StringArena strings_;     ///< sample_data tokens and file names
+  StringArena ego_tokens_;  ///< ego_pose tokens (filled by the other parse thread)
+  /// One per table, in the order of kTableNames (nuscenes_db.cpp); the
+  /// sample_data one is built on the first sample_data look-up (nothing
+  /// in loading needs it, and it is the biggest).
+  mutable std::array<TokenIndex, 7> index_;
+  std::unique_ptr<std::once_flag> sample_data_indexed_ = std::make_unique<std::once_flag>();
   std::unordered_map<std::string, uint32_t> scene_names_;
   friend struct DbLoader;
 };
