@@ -7,7 +7,7 @@
 #include "core/log.h"
 #include "core/progress.h"
 #include "data/dataset.h"
-#include "data/nuscenes/gt_export.h"
+#include "data/gt_export.h"
 #include "train/experiment_config.h"
 
 namespace dtcl::cli {

@@ -5,9 +5,9 @@
 #include "cli/commands.h"
 #include "core/error.h"
 #include "core/progress.h"
-#include "data/nuscenes/gt_export.h"
+#include "data/gt_export.h"
 #include "data/nuscenes/nuscenes_dataset.h"
-#include "data/nuscenes/prepare_cache.h"
+#include "data/prepare_cache.h"
 #include "train/experiment_config.h"
 
 namespace dtcl::cli {
@@ -22,15 +22,11 @@ int run_prepare(const Args& args) {
   apply_common_options(p);
   const auto rc = train::load_experiment(p.pos(0), p.all("--set"));
   data::DataConfig cfg = rc.config.data;
-  DTCL_CHECK(cfg.dataset == data::DatasetKind::kNuScenes, ErrorKind::kUsage, "data.dataset",
-             "prepare supports nuscenes only in this build");
   cfg.history_frames = 0;
   std::vector<std::string> splits;
   if (p.has("--split")) splits.push_back(p.get("--split"));
   else splits = {cfg.train_split, cfg.val_split};
   const bool force = p.has("--force");
-  auto db = std::make_shared<const data::nusc::NuScenesDb>(
-      data::nusc::NuScenesDb::load(cfg.root, cfg.version));
   for (const std::string& split : splits) {
     data::PrepareCache cache(cfg, split);
     const auto st = cache.status();
@@ -44,15 +40,15 @@ int run_prepare(const Args& args) {
     if (!force && st == data::PrepareCache::Status::kPartial)
       DTCL_FAIL(ErrorKind::kData, cache.dir(),
                 "a partial cache exists (interrupted?); pass --force to rebuild it");
-    data::nusc::NuScenesDataset ds(cfg, split, db, /*use_cache=*/false);
-    Progress bar("prepare " + split, static_cast<int64_t>(ds.size()), "samples");
-    const auto gts = data::collect_gt(ds, std::max(1, cfg.num_workers), &bar);
+    const auto ds = data::make_dataset(cfg, split, /*use_cache=*/false);
+    Progress bar("prepare " + split, static_cast<int64_t>(ds->size()), "samples");
+    const auto gts = data::collect_gt(*ds, std::max(1, cfg.num_workers), &bar);
     bar.finish();
     cache.write(gts);
-    const auto counts = data::count_per_class(gts, ds.class_names().size());
+    const auto counts = data::count_per_class(gts, ds->class_names().size());
     std::cout << split << ": " << gts.size() << " samples";
     for (size_t c = 0; c < counts.size(); ++c)
-      std::cout << ", " << counts[c] << " " << ds.class_names()[c];
+      std::cout << ", " << counts[c] << " " << ds->class_names()[c];
     std::cout << " in " << format_duration(bar.elapsed_seconds()) << " → " << cache.dir()
               << " (key " << cache.key() << ")\n";
   }

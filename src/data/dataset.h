@@ -7,18 +7,24 @@
 //   }
 //
 // Images, depth and rasters are produced from a Sample by data/pipeline and
-// batched by data/loader (DataLoader).
+// batched by data/loader (DataLoader). make_dataset attaches a matching
+// `dtcl prepare` cache (data/prepare_cache.h) to either reader: the frames'
+// GT then comes from the cache (set_gt_cache / cached_gt).
 #pragma once
 
 #include <cstddef>
 #include <memory>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "data/data_config.h"
 #include "data/sample.h"
 
 namespace dtcl::data {
+
+/// Vector GT by frame token (a prepare cache's contents).
+using GtByToken = std::unordered_map<std::string, std::vector<MapInstance>>;
 
 class Dataset {
  public:
@@ -36,10 +42,34 @@ class Dataset {
   virtual const std::vector<std::string>& class_names() const = 0;
   /// Model-frame range [xmin, ymin, xmax, ymax] (metres).
   virtual std::vector<double> range() const = 0;
+  /// Token of sample i's current frame (FrameInfo::token), without its GT.
+  virtual std::string sample_token(size_t i) const = 0;
+
+  /// From now on the GT of a frame whose token is in `gt` is taken from
+  /// it instead of being computed (the caller checked it matches).
+  void set_gt_cache(std::shared_ptr<const GtByToken> gt) { gt_cache_ = std::move(gt); }
+  /// True when a prepare cache supplies the GT.
+  bool cached() const { return gt_cache_ != nullptr; }
+
+ protected:
+  /// The cached GT of frame `token`, or null.
+  const std::vector<MapInstance>* cached_gt(const std::string& token) const {
+    if (!gt_cache_) return nullptr;
+    auto it = gt_cache_->find(token);
+    return it == gt_cache_->end() ? nullptr : &it->second;
+  }
+
+ private:
+  std::shared_ptr<const GtByToken> gt_cache_;
 };
 
 /// The reader for `cfg.dataset` on `split` (a split name of the splits
-/// file, e.g. train / val / test / mini_train / mini_val).
-std::unique_ptr<Dataset> make_dataset(const DataConfig& cfg, const std::string& split);
+/// file, e.g. train / val / test / mini_train / mini_val). With `use_cache`,
+/// a `dtcl prepare` cache of the split supplies the GT when its key
+/// matches; a stale or partial one is refused (dtcl::Error naming the
+/// directory and the command that rebuilds it); without one the GT is
+/// computed on the fly.
+std::unique_ptr<Dataset> make_dataset(const DataConfig& cfg, const std::string& split,
+                                      bool use_cache = true);
 
 }  // namespace dtcl::data

@@ -12,7 +12,7 @@
 #include "data/av2/av2_image.h"
 #include "data/av2/av2_log_writer.h"
 #include "data/dataset.h"
-#include "data/nuscenes/gt_export.h"
+#include "data/gt_export.h"
 #include "data/loader/data_loader.h"
 #include "test_paths.h"
 

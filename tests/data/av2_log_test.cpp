@@ -5,15 +5,12 @@
 
 #include "core/error.h"
 #include "data/av2/av2_log.h"
-#include "test_paths.h"
+#include "av2_fixture_paths.h"
 
 namespace dtcl::data::av2 {
 namespace {
 
-std::string log_dir() {
-  return test::fixtures_dir() +
-         "/av2-api/tests/unit/test_data/sensor/val/7fab2350-7eaf-3b7e-a39d-6937a4c1bede";
-}
+std::string log_dir() { return test::av2_val_log_dir(); }
 
 TEST(Av2Log, CalibrationOfTheTestLog) {
   Calibration c = read_calibration(log_dir());
@@ -68,8 +65,8 @@ TEST(Av2Log, IndexesSweepsAndDropsFramesWithoutImages) {
 }
 
 TEST(Av2Log, LidarSweepIsEgoFrameXyz) {
-  LidarSweep s = read_sweep(test::fixtures_dir() +
-                            "/av2-api/tests/unit/test_data/sensor_dataset_logs/dummy/sensors/"
+  LidarSweep s = read_sweep(test::av2_test_data_dir() +
+                            "/sensor_dataset_logs/dummy/sensors/"
                             "lidar/315968663259918000.feather");
   ASSERT_EQ(s.xyz.size(), 6u);
   EXPECT_EQ(s.xyz[0], -22.1875f);

@@ -9,22 +9,13 @@
 #include "data/av2/av2_gt.h"
 #include "data/av2/av2_log.h"
 #include "data/av2/av2_map.h"
-#include "test_paths.h"
+#include "av2_fixture_paths.h"
 
 namespace dtcl::data::av2 {
 namespace {
 
-std::string dummy_map() {
-  const std::string dir = test::fixtures_dir() +
-                          "/av2-api/tests/unit/test_data/static_maps/"
-                          "dummy_log_map_gs1B8ZCv7DMi8cMt5aN5rSYjQidJXvGP__2020-07-21-Z1F0076";
-  for (const auto& e : std::filesystem::directory_iterator(dir)) return e.path().string();
-  return "";
-}
-std::string log_dir() {
-  return test::fixtures_dir() +
-         "/av2-api/tests/unit/test_data/sensor/val/7fab2350-7eaf-3b7e-a39d-6937a4c1bede";
-}
+std::string dummy_map() { return test::av2_dummy_map(); }
+std::string log_dir() { return test::av2_val_log_dir(); }
 
 TEST(Av2Map, DummyMapWithDanglingIds) {
   Av2Map m = read_av2_map(dummy_map());

@@ -7,13 +7,13 @@
 
 #include "core/error.h"
 #include "data/av2/feather_table.h"
-#include "test_paths.h"
+#include "av2_fixture_paths.h"
 
 namespace dtcl::data::feather {
 namespace {
 
 std::string av2(const std::string& rel) {
-  return test::fixtures_dir() + "/av2-api/tests/unit/test_data/" + rel;
+  return test::av2_test_data_dir() + "/" + rel;
 }
 const std::string kLog = "sensor/val/7fab2350-7eaf-3b7e-a39d-6937a4c1bede/";
 

@@ -7,9 +7,9 @@
 
 #include "core/error.h"
 #include "core/io/atomic_file.h"
-#include "data/nuscenes/gt_export.h"
+#include "data/gt_export.h"
 #include "data/nuscenes/nuscenes_dataset.h"
-#include "data/nuscenes/prepare_cache.h"
+#include "data/prepare_cache.h"
 #include "nuscenes_world_test_util.h"
 #include "test_paths.h"
 
@@ -55,15 +55,16 @@ TEST(NuscenesPrepare, CacheIsReusedOnlyWhenItsKeyMatches) {
   PrepareCache cache(w.cfg, "train");
   EXPECT_EQ(cache.status(), PrepareCache::Status::kMissing);
   {
-    nusc::NuScenesDataset ds(w.cfg, "train", /*use_cache=*/false);
+    nusc::NuScenesDataset ds(w.cfg, "train");
     cache.write(collect_gt(ds, 1, nullptr));
   }
   EXPECT_EQ(cache.status(), PrepareCache::Status::kReady);
   // With the cache the map is not needed any more.
   std::filesystem::remove(w.root + "/maps/expansion/test-town.json");
-  nusc::NuScenesDataset cached(w.cfg, "train");
-  EXPECT_TRUE(cached.cached());
-  Sample s = cached.sample(1);
+  EXPECT_FALSE(make_dataset(w.cfg, "train", /*use_cache=*/false)->cached());
+  const auto cached = make_dataset(w.cfg, "train");
+  EXPECT_TRUE(cached->cached());
+  Sample s = cached->sample(1);
   ASSERT_EQ(s.gt.size(), 1u);
   EXPECT_NEAR(s.gt[0].points[0].x, -2.0, 1e-6);
   // Another point count → another key → refused, never silently reused.
@@ -72,7 +73,7 @@ TEST(NuscenesPrepare, CacheIsReusedOnlyWhenItsKeyMatches) {
   PrepareCache stale(other, "train");
   EXPECT_NE(stale.key(), cache.key());
   EXPECT_EQ(stale.status(), PrepareCache::Status::kStale);
-  DTCL_EXPECT_THROW_WITH(nusc::NuScenesDataset(other, "train"),
+  DTCL_EXPECT_THROW_WITH(make_dataset(other, "train"),
                          cache.dir() + ": prepare cache was built for another configuration (key " +
                              cache.key() + ", expected " + stale.key() +
                              "); rerun `dtcl prepare CONFIG --force`");

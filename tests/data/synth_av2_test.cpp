@@ -22,6 +22,7 @@
 #include "data/synth/road_network.h"
 #include "data/synth/scene_plan.h"
 #include "data/synth/synth_dataset.h"
+#include "synth_test_options.h"
 #include "test_paths.h"
 
 namespace dtcl::data::synth {
@@ -35,14 +36,8 @@ constexpr uint64_t kSeed = 3;
 
 const std::string& dataset_root() {
   static const std::string root = [] {
-    SynthOptions o;
-    o.out = test::make_temp_dir("synth_av2");
-    o.scenes = kScenes;
-    o.frames = kSweeps;
-    o.seed = kSeed;
-    o.threads = 2;
+    SynthOptions o = test::synth_test_options("synth_av2", kScenes, kSweeps, kSeed);
     o.format = OutputFormat::kAv2;
-    o.base_config = test::source_dir() + "/configs/dtcl_tiny_synth.yaml";
     const SynthStats st = generate_dataset(o);
     EXPECT_EQ(st.images, kScenes * kSweeps * 7);
     EXPECT_EQ(st.sweeps, kScenes * kSweeps);

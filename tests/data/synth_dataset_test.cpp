@@ -17,6 +17,7 @@
 #include "data/synth/ground_paint.h"
 #include "data/synth/road_network.h"
 #include "data/synth/synth_dataset.h"
+#include "synth_test_options.h"
 #include "test_paths.h"
 
 namespace dtcl::data::synth {
@@ -31,13 +32,7 @@ constexpr uint64_t kSeed = 13;
 // One dataset shared by the tests of this file (2 threads).
 const std::string& dataset_root() {
   static const std::string root = [] {
-    SynthOptions o;
-    o.out = test::make_temp_dir("synth_ds");
-    o.scenes = kScenes;
-    o.frames = kFrames;
-    o.seed = kSeed;
-    o.threads = 2;
-    o.base_config = "/repo/configs/dtcl_tiny_synth.yaml";
+    SynthOptions o = test::synth_test_options("synth_ds", kScenes, kFrames, kSeed);
     o.preview = true;
     const SynthStats st = generate_dataset(o);
     EXPECT_EQ(st.images, kScenes * kFrames * 6);
@@ -126,7 +121,7 @@ TEST(SynthDataset, SplitsAndConfigFile) {
   EXPECT_EQ(splits["mini_val"], splits["val"]);
   EXPECT_EQ(io::read_file(root + "/config.yaml"),
             "# Written by dtcl synth (seed 13, 5 scenes, size tiny).\n"
-            "_base_: /repo/configs/dtcl_tiny_synth.yaml\n"
+            "_base_: " + test::tiny_synth_base_config() + "\n"
             "data:\n"
             "  root: " + root + "\n"
             "  version: v1.0-mini\n"

@@ -82,6 +82,16 @@ std::vector<MapInstance> Av2Dataset::frame_gt(size_t l, size_t f) const {
   return extract_av2_gt(*map_of(l), log.poses().at(log.frames().at(f).lidar_ns), opt);
 }
 
+std::string Av2Dataset::sample_token(size_t i) const {
+  const Key& k = keys_.at(i);
+  return frame(k.log, k.frame).token;
+}
+
+std::vector<MapInstance> Av2Dataset::gt_of(const FrameInfo& fi, size_t l, size_t f) const {
+  if (const auto* cached = cached_gt(fi.token)) return *cached;
+  return frame_gt(l, f);
+}
+
 Sample Av2Dataset::sample(size_t i) const {
   if (i >= keys_.size()) {
     throw std::out_of_range("Av2Dataset::sample: index " + std::to_string(i) + " of " +
@@ -90,14 +100,14 @@ Sample Av2Dataset::sample(size_t i) const {
   const Key& k = keys_[i];
   Sample s;
   s.current = frame(k.log, k.frame);
-  s.gt = frame_gt(k.log, k.frame);
+  s.gt = gt_of(s.current, k.log, k.frame);
   const Pose3 global2current = s.current.ego2global.inverse();
   for (size_t h : k.history) {
     FrameInfo hf = frame(k.log, h);
     Pose3 h2c = global2current * hf.ego2global;  // model frame = ego frame
     s.history2current.push_back(h2c);
     s.history2current_se2.push_back(Pose2::from_pose3(h2c));
-    s.history_gt.push_back(frame_gt(k.log, h));
+    s.history_gt.push_back(gt_of(hf, k.log, h));
     s.history.push_back(std::move(hf));
   }
   return s;

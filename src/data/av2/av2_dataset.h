@@ -42,6 +42,7 @@ class Av2Dataset : public Dataset {
   Sample sample(size_t i) const override;
   const std::vector<std::string>& class_names() const override { return cfg_.classes; }
   std::vector<double> range() const override { return cfg_.pc_range; }
+  std::string sample_token(size_t i) const override;
 
   const std::vector<Av2Log>& logs() const { return logs_; }
   /// Frame metadata of frame `f` of log `l` (no GT).
@@ -58,6 +59,8 @@ class Av2Dataset : public Dataset {
     std::vector<size_t> history;  ///< frame indices k+1 steps back (clamped)
   };
   std::shared_ptr<const Av2Map> map_of(size_t l) const;
+  /// GT of frame `f` of log `l` (token fi.token): cached or computed.
+  std::vector<MapInstance> gt_of(const FrameInfo& fi, size_t l, size_t f) const;
 
   DataConfig cfg_;
   std::string split_;

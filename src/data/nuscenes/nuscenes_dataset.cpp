@@ -12,7 +12,6 @@
 #include "core/log.h"
 #include "data/map/json_fields.h"
 #include "data/nuscenes/official_splits.h"
-#include "data/nuscenes/prepare_cache.h"
 
 namespace dtcl::data::nusc {
 
@@ -56,24 +55,19 @@ std::vector<std::string> split_scenes(const std::string& splits_file, const std:
   return out;
 }
 
-NuScenesDataset::NuScenesDataset(const DataConfig& cfg, const std::string& split, bool use_cache)
+NuScenesDataset::NuScenesDataset(const DataConfig& cfg, const std::string& split)
     : NuScenesDataset(cfg, split,
-                      std::make_shared<const NuScenesDb>(NuScenesDb::load(cfg.root, cfg.version)),
-                      use_cache) {}
+                      std::make_shared<const NuScenesDb>(NuScenesDb::load(cfg.root, cfg.version))) {}
 
 NuScenesDataset::NuScenesDataset(const DataConfig& cfg, const std::string& split,
-                                 std::shared_ptr<const NuScenesDb> db, bool use_cache)
+                                 std::shared_ptr<const NuScenesDb> db)
     : cfg_(cfg), split_(split), db_(std::move(db)) {
   if (cfg_.cameras.empty()) cfg_.cameras = default_cameras();
   build(split);
-  if (!use_cache) return;
-  PrepareCache cache(cfg_, split);
-  if (cache.status() == PrepareCache::Status::kMissing) return;
-  for (SampleGt& g : cache.read()) cached_gt_[g.token] = std::move(g.gt);
-  for (const Key& k : keys_)
-    DTCL_CHECK(cached_gt_.count(db_->samples()[k.sample].token), ErrorKind::kData, cache.dir(),
-               "prepare cache lacks sample ", db_->samples()[k.sample].token,
-               "; rerun `dtcl prepare CONFIG --force`");
+}
+
+std::string NuScenesDataset::sample_token(size_t i) const {
+  return db_->samples()[keys_.at(i).sample].token;
 }
 
 std::string NuScenesDataset::name() const { return "nuscenes:" + cfg_.version + ":" + split_; }
@@ -162,10 +156,7 @@ FrameInfo NuScenesDataset::frame(uint32_t s, int frame_index) const {
 }
 
 std::vector<MapInstance> NuScenesDataset::frame_gt(const FrameInfo& f) const {
-  if (!cached_gt_.empty()) {
-    auto it = cached_gt_.find(f.token);
-    if (it != cached_gt_.end()) return it->second;
-  }
+  if (const auto* cached = cached_gt(f.token)) return *cached;
   std::shared_ptr<const map::NuscMap> m;
   {
     std::lock_guard<std::mutex> lock(maps_mutex_);

@@ -15,7 +15,6 @@
 #include <memory>
 #include <mutex>
 #include <string>
-#include <unordered_map>
 #include <vector>
 
 #include "data/dataset.h"
@@ -35,21 +34,20 @@ class NuScenesDataset : public Dataset {
  public:
   /// Loads the tables and the split; each location's map expansion is
   /// loaded on the first sample that needs it. With cfg.skip_bad_samples, samples lacking a camera or the
-  /// lidar are dropped and counted (warning); otherwise they throw.
-  ///
-  /// With `use_cache`, a `dtcl prepare` cache of the split (PrepareCache)
-  /// supplies the GT when its key matches; a stale or partial cache is
-  /// refused with an error; without a cache the GT is computed on the fly.
-  NuScenesDataset(const DataConfig& cfg, const std::string& split, bool use_cache = true);
+  /// lidar are dropped and counted (warning); otherwise they throw. The GT
+  /// is computed on the fly unless a prepare cache is attached
+  /// (data::make_dataset does that).
+  NuScenesDataset(const DataConfig& cfg, const std::string& split);
   /// Same over an already loaded database (shared, e.g. by benchmarks).
   NuScenesDataset(const DataConfig& cfg, const std::string& split,
-                  std::shared_ptr<const NuScenesDb> db, bool use_cache = true);
+                  std::shared_ptr<const NuScenesDb> db);
 
   std::string name() const override;
   size_t size() const override { return keys_.size(); }
   Sample sample(size_t i) const override;
   const std::vector<std::string>& class_names() const override { return cfg_.classes; }
   std::vector<double> range() const override { return cfg_.pc_range; }
+  std::string sample_token(size_t i) const override;
 
   /// The frame metadata of sample row `s` (no GT). Throws naming the token.
   FrameInfo frame(uint32_t s, int frame_index) const;
@@ -58,8 +56,6 @@ class NuScenesDataset : public Dataset {
 
   const NuScenesDb& db() const { return *db_; }
   size_t skipped() const { return skipped_; }
-  /// True when the GT comes from a prepare cache.
-  bool cached() const { return !cached_gt_.empty(); }
 
  private:
   struct Key {
@@ -76,7 +72,6 @@ class NuScenesDataset : public Dataset {
   mutable std::mutex maps_mutex_;  ///< guards maps_ (loaded on first use)
   mutable std::map<std::string, std::shared_ptr<const map::NuscMap>> maps_;
   size_t skipped_ = 0;
-  std::unordered_map<std::string, std::vector<MapInstance>> cached_gt_;
 };
 
 }  // namespace dtcl::data::nusc

@@ -1,18 +1,48 @@
-#include "data/nuscenes/prepare_cache.h"
+#include "data/prepare_cache.h"
 
+#include <algorithm>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
 #include "core/hash.h"
 #include "core/io/atomic_file.h"
+#include "data/av2/av2_dataset.h"
 #include "data/nuscenes/nuscenes_dataset.h"
 
 namespace dtcl::data {
 namespace fs = std::filesystem;
 
+namespace {
+
+void hash_nuscenes(Hasher& h, const DataConfig& cfg, const std::string& split) {
+  for (const std::string& s : nusc::split_scenes(cfg.splits_file, split, cfg.version))
+    h.update(s).update(",");
+  for (const char* t : {"scene", "sample", "sample_data", "calibrated_sensor", "ego_pose", "log"}) {
+    std::error_code ec;
+    const auto size = fs::file_size(cfg.root + "/" + cfg.version + "/" + t + ".json", ec);
+    h.update_pod(ec ? uint64_t{0} : static_cast<uint64_t>(size));
+  }
+}
+
+// What decides an Argoverse 2 split's frames and their GT (Av2Dataset).
+void hash_av2(Hasher& h, const DataConfig& cfg, const std::string& split) {
+  std::vector<std::string> logs;
+  for (const auto& e : fs::directory_iterator(av2::split_dir(cfg.root, split)))
+    if (e.is_directory()) logs.push_back(e.path().filename().string());
+  std::sort(logs.begin(), logs.end());
+  for (const std::string& l : logs) h.update(l).update(",");
+  h.update_pod(split == cfg.train_split ? cfg.av2.train_interval : cfg.av2.val_interval);
+  h.update_pod(cfg.av2.sync_tolerance_ms);
+  h.update_pod(cfg.av2.exclude_failed_logs);
+  h.update(cfg.av2.gt_rules).update("|");
+}
+
+}  // namespace
+
 PrepareCache::PrepareCache(const DataConfig& cfg, const std::string& split) {
-  const std::string kind = cfg.dataset == DatasetKind::kNuScenes ? "nuscenes" : "av2";
+  const bool nusc = cfg.dataset == DatasetKind::kNuScenes;
+  const std::string kind = nusc ? "nuscenes" : "av2";
   const std::string base = cfg.cache_dir.empty() ? cfg.root + "/.dtcl_cache" : cfg.cache_dir;
   dir_ = base + "/" + kind + "-" + split;
   Hasher h;
@@ -21,17 +51,27 @@ PrepareCache::PrepareCache(const DataConfig& cfg, const std::string& split) {
   for (double v : cfg.pc_range) h.update_pod(v);
   for (const std::string& c : cfg.classes) h.update(c).update(",");
   h.update_pod(cfg.num_points);
-  if (cfg.dataset == DatasetKind::kNuScenes) {
-    for (const std::string& s : nusc::split_scenes(cfg.splits_file, split, cfg.version))
-      h.update(s).update(",");
-    for (const char* t : {"scene", "sample", "sample_data", "calibrated_sensor", "ego_pose", "log"}) {
-      std::error_code ec;
-      const auto size = fs::file_size(cfg.root + "/" + cfg.version + "/" + t + ".json", ec);
-      h.update_pod(ec ? uint64_t{0} : static_cast<uint64_t>(size));
-    }
-    for (const std::string& c : cfg.cameras) h.update(c).update(",");
-  }
+  // The readers' camera defaults, so an empty list and the spelled-out one agree.
+  const std::vector<std::string>& cams =
+      !cfg.cameras.empty() ? cfg.cameras : nusc ? nusc::default_cameras() : av2::ring_cameras();
+  for (const std::string& c : cams) h.update(c).update(",");
+  if (nusc) hash_nuscenes(h, cfg, split);
+  else hash_av2(h, cfg, split);
   key_ = h.hex();
+}
+
+bool use_prepare_cache(Dataset& ds, const DataConfig& cfg, const std::string& split) {
+  const PrepareCache cache(cfg, split);
+  if (cache.status() == PrepareCache::Status::kMissing) return false;
+  auto gt = std::make_shared<GtByToken>();
+  for (SampleGt& g : cache.read()) (*gt)[g.token] = std::move(g.gt);
+  for (size_t i = 0; i < ds.size(); ++i) {
+    const std::string token = ds.sample_token(i);
+    DTCL_CHECK(gt->count(token), ErrorKind::kData, cache.dir(), "prepare cache lacks sample ", token,
+               "; rerun `dtcl prepare CONFIG --force`");
+  }
+  ds.set_gt_cache(std::move(gt));
+  return true;
 }
 
 PrepareCache::Status PrepareCache::status() const {

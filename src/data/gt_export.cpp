@@ -1,4 +1,4 @@
-#include "data/nuscenes/gt_export.h"
+#include "data/gt_export.h"
 
 #include <atomic>
 #include <exception>

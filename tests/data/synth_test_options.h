@@ -1,0 +1,28 @@
+// The synthetic-world options the data tests share: a fresh temporary
+// output directory, 2 threads and the tiny base config (so config.yaml is
+// written).
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "data/synth/synth_dataset.h"
+#include "test_paths.h"
+
+namespace dtcl::test {
+
+inline std::string tiny_synth_base_config() { return source_dir() + "/configs/dtcl_tiny_synth.yaml"; }
+
+inline data::synth::SynthOptions synth_test_options(const std::string& tag, int scenes, int frames,
+                                                    uint64_t seed) {
+  data::synth::SynthOptions o;
+  o.out = make_temp_dir(tag);
+  o.scenes = scenes;
+  o.frames = frames;
+  o.seed = seed;
+  o.threads = 2;
+  o.base_config = tiny_synth_base_config();
+  return o;
+}
+
+}  // namespace dtcl::test
