@@ -17,6 +17,7 @@
 #include "data/synth/ground_paint.h"
 #include "data/synth/road_network.h"
 #include "data/synth/synth_dataset.h"
+#include "synth_test_options.h"
 #include "test_paths.h"
 
 namespace dtcl::data::synth {
@@ -31,13 +32,7 @@ constexpr uint64_t kSeed = 13;
 // One dataset shared by the tests of this file (2 threads).
 const std::string& dataset_root() {
   static const std::string root = [] {
-    SynthOptions o;
-    o.out = test::make_temp_dir("synth_ds");
-    o.scenes = kScenes;
-    o.frames = kFrames;
-    o.seed = kSeed;
-    o.threads = 2;
-    o.base_config = "/repo/configs/dtcl_tiny_synth.yaml";
+    SynthOptions o = test::synth_test_options("synth_ds", kScenes, kFrames, kSeed);
     o.preview = true;
     const SynthStats st = generate_dataset(o);
     EXPECT_EQ(st.images, kScenes * kFrames * 6);
@@ -98,7 +93,8 @@ TEST(SynthDataset, ReaderLoadsScenesChainsAndBlobs) {
         ASSERT_NE(sd, nusc::kNone) << ch;
         const auto& d = db.sample_data()[sd];
         EXPECT_EQ(db.channel_of(sd), ch);
-        const std::string path = root + "/" + d.filename;
+        const std::string path = db.path_of(sd);
+        EXPECT_EQ(path, root + "/" + std::string(d.filename));
         ASSERT_TRUE(fs::exists(path)) << path;
         if (std::string(ch) == "LIDAR_TOP") {
           EXPECT_EQ(d.timestamp, row.timestamp);
@@ -125,7 +121,7 @@ TEST(SynthDataset, SplitsAndConfigFile) {
   EXPECT_EQ(splits["mini_val"], splits["val"]);
   EXPECT_EQ(io::read_file(root + "/config.yaml"),
             "# Written by dtcl synth (seed 13, 5 scenes, size tiny).\n"
-            "_base_: /repo/configs/dtcl_tiny_synth.yaml\n"
+            "_base_: " + test::tiny_synth_base_config() + "\n"
             "data:\n"
             "  root: " + root + "\n"
             "  version: v1.0-mini\n"

@@ -12,7 +12,6 @@
 #include "core/log.h"
 #include "data/map/json_fields.h"
 #include "data/nuscenes/official_splits.h"
-#include "data/nuscenes/prepare_cache.h"
 
 namespace dtcl::data::nusc {
 
@@ -56,24 +55,19 @@ std::vector<std::string> split_scenes(const std::string& splits_file, const std:
   return out;
 }
 
-NuScenesDataset::NuScenesDataset(const DataConfig& cfg, const std::string& split, bool use_cache)
+NuScenesDataset::NuScenesDataset(const DataConfig& cfg, const std::string& split)
     : NuScenesDataset(cfg, split,
-                      std::make_shared<const NuScenesDb>(NuScenesDb::load(cfg.root, cfg.version)),
-                      use_cache) {}
+                      std::make_shared<const NuScenesDb>(NuScenesDb::load(cfg.root, cfg.version))) {}
 
 NuScenesDataset::NuScenesDataset(const DataConfig& cfg, const std::string& split,
-                                 std::shared_ptr<const NuScenesDb> db, bool use_cache)
+                                 std::shared_ptr<const NuScenesDb> db)
     : cfg_(cfg), split_(split), db_(std::move(db)) {
   if (cfg_.cameras.empty()) cfg_.cameras = default_cameras();
   build(split);
-  if (!use_cache) return;
-  PrepareCache cache(cfg_, split);
-  if (cache.status() == PrepareCache::Status::kMissing) return;
-  for (SampleGt& g : cache.read()) cached_gt_[g.token] = std::move(g.gt);
-  for (const Key& k : keys_)
-    DTCL_CHECK(cached_gt_.count(db_->samples()[k.sample].token), ErrorKind::kData, cache.dir(),
-               "prepare cache lacks sample ", db_->samples()[k.sample].token,
-               "; rerun `dtcl prepare CONFIG --force`");
+}
+
+std::string NuScenesDataset::sample_token(size_t i) const {
+  return db_->samples()[keys_.at(i).sample].token;
 }
 
 std::string NuScenesDataset::name() const { return "nuscenes:" + cfg_.version + ":" + split_; }
@@ -92,7 +86,7 @@ void NuScenesDataset::build(const std::string& split) {
         for (const std::string& cam : cfg_.cameras) {
           const uint32_t sd = db_->sample_data_of(s, cam);
           ok = ok && sd != kNone &&
-               std::filesystem::exists(db_->root() + "/" + db_->sample_data()[sd].filename);
+               std::filesystem::exists(db_->path_of(sd));
         }
         if (!ok) {
           ++skipped_;
@@ -133,7 +127,7 @@ FrameInfo NuScenesDataset::frame(uint32_t s, int frame_index) const {
   const SampleDataRow& lsd = db.sample_data()[lidar];
   f.model2ego = db.calibrated_sensors()[lsd.calibrated_sensor].sensor2ego;
   f.ego2global = db.ego_poses()[lsd.ego_pose].ego2global;
-  f.lidar_path = db.root() + "/" + lsd.filename;
+  f.lidar_path = db.path_of(lidar);
   const Pose3 global2model = (f.ego2global * f.model2ego).inverse();
   DTCL_CHECK(!cfg_.cameras.empty(), ErrorKind::kConfig, "data.cameras", "no cameras configured");
   for (const std::string& cam : cfg_.cameras) {
@@ -145,7 +139,7 @@ FrameInfo NuScenesDataset::frame(uint32_t s, int frame_index) const {
                "calibrated_sensor of ", cam, " has no camera_intrinsic");
     CameraInfo c;
     c.name = cam;
-    c.image_path = db.root() + "/" + csd.filename;
+    c.image_path = db.path_of(sd);
     c.width = csd.width;
     c.height = csd.height;
     for (int i = 0; i < 9; ++i) c.intrinsics(i / 3, i % 3) = cs.intrinsic[static_cast<size_t>(i)];
@@ -162,10 +156,7 @@ FrameInfo NuScenesDataset::frame(uint32_t s, int frame_index) const {
 }
 
 std::vector<MapInstance> NuScenesDataset::frame_gt(const FrameInfo& f) const {
-  if (!cached_gt_.empty()) {
-    auto it = cached_gt_.find(f.token);
-    if (it != cached_gt_.end()) return it->second;
-  }
+  if (const auto* cached = cached_gt(f.token)) return *cached;
   std::shared_ptr<const map::NuscMap> m;
   {
     std::lock_guard<std::mutex> lock(maps_mutex_);
