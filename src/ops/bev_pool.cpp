@@ -1,5 +1,7 @@
-// BEV pooling: checks, voxel ids, dispatch and the pure-ATen reference
-// (index_add of the kept rows into a [B·Z·X·Y, C] grid).
+// BEV pooling (bev_pool and its depth × context form bev_pool_depth): checks,
+// voxel ids, dispatch and the pure-ATen reference (index_add of the kept rows
+// into a [B·Z·X·Y, C] grid; bev_pool_depth's reference first forms the lifted
+// outer product).
 #include "ops/bev_pool.h"
 
 #include "ops/detail/kernels.h"
@@ -29,6 +31,24 @@ at::Tensor reference(const at::Tensor& features, const at::Tensor& ids, const Be
   return grid.view({g.batch, g.nz, g.nx, g.ny, C}).permute({0, 4, 1, 2, 3}).contiguous();
 }
 
+/// Checks coords [n, 4] int64 on `features`' device and a positive grid.
+void check_coords(const char* op, const at::Tensor& coords, int64_t n, const at::Tensor& features,
+                  const BevPoolGrid& grid) {
+  TORCH_CHECK(coords.dim() == 2 && coords.size(0) == n && coords.size(1) == 4, op,
+              ": expected coords [", n, ", 4] (x, y, z, b), got ", coords.sizes());
+  TORCH_CHECK(coords.scalar_type() == at::kLong, op, ": expected int64 coords, got ",
+              coords.scalar_type());
+  TORCH_CHECK(coords.device() == features.device(), op,
+              ": expected features and coords on one device");
+  TORCH_CHECK(grid.batch > 0 && grid.nz > 0 && grid.nx > 0 && grid.ny > 0, op,
+              ": expected a positive grid, got B=", grid.batch, " Z=", grid.nz, " X=", grid.nx,
+              " Y=", grid.ny);
+}
+
+at::Tensor grid_view(const at::Tensor& flat, const BevPoolGrid& g) {
+  return flat.view({g.batch, flat.size(1), g.nz, g.nx, g.ny});
+}
+
 }  // namespace
 
 at::Tensor bev_pool(const at::Tensor& features, const at::Tensor& coords, const BevPoolGrid& grid,
@@ -36,22 +56,37 @@ at::Tensor bev_pool(const at::Tensor& features, const at::Tensor& coords, const 
   TORCH_CHECK(features.dim() == 2, kOp, ": expected features [N, C], got ", features.sizes());
   TORCH_CHECK(at::isFloatingType(features.scalar_type()), kOp,
               ": expected floating features, got ", features.scalar_type());
-  TORCH_CHECK(coords.dim() == 2 && coords.size(0) == features.size(0) && coords.size(1) == 4, kOp,
-              ": expected coords [", features.size(0), ", 4] (x, y, z, b), got ", coords.sizes());
-  TORCH_CHECK(coords.scalar_type() == at::kLong, kOp, ": expected int64 coords, got ",
-              coords.scalar_type());
-  TORCH_CHECK(coords.device() == features.device(), kOp,
-              ": expected features and coords on one device");
-  TORCH_CHECK(grid.batch > 0 && grid.nz > 0 && grid.nx > 0 && grid.ny > 0, kOp,
-              ": expected a positive grid, got B=", grid.batch, " Z=", grid.nz, " X=", grid.nx,
-              " Y=", grid.ny);
+  check_coords(kOp, coords, features.size(0), features, grid);
   const at::Tensor ids = voxel_ids(coords, grid);
   if (use_fast_kernel(impl, features, kOp)) {
-    const at::Tensor flat =
-        detail::bev_pool_fast(features, ids, grid.batch, grid.nz * grid.nx * grid.ny);
-    return flat.view({grid.batch, features.size(1), grid.nz, grid.nx, grid.ny});
+    return grid_view(detail::bev_pool_fast(features, ids, grid.batch, grid.nz * grid.nx * grid.ny),
+                     grid);
   }
   return reference(features, ids, grid);
+}
+
+at::Tensor bev_pool_depth(const at::Tensor& depth, const at::Tensor& context,
+                          const at::Tensor& coords, const BevPoolGrid& grid, KernelImpl impl) {
+  constexpr const char* op = "bev_pool_depth";
+  TORCH_CHECK(depth.dim() == 4, op, ": expected depth [M, D, h, w], got ", depth.sizes());
+  TORCH_CHECK(at::isFloatingType(depth.scalar_type()), op, ": expected floating depth, got ",
+              depth.scalar_type());
+  const int64_t M = depth.size(0), h = depth.size(2), w = depth.size(3);
+  TORCH_CHECK(context.dim() == 4 && context.size(0) == M && context.size(2) == h &&
+                  context.size(3) == w,
+              op, ": expected context [", M, ", C, ", h, ", ", w, "], got ", context.sizes());
+  TORCH_CHECK(context.scalar_type() == depth.scalar_type() && context.device() == depth.device(),
+              op, ": expected depth and context of one dtype on one device, got ",
+              depth.scalar_type(), " and ", context.scalar_type());
+  check_coords(op, coords, depth.numel(), depth, grid);
+  const at::Tensor ids = voxel_ids(coords, grid);
+  if (use_fast_kernel(impl, depth, op)) {
+    return grid_view(
+        detail::bev_pool_depth_fast(depth, context, ids, grid.batch, grid.nz * grid.nx * grid.ny),
+        grid);
+  }
+  const at::Tensor lifted = depth.unsqueeze(-1) * context.permute({0, 2, 3, 1}).unsqueeze(1);
+  return reference(lifted.reshape({-1, context.size(1)}), ids, grid);
 }
 
 }  // namespace dtcl::ops

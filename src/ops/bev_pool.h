@@ -16,9 +16,10 @@
 //                                        coords,  // int64 [153000, 4]
 //                                        grid);   // -> [1, 256, 1, 200, 400]
 //
-// The fast kernel sorts the points by voxel id and sums each run of equal ids
-// (a segment sum, parallel over segments); its backward is a gather of the
-// output gradient rows. Differentiable w.r.t. features.
+// The fast kernels bucket the points by voxel id (a stable counting sort) and
+// sum each voxel's points in parallel over tiles of voxels, writing the
+// channel-first output once; their backward reads the output gradient per
+// tile. bev_pool is differentiable w.r.t. features.
 #pragma once
 
 #include <ATen/core/Tensor.h>
@@ -41,5 +42,18 @@ struct BevPoolGrid {
 /// device. Returns [B, C, Z, X, Y] (features' dtype), zero where no point falls.
 at::Tensor bev_pool(const at::Tensor& features, const at::Tensor& coords, const BevPoolGrid& grid,
                     KernelImpl impl = KernelImpl::kAuto);
+
+/// The BEVPoolv2 form used by LSS: the lifted feature of point (m, d, i, j)
+/// is depth[m, d, i, j] · context[m, :, i, j], and the op sums these into the
+/// voxels without materialising the [M·D·h·w, C] lifted tensor.
+/// depth [M, D, h, w] and context [M, C, h, w] floating (one dtype);
+/// coords int64 [M·D·h·w, 4] (x, y, z, b) of the points in (m, d, i, j)
+/// order. Returns [B, C, Z, X, Y]; equals
+///   bev_pool((depth.unsqueeze(-1) * context.permute({0, 2, 3, 1}).unsqueeze(1))
+///                .reshape({-1, C}), coords, grid)
+/// which is the reference. Differentiable w.r.t. depth and context.
+at::Tensor bev_pool_depth(const at::Tensor& depth, const at::Tensor& context,
+                          const at::Tensor& coords, const BevPoolGrid& grid,
+                          KernelImpl impl = KernelImpl::kAuto);
 
 }  // namespace dtcl::ops

@@ -53,19 +53,36 @@ std::function<at::Tensor(KernelImpl)> gkt_workload() {
   };
 }
 
+/// Voxel coordinates of n frustum points on the 200 x 400 grid; about 10%
+/// fall outside.
+at::Tensor lss_coords(int64_t n) {
+  return at::stack({at::randint(-10, 210, {n}, at::kLong), at::randint(-20, 420, {n}, at::kLong),
+                    at::zeros({n}, at::kLong), at::zeros({n}, at::kLong)},
+                   1);
+}
+
 std::function<at::Tensor(KernelImpl)> bev_pool_workload() {
   const int64_t N = 6 * 68 * 15 * 25, C = 256;
   const BevPoolGrid grid{1, 1, 200, 400};
   const at::Tensor feats = leaf(at::randn({N, C}));
-  // About 10% of the frustum falls outside the grid.
-  const at::Tensor coords = at::stack({at::randint(-10, 210, {N}, at::kLong),
-                                       at::randint(-20, 420, {N}, at::kLong),
-                                       at::zeros({N}, at::kLong), at::zeros({N}, at::kLong)},
-                                      1);
+  const at::Tensor coords = lss_coords(N);
   const at::Tensor r = at::randn({1, C, 1, 200, 400});
   return [=](KernelImpl impl) {
     feats.mutable_grad().reset();
     return forward_backward(bev_pool(feats, coords, grid, impl), r);
+  };
+}
+
+std::function<at::Tensor(KernelImpl)> bev_pool_depth_workload() {
+  const int64_t M = 6, D = 68, h = 15, w = 25, C = 256;
+  const BevPoolGrid grid{1, 1, 200, 400};
+  const at::Tensor depth = leaf(at::randn({M, D, h, w}).softmax(1));
+  const at::Tensor context = leaf(at::randn({M, C, h, w}));
+  const at::Tensor coords = lss_coords(M * D * h * w);
+  const at::Tensor r = at::randn({1, C, 1, 200, 400});
+  return [=](KernelImpl impl) {
+    for (const auto& t : {depth, context}) t.mutable_grad().reset();
+    return forward_backward(bev_pool_depth(depth, context, coords, grid, impl), r);
   };
 }
 
@@ -95,8 +112,8 @@ double time_ms(const KernelWorkload& k, KernelImpl impl, int iters, at::Tensor* 
 }  // namespace
 
 std::vector<std::string> kernel_benchmark_names() {
-  return {"ms_deform_attn_decoder", "ms_deform_attn_tsa", "gkt_sample_encoder", "bev_pool_lss",
-          "polyline_raster_mcl"};
+  return {"ms_deform_attn_decoder", "ms_deform_attn_tsa", "gkt_sample_encoder",
+          "bev_pool_lss", "bev_pool_points", "polyline_raster_mcl"};
 }
 
 KernelWorkload::KernelWorkload(const std::string& name) : name_(name) {
@@ -111,6 +128,9 @@ KernelWorkload::KernelWorkload(const std::string& name) : name_(name) {
     shape_ = "B=6 cams Q=20000 H=4 Dh=64 L=1 (15x25) K=3x5";
     run_ = gkt_workload();
   } else if (name == "bev_pool_lss") {
+    shape_ = "depth 6x68x15x25, context 6x256x15x25, grid 200x400";
+    run_ = bev_pool_depth_workload();
+  } else if (name == "bev_pool_points") {
     shape_ = "N=6x68x15x25 C=256 grid 200x400";
     run_ = bev_pool_workload();
   } else if (name == "polyline_raster_mcl") {

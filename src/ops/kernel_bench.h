@@ -43,8 +43,10 @@ class KernelWorkload {
 /// level, 4 points), ms_deform_attn_tsa (the encoder's temporal
 /// self-attention: 2 x 20000 BEV queries on the 200x100 BEV),
 /// gkt_sample_encoder (6 cameras x 20000 BEV queries, 4 anchors x 64 ch,
-/// 15x25 features, 3x5 taps), bev_pool_lss (6x68x15x25 frustum points of
-/// 256 ch into 200x400), polyline_raster_mcl (50 polylines x 20 points on
+/// 15x25 features, 3x5 taps), bev_pool_lss (bev_pool_depth: depth
+/// 6x68x15x25 times context 6x256x15x25 into 200x400, LSS's lift-splat),
+/// bev_pool_points (bev_pool of the same 6x68x15x25 points as an explicit
+/// [N, 256] feature tensor), polyline_raster_mcl (50 polylines x 20 points on
 /// 400x200).
 std::vector<std::string> kernel_benchmark_names();
 

@@ -10,6 +10,8 @@
 #include <torch/csrc/autograd/custom_function.h>
 
 #include <cmath>
+#include <initializer_list>
+#include <vector>
 
 #include "ops/detail/kernels.h"
 #include "ops/detail/vec.h"
@@ -70,6 +72,53 @@ inline bool in_reach(scalar_t x, scalar_t y) {
   return x > scalar_t(-1) && x < scalar_t(2) && y > scalar_t(-1) && y < scalar_t(2);
 }
 
+/// The bilinear taps of the L·P sampling points of one (b, q, h), computed
+/// up front so that the corner rows of all of them can be prefetched before
+/// the first is used (the rows are random accesses into a map of S rows).
+template <typename scalar_t>
+class QueryTaps {
+ public:
+  QueryTaps(const LevelLayout& lv, int64_t points, int64_t row_stride)
+      : lv_(lv), P_(points), stride_(row_stride),
+        taps_(static_cast<size_t>(lv.num_levels() * points)),
+        live_(static_cast<size_t>(lv.num_levels() * points)) {}
+
+  /// loc: the L·P (x, y) pairs of item i; skip[k]: the point is not sampled.
+  /// Prefetches the Dh-vectors at base + level start + corner row, for each
+  /// base in `bases` (value, and the value gradient in backward).
+  template <typename Skip>
+  void compute(const scalar_t* loc, const Skip& skip, std::initializer_list<const scalar_t*> bases,
+               int64_t dh, bool write_last) {
+    const int64_t L = lv_.num_levels();
+    for (int64_t l = 0; l < L; ++l) {
+      for (int64_t p = 0; p < P_; ++p) {
+        const int64_t k = l * P_ + p;
+        const scalar_t x = loc[2 * k], y = loc[2 * k + 1];
+        live_[k] = !skip(k) && in_reach(x, y);
+        if (!live_[k]) continue;
+        taps_[k] = bilinear(x, y, lv_.height[l], lv_.width[l]);
+        int b = 0;
+        for (const scalar_t* base : bases) {
+          const bool write = write_last && ++b == static_cast<int>(bases.size());
+          for (int c = 0; c < 4; ++c) {
+            if (!taps_[k].valid[c]) continue;
+            prefetch_bytes(base + (lv_.start[l] + taps_[k].row[c]) * stride_,
+                           dh * static_cast<int64_t>(sizeof(scalar_t)), write);
+          }
+        }
+      }
+    }
+  }
+  bool live(int64_t k) const { return live_[k] != 0; }
+  const Bilinear<scalar_t>& operator[](int64_t k) const { return taps_[k]; }
+
+ private:
+  const LevelLayout& lv_;
+  int64_t P_, stride_;
+  std::vector<Bilinear<scalar_t>> taps_;
+  std::vector<unsigned char> live_;
+};
+
 template <typename scalar_t>
 void forward_kernel(const at::Tensor& value, const LevelLayout& lv, const at::Tensor& loc,
                     const at::Tensor& weights, at::Tensor& out) {
@@ -80,21 +129,24 @@ void forward_kernel(const at::Tensor& value, const LevelLayout& lv, const at::Te
   const scalar_t* wp = weights.data_ptr<scalar_t>();
   scalar_t* op = out.data_ptr<scalar_t>();
   at::parallel_for(0, B * Q * H, 16, [&](int64_t begin, int64_t end) {
+    QueryTaps<scalar_t> taps(lv, P, H * Dh);
     for (int64_t i = begin; i < end; ++i) {
       const int64_t h = i % H, b = i / (Q * H);
+      const scalar_t* vb = v + b * S * H * Dh + h * Dh;
+      const scalar_t* w = wp + i * L * P;
+      taps.compute(lp + 2 * i * L * P, [&](int64_t k) { return w[k] == scalar_t(0); }, {vb}, Dh,
+                   false);
       scalar_t* o = op + i * Dh;
       for (int64_t d = 0; d < Dh; ++d) o[d] = 0;
       for (int64_t l = 0; l < L; ++l) {
-        const scalar_t* vl = v + (b * S + lv.start[l]) * H * Dh + h * Dh;
+        const scalar_t* vl = vb + lv.start[l] * H * Dh;
         for (int64_t p = 0; p < P; ++p) {
-          const int64_t k = (i * L + l) * P + p;
-          const scalar_t aw = wp[k];
-          const scalar_t x = lp[2 * k], y = lp[2 * k + 1];
-          if (aw == scalar_t(0) || !in_reach(x, y)) continue;
-          const Bilinear<scalar_t> bl = bilinear(x, y, lv.height[l], lv.width[l]);
+          const int64_t k = l * P + p;
+          if (!taps.live(k)) continue;
+          const Bilinear<scalar_t>& bl = taps[k];
           for (int c = 0; c < 4; ++c) {
             if (!bl.valid[c]) continue;
-            axpy<scalar_t>(aw * bl.w[c], vl + bl.row[c] * H * Dh, o, Dh);
+            axpy<scalar_t>(w[k] * bl.w[c], vl + bl.row[c] * H * Dh, o, Dh);
           }
         }
       }
@@ -116,26 +168,28 @@ void backward_kernel(const at::Tensor& value, const LevelLayout& lv, const at::T
   scalar_t* gl = grad_loc.data_ptr<scalar_t>();
   scalar_t* gw = grad_weights.data_ptr<scalar_t>();
   at::parallel_for(0, B * H, 1, [&](int64_t begin, int64_t end) {
+    QueryTaps<scalar_t> taps(lv, P, H * Dh);
     for (int64_t bh = begin; bh < end; ++bh) {
       const int64_t b = bh / H, h = bh % H;
+      const int64_t base = b * S * H * Dh + h * Dh;
       for (int64_t q = 0; q < Q; ++q) {
         const int64_t i = (b * Q + q) * H + h;
         const scalar_t* g = go + i * Dh;
+        taps.compute(lp + 2 * i * L * P, [](int64_t) { return false; }, {v + base, gv + base}, Dh,
+                     true);
         for (int64_t l = 0; l < L; ++l) {
-          const int64_t base = (b * S + lv.start[l]) * H * Dh + h * Dh;
-          const scalar_t* vl = v + base;
-          scalar_t* gvl = gv + base;
+          const scalar_t* vl = v + base + lv.start[l] * H * Dh;
+          scalar_t* gvl = gv + base + lv.start[l] * H * Dh;
           const scalar_t wl = static_cast<scalar_t>(lv.width[l]);
           const scalar_t hl = static_cast<scalar_t>(lv.height[l]);
           for (int64_t p = 0; p < P; ++p) {
             const int64_t k = (i * L + l) * P + p;
-            const scalar_t aw = wp[k];
-            const scalar_t x = lp[2 * k], y = lp[2 * k + 1];
             gw[k] = 0;
             gl[2 * k] = 0;
             gl[2 * k + 1] = 0;
-            if (!in_reach(x, y)) continue;
-            const Bilinear<scalar_t> bl = bilinear(x, y, lv.height[l], lv.width[l]);
+            if (!taps.live(l * P + p)) continue;
+            const scalar_t aw = wp[k];
+            const Bilinear<scalar_t>& bl = taps[l * P + p];
             scalar_t gwk = 0, gpx = 0, gpy = 0;
             for (int c = 0; c < 4; ++c) {
               if (!bl.valid[c]) continue;

@@ -41,6 +41,11 @@ namespace dtcl::ops::detail {
 at::Tensor bev_pool_fast(const at::Tensor& features, const at::Tensor& voxel_ids, int64_t batch,
                          int64_t cells);
 
+/// depth [M, D, h, w], context [M, C, h, w] (contiguous-able), voxel_ids
+/// int64 [M·D·h·w] of the points (m, d, i, j) in that order. Returns [B, C, cells].
+at::Tensor bev_pool_depth_fast(const at::Tensor& depth, const at::Tensor& context,
+                               const at::Tensor& voxel_ids, int64_t batch, int64_t cells);
+
 }  // namespace dtcl::ops::detail
 
 namespace dtcl::ops::detail {

@@ -26,4 +26,17 @@ inline void axpy(T a, const T* __restrict__ x, T* __restrict__ y, int64_t n) {
   for (int64_t i = 0; i < n; ++i) y[i] += a * x[i];
 }
 
+/// Hints the cache lines of [p, p + bytes) into the cache ahead of a random
+/// access (for_write: the lines will be written).
+inline void prefetch_bytes(const void* p, int64_t bytes, bool for_write) {
+  const char* c = static_cast<const char*>(p);
+  for (int64_t off = 0; off < bytes; off += 64) {
+    if (for_write) {
+      __builtin_prefetch(c + off, 1, 3);
+    } else {
+      __builtin_prefetch(c + off, 0, 3);
+    }
+  }
+}
+
 }  // namespace dtcl::ops::detail
