@@ -33,6 +33,7 @@ int run_bench(const Args& args) {
   p.positional("CONFIG", "config file", false);
   p.positional("CKPT", "model weights saved with torch::save (random weights if omitted)", false);
   p.flag("--kernels", "benchmark each custom kernel against its reference");
+  p.flag("--params-only", "build the model, print its parameter counts and stop (no forward)");
   p.option("--iters", "N", "timed iterations", "10");
   p.option("--warmup", "N", "warm-up iterations", "2");
   p.option("--batch", "N", "samples per forward", "1");
@@ -55,6 +56,10 @@ int run_bench(const Args& args) {
   model->to(device);
   model->eval();
   const auto [params, trainable] = models::count_parameters(*model);
+  if (p.has("--params-only")) {
+    std::cout << cfg.name << ": parameters " << params << " (" << trainable << " trainable)\n";
+    return 0;
+  }
   const int64_t cams = cfg.data.cameras.empty()
                            ? (cfg.data.dataset == data::DatasetKind::kArgoverse2 ? 7 : 6)
                            : static_cast<int64_t>(cfg.data.cameras.size());

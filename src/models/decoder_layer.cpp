@@ -1,5 +1,7 @@
 #include "models/decoder_layer.h"
 
+#include <limits>
+
 namespace dtcl::models {
 
 namespace nn = torch::nn;
@@ -34,11 +36,22 @@ MapDecoderLayerImpl::MapDecoderLayerImpl(const MapDecoderLayerOptions& o) : opti
   drop = register_module("drop", nn::Dropout(o.dropout()));
 }
 
+torch::Tensor additive_attention_mask(const torch::Tensor& blocked, torch::ScalarType dtype) {
+  if (!blocked.defined()) return {};
+  TORCH_CHECK(blocked.scalar_type() == torch::kBool, "additive_attention_mask: expected a bool mask");
+  return torch::zeros(blocked.sizes(), torch::TensorOptions().dtype(dtype).device(blocked.device()))
+      .masked_fill_(blocked, -std::numeric_limits<double>::infinity());
+}
+
 torch::Tensor MapDecoderLayerImpl::attend(nn::MultiheadAttention& attn, const torch::Tensor& x,
                                           const torch::Tensor& pos, const torch::Tensor& mask) {
   auto qk = pos.defined() ? x + pos : x;
+  // The C++ frontend's multi_head_attention_forward adds attn_mask to the
+  // logits whatever its dtype (a bool `true` adds +1 rather than blocking), so
+  // the blocked entries are passed as -inf.
   auto out = std::get<0>(attn->forward(qk, qk, x, /*key_padding_mask=*/{},
-                                       /*need_weights=*/false, mask));
+                                       /*need_weights=*/false,
+                                       additive_attention_mask(mask, x.scalar_type())));
   return x + drop(out);
 }
 

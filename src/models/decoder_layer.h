@@ -40,6 +40,10 @@ struct QueryGroups {
 /// where instance index = token / rep. Undefined when there is one group.
 torch::Tensor hybrid_attention_mask(const QueryGroups& g, int64_t rep, const torch::Device& d);
 
+/// Bool mask (true = blocked) → additive float mask of `dtype` (0 / -inf), the
+/// form torch::nn::MultiheadAttention's attn_mask needs. Undefined stays undefined.
+torch::Tensor additive_attention_mask(const torch::Tensor& blocked, torch::ScalarType dtype);
+
 class MapDecoderLayerImpl : public torch::nn::Module {
  public:
   explicit MapDecoderLayerImpl(const MapDecoderLayerOptions& options);

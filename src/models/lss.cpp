@@ -119,13 +119,11 @@ LssOutput LssImpl::forward(const torch::Tensor& feats, const torch::Tensor& intr
   const auto& o = options_;
   TORCH_CHECK(feats.dim() == 5 && feats.size(2) == o.embed_dims(), "Lss: expected feats [B, N, ",
               o.embed_dims(), ", h, w], got ", feats.sizes());
-  const int64_t B = feats.size(0), N = feats.size(1), C = feats.size(2);
+  const int64_t B = feats.size(0), N = feats.size(1);
   const int64_t h = feats.size(3), w = feats.size(4), D = num_bins_;
   auto cam = lss_camera_vector(intrinsics, img_aug, cam2model).to(feats.options());
   auto [depth_logits, context] = depthnet(feats.flatten(0, 1), cam);
   auto depth = torch::softmax(depth_logits, 1);                        // [BN, D, h, w]
-  // Lift: [BN, D, h, w, C] = depth ⊗ context.
-  auto lifted = depth.unsqueeze(-1) * context.permute({0, 2, 3, 1}).unsqueeze(1);
   auto depths = torch::arange(o.dbound()[0], o.dbound()[1] - 1e-6, o.dbound()[2], feats.options())
                     .narrow(0, 0, D);
   auto pts = lss_frustum_points(intrinsics, cam2model, depths, h, w, img_h, img_w);
@@ -140,7 +138,9 @@ LssOutput LssImpl::forward(const torch::Tensor& feats, const torch::Tensor& intr
   auto bidx = torch::arange(B, vox.options()).view({B, 1, 1}).expand({B, N * D * h * w, 1});
   auto coords = torch::cat({vox, bidx}, -1).view({-1, 4});
   ops::BevPoolGrid grid{B, 1, nx, ny};
-  auto pooled = ops::bev_pool(lifted.reshape({-1, C}), coords, grid, o.impl());  // [B, C, 1, X, Y]
+  // Lift (depth ⊗ context) and splat in one op, without the [BN·D·h·w, C]
+  // lifted tensor.
+  auto pooled = ops::bev_pool_depth(depth, context, coords, grid, o.impl());  // [B, C, 1, X, Y]
   auto bev = pooled.squeeze(2).transpose(2, 3).contiguous();                    // [B, C, Y, X]
   LssOutput out;
   out.bev = downsample->forward(bev);

@@ -1,8 +1,9 @@
 // DTCLMapper-l view transformer: Lift-Splat-Shoot with a camera-aware
 // DepthNet (model.md §3.3). Per camera feature map: depth distribution over
 // D bins × context features, lifted along the frustum rays (geometry from
-// intrinsics and cam2model), summed into a BEV grid by ops::bev_pool (sort +
-// segment sum), then a downsampling block to the BEV size.
+// intrinsics and cam2model), summed into a BEV grid by ops::bev_pool_depth
+// (depth × context accumulated straight into the voxels, BEVPoolv2), then a
+// downsampling block to the BEV size.
 //
 //   auto lss = Lss(LssOptions(256, 200, 100, pc_range));
 //   LssOutput o = lss->forward(feats, intrinsics, cam2model, img_aug, img_h, img_w);

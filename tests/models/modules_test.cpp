@@ -126,6 +126,12 @@ TEST(Decoder, HybridMaskIsBlockDiagonal) {
   EXPECT_TRUE(m[0][4].item<bool>());   // instance 0 vs 2
   EXPECT_FALSE(m[9][4].item<bool>());  // instance 4 vs 2: both one-to-many
   EXPECT_FALSE(hybrid_attention_mask(QueryGroups{3, 3}, 2, torch::kCPU).defined());
+  // torch::nn::MultiheadAttention adds attn_mask to the logits: blocked → -inf, open → 0.
+  auto add = additive_attention_mask(m, torch::kFloat);
+  ASSERT_EQ(add.scalar_type(), torch::kFloat);
+  EXPECT_EQ(add[0][3].item<float>(), 0.0f);
+  EXPECT_TRUE(std::isinf(add[0][4].item<float>()) && add[0][4].item<float>() < 0);
+  EXPECT_FALSE(additive_attention_mask(torch::Tensor(), torch::kFloat).defined());
 }
 
 void check_hybrid_independence(bool decoupled) {
@@ -159,12 +165,8 @@ void check_hybrid_independence(bool decoupled) {
               -std::log(99.0), 1e-5);
 }
 
-// Disabled: the one-to-one outputs still change when a one-to-many query changes
-// (open defect in the hybrid mask path, tracked in the model issue).
-TEST(Decoder, DISABLED_JointHybridGroupsAreIndependent) { check_hybrid_independence(false); }
-// Disabled: the one-to-one outputs still change when a one-to-many query changes
-// (open defect in the hybrid mask path, tracked in the model issue).
-TEST(Decoder, DISABLED_DecoupledHybridGroupsAreIndependent) { check_hybrid_independence(true); }
+TEST(Decoder, JointHybridGroupsAreIndependent) { check_hybrid_independence(false); }
+TEST(Decoder, DecoupledHybridGroupsAreIndependent) { check_hybrid_independence(true); }
 
 TEST(Vppsm, TopCellsAndPrincipalAxisOrder) {
   auto maps = torch::zeros({1, 1, 4, 5});

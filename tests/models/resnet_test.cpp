@@ -98,10 +98,21 @@ void check_parity(const std::string& name, int depth) {
   net->eval();
   auto x = load_tensor(dir + "/" + name + "_input.pt");  // plain tensors: pickle_load works
   auto expected = load_tensor(dir + "/" + name + "_output.pt");
+  auto expected64 = load_tensor(dir + "/" + name + "_output_f64.pt");
+  ASSERT_EQ(expected64.scalar_type(), torch::kDouble);
   torch::NoGradGuard ng;
   auto y = net->forward(x)[0];
   ASSERT_EQ(y.sizes(), expected.sizes());
-  EXPECT_LT((y - expected).abs().max().item<double>(), 1e-4);
+  // float32 against float32: the rounding grows with depth and with the output
+  // scale (ResNet-50's layer4 reaches ~1.2e3 with these weights, and
+  // torchvision's own float32 result is ~1.3e-3 from its float64 one, ~1e-6
+  // relative), so compare relative to the output's magnitude.
+  const double scale = expected.abs().max().item<double>();
+  EXPECT_LT((y - expected).abs().max().item<double>(), 1e-5 * scale);
+  // float64 on both sides: no rounding left to hide a real difference, 1e-4 absolute.
+  net->to(torch::kDouble);
+  auto y64 = net->forward(x.to(torch::kDouble))[0];
+  EXPECT_LT((y64 - expected64).abs().max().item<double>(), 1e-4);
   // A file from another depth fails on the first differing key.
   ResNet other(ResNetOptions(depth == 18 ? 34 : 18));
   DTCL_EXPECT_THROW_CONTAINS(load_state_dict_file(*other, dir + "/" + name + ".pth", {"fc."}),
@@ -109,9 +120,7 @@ void check_parity(const std::string& name, int depth) {
 }
 
 TEST(ResNet, Resnet18PytorchParity) { check_parity("resnet18", 18); }
-// Disabled: ResNet-50 differs from torchvision by up to 2.6e-3 (ResNet-18 matches to 1e-4);
-// open defect tracked in the model issue.
-TEST(ResNet, DISABLED_Resnet50PytorchParity) { check_parity("resnet50", 50); }
+TEST(ResNet, Resnet50PytorchParity) { check_parity("resnet50", 50); }
 
 }  // namespace
 }  // namespace dtcl::models
