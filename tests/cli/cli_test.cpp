@@ -6,6 +6,7 @@
 #include <array>
 #include <cstdio>
 #include <filesystem>
+#include <regex>
 #include <string>
 
 #include "test_paths.h"
@@ -104,6 +105,19 @@ TEST(Cli, EveryShippedConfigResolves) {
     ++n;
   }
   EXPECT_GE(n, 1);
+}
+
+TEST(Cli, BenchParamsOnlyPrintsCountsWithoutAForward) {
+  const std::string cfg = dtcl::test::source_dir() + "/configs/dtcl_tiny_synth.yaml";
+  const auto r = run_dtcl("bench " + cfg + " --params-only");
+  ASSERT_EQ(r.code, 0) << r.output;
+  const std::regex line(R"(^dtcl_tiny_synth: parameters (\d+) \((\d+) trainable\)\n$)");
+  std::smatch m;
+  ASSERT_TRUE(std::regex_match(r.output, m, line)) << r.output;
+  const long long total = std::stoll(m[1]), trainable = std::stoll(m[2]);
+  EXPECT_GT(trainable, 0);
+  EXPECT_LE(trainable, total);
+  EXPECT_EQ(r.output.find("latency"), std::string::npos);
 }
 
 }  // namespace
