@@ -104,6 +104,16 @@ std::string ArgParser::get(const std::string& name) const {
   return s ? s->default_value : std::string();
 }
 
+std::vector<std::string> ArgParser::get_list(const std::string& name) const {
+  std::vector<std::string> out;
+  std::stringstream ss(get(name));
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    if (!item.empty()) out.push_back(item);
+  }
+  return out;
+}
+
 int ArgParser::get_int(const std::string& name) const {
   const std::string v = get(name);
   try {

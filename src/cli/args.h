@@ -37,6 +37,8 @@ class ArgParser {
   int get_int(const std::string& name) const;
   double get_double(const std::string& name) const;
   bool has(const std::string& name) const;  ///< flag given / option set
+  /// The option's value split at commas, empty items dropped.
+  std::vector<std::string> get_list(const std::string& name) const;
   std::vector<std::string> all(const std::string& name) const;
   std::string pos(size_t i) const;
   size_t num_pos() const { return pos_values_.size(); }

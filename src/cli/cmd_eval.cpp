@@ -1,9 +1,9 @@
 #include <chrono>
 #include <iostream>
-#include <sstream>
 
 #include "cli/args.h"
 #include "cli/commands.h"
+#include "cli/results_input.h"
 #include "core/error.h"
 #include "core/io/atomic_file.h"
 #include "core/log.h"
@@ -18,19 +18,10 @@
 namespace dtcl::cli {
 namespace {
 
-std::vector<std::string> split_list(const std::string& s) {
-  std::vector<std::string> out;
-  std::stringstream ss(s);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    if (!item.empty()) out.push_back(item);
-  }
-  return out;
-}
-
-std::vector<double> parse_thresholds(const std::string& s) {
+std::vector<double> parse_thresholds(const ArgParser& p) {
+  const std::string s = p.get("--thresholds");
   std::vector<double> out;
-  for (const std::string& item : split_list(s)) {
+  for (const std::string& item : p.get_list("--thresholds")) {
     size_t pos = 0;
     double v = 0.0;
     try {
@@ -85,7 +76,7 @@ int eval_checkpoint(const ArgParser& p) {
   auto ds = data::make_dataset(cfg.data, split);
   const train::SplitPredictions pred = train::predict_split(model, *ds, cfg, device);
   eval::EvalOptions opt = train::eval_options(cfg);
-  if (p.has("--thresholds")) opt.thresholds = parse_thresholds(p.get("--thresholds"));
+  if (p.has("--thresholds")) opt.thresholds = parse_thresholds(p);
   if (p.has("--threads")) opt.num_threads = p.get_int("--threads");
   opt.validate();
   std::vector<eval::EvalSample> samples(pred.tokens.size());
@@ -122,11 +113,8 @@ int run_eval(const Args& args) {
   p.positional("CKPT", "checkpoint to run on the configured split", false);
   p.option("--split", "NAME", "CONFIG CKPT: split to evaluate (default data.val_split)");
   p.option("--write-results", "FILE", "CONFIG CKPT: also write the MapTR results JSON");
-  p.option("--results", "FILE", "results JSON (MapTR format)");
-  p.option("--gt", "FILE", "ground-truth JSON (MapTR format, from `dtcl gt`)");
+  add_results_options(p, "ground-truth JSON (MapTR format, from `dtcl gt`)");
   p.option("--out", "FILE", "write metrics JSON here");
-  p.option("--classes", "A,B,..", "class names by label index",
-           "divider,ped_crossing,boundary");
   p.option("--thresholds", "T1,T2,..", "Chamfer thresholds in metres (default: --preset)");
   p.option("--preset", "NAME", "threshold preset: maptr (0.5,1,1.5) or smn-100x50 (1,1.5,2)",
            "maptr");
@@ -148,8 +136,8 @@ int run_eval(const Args& args) {
              "needs --results FILE and --gt FILE (or CONFIG CKPT); see dtcl eval --help");
 
   eval::EvalOptions opt;
-  opt.class_names = split_list(p.get("--classes"));
-  opt.thresholds = p.has("--thresholds") ? parse_thresholds(p.get("--thresholds"))
+  opt.class_names = results_classes(p);
+  opt.thresholds = p.has("--thresholds") ? parse_thresholds(p)
                                          : eval::threshold_preset(p.get("--preset"));
   opt.keep_presampled_predictions = p.has("--maptrv2");
   if (p.has("--threads")) opt.num_threads = p.get_int("--threads");
@@ -162,8 +150,7 @@ int run_eval(const Args& args) {
   }
 
   const auto t0 = std::chrono::steady_clock::now();
-  auto samples = eval::pair_by_token(eval::read_gt_file(p.get("--gt"), opt.class_names),
-                                     eval::read_results_file(p.get("--results"), opt.class_names));
+  const std::vector<eval::EvalSample> samples = read_results_input(p, /*gt_required=*/true);
   const double read_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const eval::EvalResult r = eval::evaluate(samples, opt);

@@ -77,12 +77,34 @@ models::MapPredictions forward_with_history(models::DTCLMapper& model, const dat
   return model->forward(batch.current, fo);
 }
 
-SplitPredictions predict_split(models::DTCLMapper& model, const data::Dataset& ds,
-                               const ExperimentConfig& cfg, const c10::Device& device,
-                               int64_t max_samples, int64_t max_instances) {
+void predict_samples(models::DTCLMapper& model, const std::vector<data::Sample>& samples,
+                     const std::vector<size_t>& sample_ids, const ExperimentConfig& cfg,
+                     const c10::Device& device, SplitPredictions& out, int64_t max_instances) {
   torch::NoGradGuard ng;
   const bool was_training = model->is_training();
   model->eval();
+  // The forward reads no targets: skip the raster and depth ones.
+  data::DataConfig inputs_only = cfg.data;
+  inputs_only.rasters = false;
+  inputs_only.depth = false;
+  const data::Batch batch =
+      batch_to(data::collate(samples, sample_ids, inputs_only, /*training=*/false, 0), device);
+  const auto t0 = std::chrono::steady_clock::now();
+  const models::MapPredictions pred = forward_with_history(model, batch, nullptr);
+  auto maps = models::decode_predictions(pred, cfg.data.pc_range, max_instances);
+  out.forward_seconds +=
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  for (size_t b = 0; b < samples.size(); ++b) {
+    out.tokens.push_back(samples[b].current.token);
+    out.preds.push_back(std::move(maps[b]));
+    out.gts.push_back(samples[b].gt);
+  }
+  if (was_training) model->train();
+}
+
+SplitPredictions predict_split(models::DTCLMapper& model, const data::Dataset& ds,
+                               const ExperimentConfig& cfg, const c10::Device& device,
+                               int64_t max_samples, int64_t max_instances) {
   SplitPredictions out;
   int64_t n = static_cast<int64_t>(ds.size());
   if (max_samples > 0) n = std::min(n, max_samples);
@@ -94,20 +116,8 @@ SplitPredictions predict_split(models::DTCLMapper& model, const data::Dataset& d
       samples.push_back(ds.sample(static_cast<size_t>(i)));
       ids.push_back(static_cast<size_t>(i));
     }
-    const data::Batch batch =
-        batch_to(data::collate(samples, ids, cfg.data, /*training=*/false, 0), device);
-    const auto t0 = std::chrono::steady_clock::now();
-    const models::MapPredictions pred = forward_with_history(model, batch, nullptr);
-    auto maps = models::decode_predictions(pred, cfg.data.pc_range, max_instances);
-    out.forward_seconds +=
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    for (size_t b = 0; b < samples.size(); ++b) {
-      out.tokens.push_back(samples[b].current.token);
-      out.preds.push_back(std::move(maps[b]));
-      out.gts.push_back(samples[b].gt);
-    }
+    predict_samples(model, samples, ids, cfg, device, out, max_instances);
   }
-  if (was_training) model->train();
   return out;
 }
 

@@ -48,6 +48,16 @@ struct SplitPredictions {
   }
 };
 
+/// Runs the model (eval mode, no grad) on `samples` as one batch and
+/// appends their tokens, top `max_instances` predictions and GT to `out`.
+/// Only the sensor inputs are collated (no raster or depth targets), so a
+/// sample needs no GT and no LiDAR sweep (raw inputs, data/calib).
+/// `sample_ids` seed the collation (data::collate).
+void predict_samples(models::DTCLMapper& model, const std::vector<data::Sample>& samples,
+                     const std::vector<size_t>& sample_ids, const ExperimentConfig& cfg,
+                     const c10::Device& device, SplitPredictions& out,
+                     int64_t max_instances = 50);
+
 /// Runs the model (eval mode, no grad) over `ds` in batches of
 /// data.batch_size; `max_samples` > 0 keeps only the first ones. Keeps the
 /// top `max_instances` predictions per sample (decode_predictions).

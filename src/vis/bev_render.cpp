@@ -36,6 +36,18 @@ void draw_line(cv::Mat& img, const Polyline& line, const ToPixel& to_px, const c
 
 }  // namespace
 
+BevView BevView::from_range(const std::vector<double>& pc_range, double px_per_m) {
+  DTCL_CHECK(pc_range.size() == 4 && pc_range[0] < pc_range[2] && pc_range[1] < pc_range[3],
+             ErrorKind::kConfig, "data.pc_range", "expected [xmin, ymin, xmax, ymax] with min < max");
+  BevView v;
+  v.x_min = pc_range[0];
+  v.y_min = pc_range[1];
+  v.x_max = pc_range[2];
+  v.y_max = pc_range[3];
+  v.px_per_m = px_per_m;
+  return v;
+}
+
 int BevView::width() const { return static_cast<int>(std::lround((x_max - x_min) * px_per_m)); }
 int BevView::height() const { return static_cast<int>(std::lround((y_max - y_min) * px_per_m)); }
 

@@ -25,6 +25,11 @@ struct BevView {
   double px_per_m = 10.0;
   int line_px = 2;  ///< stroke width
 
+  /// The view of a model-frame range [xmin, ymin, xmax, ymax] (the
+  /// config's data.pc_range); throws dtcl::Error(kConfig) unless it has 4
+  /// values with xmin < xmax and ymin < ymax.
+  static BevView from_range(const std::vector<double>& pc_range, double px_per_m = 10.0);
+
   int width() const;
   int height() const;
   /// Model-frame point (metres) to pixel (column, row); forward is up.

@@ -60,6 +60,13 @@ cv::Mat draw_on_camera(const data::CameraInfo& camera, const std::vector<ScoredI
   return img;
 }
 
+double ground_height(const data::FrameInfo& frame) {
+  // z_ego(p) = (R p + t).z = 0 at p = (0, 0, z): z = -t.z / R(2, 2).
+  const Eigen::Matrix3d R = frame.model2ego.rotation.toRotationMatrix();
+  if (std::abs(R(2, 2)) < 1e-6) return 0.0;
+  return -frame.model2ego.translation.z() / R(2, 2);
+}
+
 cv::Mat draw_on_cameras(const data::FrameInfo& frame, const std::vector<ScoredInstance>& vectors,
                         double ground_z, double score_thr, int tile_width) {
   std::vector<cv::Mat> tiles;

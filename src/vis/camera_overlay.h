@@ -21,6 +21,11 @@ namespace dtcl::vis {
 cv::Mat draw_on_camera(const data::CameraInfo& camera, const std::vector<ScoredInstance>& vectors,
                        double ground_z, double score_thr);
 
+/// Height (metres) of the ego frame's ground plane (z_ego = 0) below the
+/// model-frame origin: the ground_z to draw a frame's vectors at (nuScenes
+/// LIDAR_TOP: about -1.84; a model frame equal to the ego frame: 0).
+double ground_height(const data::FrameInfo& frame);
+
 /// All cameras of a frame, in their configured order, 3 per row, each
 /// scaled to `tile_width` pixels wide (0 = original size), named.
 cv::Mat draw_on_cameras(const data::FrameInfo& frame, const std::vector<ScoredInstance>& vectors,

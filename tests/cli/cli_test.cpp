@@ -1,35 +1,16 @@
 // End-to-end tests of the dtcl binary: help texts, exit codes, error format,
 // and that every shipped config resolves.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
-#include <array>
-#include <cstdio>
 #include <filesystem>
 #include <string>
 
+#include "run_dtcl.h"
 #include "test_paths.h"
 
 namespace {
 
-struct RunResult {
-  int code = -1;
-  std::string output;  // stdout + stderr
-};
-
-RunResult run_dtcl(const std::string& args) {
-  const std::string cmd =
-      std::string(DTCL_BINARY_DIR) + "/bin/dtcl " + args + " 2>&1";
-  RunResult r;
-  FILE* pipe = popen(cmd.c_str(), "r");
-  if (!pipe) return r;
-  std::array<char, 4096> buf{};
-  size_t n = 0;
-  while ((n = fread(buf.data(), 1, buf.size(), pipe)) > 0) r.output.append(buf.data(), n);
-  const int status = pclose(pipe);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using dtcl::test::run_dtcl;
 
 TEST(Cli, HelpListsEverySubcommand) {
   const auto r = run_dtcl("--help");

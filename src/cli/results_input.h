@@ -1,0 +1,30 @@
+// The --results / --gt / --classes inputs shared by `dtcl eval` and
+// `dtcl vis`: the options, and the files read and paired by sample token.
+//
+//   add_results_options(p);
+//   ...parse...
+//   std::vector<eval::EvalSample> s = read_results_input(p, /*gt_required=*/true);
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "eval/chamfer_ap.h"
+
+namespace dtcl::cli {
+
+class ArgParser;
+
+/// Declares --results FILE, --gt FILE and --classes A,B,.. on `p`.
+void add_results_options(ArgParser& p, const std::string& gt_help);
+
+/// The class names of --classes, by label index.
+std::vector<std::string> results_classes(const ArgParser& p);
+
+/// The --results file; with --gt, paired with it by token in GT order
+/// (eval::pair_by_token: the token sets must agree), else in results order
+/// with empty GT. --results is required, and --gt when `gt_required`
+/// (dtcl::Error(kUsage) naming the option).
+std::vector<eval::EvalSample> read_results_input(const ArgParser& p, bool gt_required);
+
+}  // namespace dtcl::cli
