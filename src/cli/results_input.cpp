@@ -1,5 +1,7 @@
 #include "cli/results_input.h"
 
+#include <future>
+
 #include "cli/args.h"
 #include "core/error.h"
 #include "eval/map_json.h"
@@ -20,8 +22,16 @@ std::vector<eval::EvalSample> read_results_input(const ArgParser& p, bool gt_req
   DTCL_CHECK(!gt_required || p.has("--gt"), ErrorKind::kUsage, "--gt",
              "a GT file is required; see dtcl ", p.command(), " --help");
   const std::vector<std::string> classes = results_classes(p);
+  if (p.has("--gt")) {
+    // The two files are parsed at the same time unless --threads 1: on a
+    // nuScenes-val-sized input reading them is most of the wall time.
+    const bool parallel = !p.has("--threads") || p.get_int("--threads") != 1;
+    auto gt = std::async(parallel ? std::launch::async : std::launch::deferred,
+                         [&] { return eval::read_gt_file(p.get("--gt"), classes); });
+    eval::ResultsFile res = eval::read_results_file(p.get("--results"), classes);
+    return eval::pair_by_token(gt.get(), std::move(res));
+  }
   eval::ResultsFile res = eval::read_results_file(p.get("--results"), classes);
-  if (p.has("--gt")) return eval::pair_by_token(eval::read_gt_file(p.get("--gt"), classes), std::move(res));
   std::vector<eval::EvalSample> out(res.tokens.size());
   for (size_t i = 0; i < out.size(); ++i) {
     out[i].token = res.tokens[i];

@@ -17,6 +17,17 @@ using simdjson::dom::array;
 using simdjson::dom::element;
 using simdjson::dom::object;
 
+// Where a vector is in its file ("sample T vector i"). Error texts are
+// only formatted on failure: a nuScenes-val results file has 300k vectors
+// and 6M points, and building a string per point cost more than parsing.
+struct VectorLoc {
+  const std::string& token;
+  size_t index;
+  std::string str(const char* suffix = "") const {
+    return "sample " + token + " vector " + std::to_string(index) + suffix;
+  }
+};
+
 struct Reader {
   const std::string& path;
   const std::vector<std::string>& class_names;
@@ -41,9 +52,14 @@ struct Reader {
     if (e.get_array().get(a) != simdjson::SUCCESS) fail(what + " is not an array");
     return a;
   }
-  double as_number(element e, const std::string& what) const {
+  array as_array(element e, const VectorLoc& loc, const char* suffix) const {
+    array a;
+    if (e.get_array().get(a) != simdjson::SUCCESS) fail(loc.str(suffix) + " is not an array");
+    return a;
+  }
+  double as_number(element e, const VectorLoc& loc, const char* suffix) const {
     double v = 0.0;
-    if (e.get_double().get(v) != simdjson::SUCCESS) fail(what + " is not a number");
+    if (e.get_double().get(v) != simdjson::SUCCESS) fail(loc.str(suffix) + " is not a number");
     return v;
   }
 
@@ -55,7 +71,7 @@ struct Reader {
     return std::string(tok);
   }
 
-  int label_of(object vec, const std::string& where) const {
+  int label_of(object vec, const VectorLoc& loc) const {
     int64_t type = 0;
     if (vec["type"].get_int64().get(type) == simdjson::SUCCESS) {
       return type >= 0 && type < static_cast<int64_t>(class_names.size())
@@ -67,22 +83,24 @@ struct Reader {
       auto it = class_index.find(std::string(name));
       return it == class_index.end() ? -1 : it->second;
     }
-    fail(where + " has neither an integer \"type\" nor a \"cls_name\"");
+    fail(loc.str(" has neither an integer \"type\" nor a \"cls_name\""));
   }
 
-  Polyline points_of(object vec, const std::string& where) const {
+  Polyline points_of(object vec, const VectorLoc& loc) const {
     element pts_el;
-    if (vec["pts"].get(pts_el) != simdjson::SUCCESS) fail(where + " has no \"pts\"");
+    if (vec["pts"].get(pts_el) != simdjson::SUCCESS) fail(loc.str(" has no \"pts\""));
+    const array pts = as_array(pts_el, loc, ".pts");
     Polyline line;
-    for (element pt : as_array(pts_el, where + ".pts")) {
-      array xy = as_array(pt, where + ".pts[i]");
+    line.reserve(pts.size());
+    for (element pt : pts) {
+      array xy = as_array(pt, loc, ".pts[i]");
       double c[2];
       size_t k = 0;
       for (element v : xy) {
-        if (k < 2) c[k] = as_number(v, where + ".pts[i]");
+        if (k < 2) c[k] = as_number(v, loc, ".pts[i]");
         ++k;
       }
-      if (k < 2) fail(where + " has a point with " + std::to_string(k) + " coordinate(s)");
+      if (k < 2) fail(loc.str(" has a point with ") + std::to_string(k) + " coordinate(s)");
       line.push_back({c[0], c[1]});
     }
     return line;
@@ -92,8 +110,7 @@ struct Reader {
   void each_vector(element vectors, const std::string& token, Fn&& fn) const {
     size_t i = 0;
     for (element v : as_array(vectors, "sample " + token + " \"vectors\"")) {
-      const std::string where = "sample " + token + " vector " + std::to_string(i++);
-      fn(as_object(v, "a vector"), where);
+      fn(as_object(v, "a vector"), VectorLoc{token, i++});
     }
   }
 };
@@ -168,8 +185,8 @@ GtFile read_gt_file(const std::string& path, const std::vector<std::string>& cla
       rd.fail("sample " + token + " has no \"vectors\"");
     }
     std::vector<MapInstance> insts;
-    rd.each_vector(vectors, token, [&](object v, const std::string& where) {
-      insts.push_back({rd.label_of(v, where), rd.points_of(v, where)});
+    rd.each_vector(vectors, token, [&](object v, const VectorLoc& loc) {
+      insts.push_back({rd.label_of(v, loc), rd.points_of(v, loc)});
     });
     out.tokens.push_back(std::move(token));
     out.vectors.push_back(std::move(insts));
@@ -195,15 +212,15 @@ ResultsFile read_results_file(const std::string& path,
   }
   auto read_vectors = [&](element vectors, const std::string& token) {
     std::vector<ScoredInstance> preds;
-    rd.each_vector(vectors, token, [&](object v, const std::string& where) {
+    rd.each_vector(vectors, token, [&](object v, const VectorLoc& loc) {
       element score_el;
       if (v["confidence_level"].get(score_el) != simdjson::SUCCESS) {
-        rd.fail(where + " has no \"confidence_level\"");
+        rd.fail(loc.str(" has no \"confidence_level\""));
       }
       ScoredInstance p;
-      p.label = rd.label_of(v, where);
-      p.score = rd.as_number(score_el, where + ".confidence_level");
-      p.points = rd.points_of(v, where);
+      p.label = rd.label_of(v, loc);
+      p.score = rd.as_number(score_el, loc, ".confidence_level");
+      p.points = rd.points_of(v, loc);
       preds.push_back(std::move(p));
     });
     out.tokens.push_back(token);
