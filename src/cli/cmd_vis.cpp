@@ -58,7 +58,10 @@ class Drawer {
  public:
   Drawer(const ArgParser& p, vis::BevView view, int num_classes)
       : out_(p.get("--out")), thr_(p.get_double("--score-thr")), view_(view),
-        num_classes_(num_classes) {}
+        num_classes_(num_classes), camera_width_(p.get_int("--camera-width")) {
+    DTCL_CHECK(camera_width_ > 0, ErrorKind::kUsage, "--camera-width",
+               "expected a positive pixel count, got ", camera_width_);
+  }
 
   // The per-sample pictures: BEV prediction beside GT, the raster grids and,
   // with a dataset sample, the camera overlay. Returns the video frame
@@ -74,7 +77,7 @@ class Drawer {
     if (!it.sample) return want_frame ? bev : cv::Mat();
     const data::FrameInfo& f = it.sample->current;
     write_png(out_ + "/vis_" + token + "_cameras.png",
-              vis::draw_on_cameras(f, it.result->preds, vis::ground_height(f), thr_));
+              vis::draw_on_cameras(f, it.result->preds, vis::ground_height(f), thr_, camera_width_));
     return want_frame ? vis::draw_sample_panel(f, it.result->preds, &gts, view_, thr_) : cv::Mat();
   }
 
@@ -98,6 +101,7 @@ class Drawer {
   double thr_;
   vis::BevView view_;
   int num_classes_;
+  int camera_width_;
 };
 
 }  // namespace
@@ -112,6 +116,7 @@ int run_vis(const Args& args) {
   p.option("--sample", "TOKEN", "draw only this sample");
   p.option("--limit", "N", "draw at most N samples (0 = all; a --scene is drawn whole)", "20");
   p.option("--scene", "NAME", "with CONFIG: draw this scene's frames and merge them into one map");
+  p.option("--camera-width", "PX", "with CONFIG: width of each camera tile", "480");
   p.option("--video", "FILE", "also write the drawn frames as a video (.mp4 or .avi)");
   p.option("--fps", "F", "video frame rate", "2");
   p.common_config_options();

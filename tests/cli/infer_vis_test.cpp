@@ -4,7 +4,10 @@
 // usage errors, and the files `dtcl vis CONFIG --scene` writes.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <opencv2/imgcodecs.hpp>
 
 #include "data/dataset.h"
@@ -93,6 +96,24 @@ TEST(CliInfer, RawImagesWithTheSamplesCalibrationGiveTheSampleVectors) {
       EXPECT_NEAR(x.points[k].y, y.points[k].y, 1e-5);
     }
   }
+
+  // The vectors do depend on the calibration: 10 % longer focal lengths
+  // move them.
+  nlohmann::json calib = nlohmann::json::parse(std::ifstream(dir + "/calib.json"));
+  for (auto& cam : calib["cameras"]) {
+    cam["intrinsics"][0][0] = cam["intrinsics"][0][0].get<double>() * 1.1;
+    cam["intrinsics"][1][1] = cam["intrinsics"][1][1].get<double>() * 1.1;
+  }
+  std::ofstream(dir + "/zoomed.json") << calib.dump();
+  r = run_dtcl("infer " + w.config + " " + w.ckpt + w.sets + images + " --calib " + dir +
+               "/zoomed.json --out " + dir + "/zoomed");
+  ASSERT_EQ(r.code, 0) << r.output;
+  const eval::ResultsFile z = read_results(dir + "/zoomed/results.json");
+  double max_diff = 0.0;
+  for (size_t i = 0; i < z.vectors[0].size(); ++i)
+    for (size_t k = 0; k < z.vectors[0][i].points.size(); ++k)
+      max_diff = std::max(max_diff, std::abs(z.vectors[0][i].points[k].x - a.vectors[0][i].points[k].x));
+  EXPECT_GT(max_diff, 1e-3);
 }
 
 TEST(CliInfer, UsageErrorsOfRawInputs) {
