@@ -28,9 +28,7 @@ void write_png(const std::string& path, const cv::Mat& img) {
 
 std::vector<ScoredInstance> as_scored(const std::vector<MapInstance>& gts) {
   std::vector<ScoredInstance> out;
-  for (const MapInstance& m : gts) {
-    if (m.label >= 0) out.push_back({m.label, 1.0, m.points});
-  }
+  for (const MapInstance& m : gts) out.push_back({m.label, 1.0, m.points});
   return out;
 }
 
@@ -49,8 +47,14 @@ struct VisItem {
   const eval::EvalSample* result = nullptr;  // predictions (and --gt GT)
   std::unique_ptr<data::Sample> sample;      // dataset sample (with CONFIG)
   bool has_file_gt = false;                  // GT from --gt, not the dataset
-  const std::vector<MapInstance>& gts() const {
-    return sample && !has_file_gt ? sample->gt : result->gts;
+  // The GT to draw: classes outside --classes (label -1) left out.
+  std::vector<MapInstance> gts() const {
+    const std::vector<MapInstance>& all = sample && !has_file_gt ? sample->gt : result->gts;
+    std::vector<MapInstance> out;
+    for (const MapInstance& m : all) {
+      if (m.label >= 0) out.push_back(m);
+    }
+    return out;
   }
 };
 
@@ -68,7 +72,7 @@ class Drawer {
   // when `want_frame` (else an empty picture).
   cv::Mat draw(const VisItem& it, bool want_frame) const {
     const std::string& token = it.result->token;
-    const std::vector<MapInstance>& gts = it.gts();
+    const std::vector<MapInstance> gts = it.gts();
     const cv::Mat bev = vis::draw_pred_beside_gt(it.result->preds, gts, view_, thr_);
     write_png(out_ + "/vis_" + token + "_bev.png", bev);
     write_png(out_ + "/vis_" + token + "_raster.png",

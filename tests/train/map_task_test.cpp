@@ -130,5 +130,26 @@ TEST(MapTask, EvaluateScoresTheValSplitAndWritesResults) {
   EXPECT_EQ(rf.tokens.at(0), val->sample(0).current.token);
 }
 
+TEST(Inference, PredictSamplesNeedsNeitherGtNorLidar) {
+  // With depth targets configured, a sample without a LiDAR sweep or GT
+  // (raw inputs) still predicts: only the sensor inputs are collated.
+  const ExperimentConfig cfg = tiny_config({"data.depth=true"});
+  auto val = data::make_dataset(cfg.data, cfg.data.val_split);
+  data::Sample s = val->sample(0);
+  s.current.lidar_path = "/nonexistent/sweep.pcd.bin";
+  for (data::FrameInfo& h : s.history) h.lidar_path = s.current.lidar_path;
+  s.gt.clear();
+  torch::manual_seed(0);
+  auto model = models::build_model(cfg.model, cfg.data);
+  SplitPredictions p;
+  predict_samples(model, {s}, {0}, cfg, torch::kCPU, p);
+  ASSERT_EQ(p.tokens, std::vector<std::string>{s.current.token});
+  // decode keeps the top min(50, queries x classes) = 8 x 3.
+  EXPECT_EQ(p.preds[0].size(), 24u);
+  EXPECT_TRUE(p.gts[0].empty());
+  EXPECT_GT(p.forward_seconds, 0.0);
+  EXPECT_TRUE(model->is_training());  // the mode is restored
+}
+
 }  // namespace
 }  // namespace dtcl::train
