@@ -3,11 +3,13 @@
 #include <simdjson.h>
 
 #include <charconv>
+#include <cstdio>
 #include <cmath>
 #include <unordered_map>
 #include <unordered_set>
 
 #include "core/error.h"
+#include "core/huge_pages.h"
 #include "core/io/atomic_file.h"
 
 namespace dtcl::eval {
@@ -115,10 +117,31 @@ struct Reader {
   }
 };
 
+// Reads and parses `path`. The file buffer and the parser's buffers (sized
+// for this file by allocate()) are put on huge pages before they are first
+// written: on the nuScenes-val-sized results file (272 MB) that halves the
+// read time (docs/eval.md).
 element parse(simdjson::dom::parser& parser, simdjson::padded_string& text,
               const std::string& path) {
-  if (simdjson::padded_string::load(path).get(text) != simdjson::SUCCESS) {
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  DTCL_CHECK(f != nullptr, ErrorKind::kIo, path, "cannot read the file");
+  long size = -1;
+  if (std::fseek(f, 0, SEEK_END) == 0) size = std::ftell(f);
+  std::rewind(f);
+  if (size < 0) {
+    std::fclose(f);
     DTCL_FAIL(ErrorKind::kIo, path, "cannot read the file");
+  }
+  const size_t n = static_cast<size_t>(size);
+  text = simdjson::padded_string(n);
+  advise_huge_pages(text.data(), n);
+  const size_t got = n > 0 ? std::fread(text.data(), 1, n, f) : 0;
+  std::fclose(f);
+  DTCL_CHECK(got == n, ErrorKind::kIo, path, "cannot read the file (", got, " of ", n, " bytes)");
+  if (n > 0 && parser.allocate(n) == simdjson::SUCCESS) {
+    advise_huge_pages(parser.doc.tape.get(), (n + 3) * sizeof(uint64_t));
+    advise_huge_pages(parser.doc.string_buf.get(), 5 * n / 3);
+    advise_huge_pages(parser.implementation->structural_indexes.get(), n * sizeof(uint32_t));
   }
   element doc;
   const auto err = parser.parse(text).get(doc);

@@ -1,13 +1,19 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
+#include <sstream>
+#include <sys/mman.h>
 
 #include "core/error.h"
 #include "core/geometry/polyline.h"
 #include "core/geometry/pose.h"
 #include "core/hash.h"
+#include "core/huge_pages.h"
 #include "core/io/atomic_file.h"
 #include "core/metrics_writer.h"
 #include "test_paths.h"
@@ -109,6 +115,49 @@ TEST(Polyline, ResamplesByArcLengthLikeShapely) {
   const Polyline one = resample_by_arc_length({{3, 4}}, 3);
   EXPECT_EQ(one, (Polyline{{3, 4}, {3, 4}, {3, 4}}));
   EXPECT_DOUBLE_EQ(polyline_length(l), 4.0);
+}
+
+// The kB of AnonHugePages of the mapping that starts at `begin` in
+// /proc/self/smaps (-1 if not found).
+long anon_huge_kb(uintptr_t begin) {
+  std::ifstream in("/proc/self/smaps");
+  std::string line;
+  bool in_map = false;
+  while (std::getline(in, line)) {
+    unsigned long lo = 0, hi = 0;
+    if (std::sscanf(line.c_str(), "%lx-%lx ", &lo, &hi) == 2 && line.find(':') > line.find('-')) {
+      in_map = lo == begin;
+      continue;
+    }
+    if (in_map && line.rfind("AnonHugePages:", 0) == 0) {
+      std::istringstream ss(line.substr(14));
+      long kb = -1;
+      ss >> kb;
+      return kb;
+    }
+  }
+  return -1;
+}
+
+TEST(HugePages, AdvisedRegionIsBackedByHugePages) {
+  std::ifstream thp("/sys/kernel/mm/transparent_hugepage/enabled");
+  std::string mode((std::istreambuf_iterator<char>(thp)), std::istreambuf_iterator<char>());
+  if (mode.find("[never]") != std::string::npos || mode.empty())
+    GTEST_SKIP() << "transparent huge pages are off: " << mode;
+  // A 2 MiB-aligned 8 MiB anonymous mapping inside a 10 MiB one.
+  const size_t mib = size_t{1} << 20;
+  void* raw = mmap(nullptr, 10 * mib, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+  ASSERT_NE(raw, MAP_FAILED);
+  const uintptr_t aligned = (reinterpret_cast<uintptr_t>(raw) + 2 * mib - 1) & ~(2 * mib - 1);
+  char* p = reinterpret_cast<char*>(aligned);
+  advise_huge_pages(p, 8 * mib);  // splits the mapping at the advised range
+  for (size_t i = 0; i < 8 * mib; i += 4096) p[i] = static_cast<char>(i);
+  EXPECT_GT(anon_huge_kb(aligned), 0);
+  EXPECT_EQ(p[4096], static_cast<char>(4096));
+  // Unaligned, tiny and null ranges are ignored without touching memory.
+  advise_huge_pages(p + 1, 100);
+  advise_huge_pages(nullptr, 8 * mib);
+  munmap(raw, 10 * mib);
 }
 
 }  // namespace
