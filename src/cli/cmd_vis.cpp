@@ -147,7 +147,6 @@ int run_vis(const Args& args) {
     const auto ds = data::make_dataset(cfg.data, split);
     std::map<std::string, const eval::EvalSample*> by_token;
     for (const eval::EvalSample& r : results) by_token[r.token] = &r;
-    // Dataset order: a scene's frames come out in time order.
     for (size_t i = 0; i < ds->size() && (limit <= 0 || static_cast<int>(items.size()) < limit);
          ++i) {
       auto s = std::make_unique<data::Sample>(ds->sample(i));
@@ -159,6 +158,12 @@ int run_vis(const Args& args) {
       it.sample = std::move(s);
       it.has_file_gt = p.has("--gt");
       items.push_back(std::move(it));
+    }
+    // The merged map's trajectory and the video follow the scene in time.
+    if (p.has("--scene")) {
+      std::stable_sort(items.begin(), items.end(), [](const VisItem& a, const VisItem& b) {
+        return a.sample->current.frame_index < b.sample->current.frame_index;
+      });
     }
     DTCL_CHECK(!items.empty() || p.has("--sample"), ErrorKind::kData, p.get("--results"),
                "no results token is a sample of ", ds->name(),
