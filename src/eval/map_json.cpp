@@ -3,11 +3,13 @@
 #include <simdjson.h>
 
 #include <charconv>
+#include <cstdio>
 #include <cmath>
 #include <unordered_map>
 #include <unordered_set>
 
 #include "core/error.h"
+#include "core/huge_pages.h"
 #include "core/io/atomic_file.h"
 
 namespace dtcl::eval {
@@ -16,6 +18,17 @@ namespace {
 using simdjson::dom::array;
 using simdjson::dom::element;
 using simdjson::dom::object;
+
+// Where a vector is in its file ("sample T vector i"). Error texts are
+// only formatted on failure: a nuScenes-val results file has 300k vectors
+// and 6M points, and building a string per point cost more than parsing.
+struct VectorLoc {
+  const std::string& token;
+  size_t index;
+  std::string str(const char* suffix = "") const {
+    return "sample " + token + " vector " + std::to_string(index) + suffix;
+  }
+};
 
 struct Reader {
   const std::string& path;
@@ -41,9 +54,14 @@ struct Reader {
     if (e.get_array().get(a) != simdjson::SUCCESS) fail(what + " is not an array");
     return a;
   }
-  double as_number(element e, const std::string& what) const {
+  array as_array(element e, const VectorLoc& loc, const char* suffix) const {
+    array a;
+    if (e.get_array().get(a) != simdjson::SUCCESS) fail(loc.str(suffix) + " is not an array");
+    return a;
+  }
+  double as_number(element e, const VectorLoc& loc, const char* suffix) const {
     double v = 0.0;
-    if (e.get_double().get(v) != simdjson::SUCCESS) fail(what + " is not a number");
+    if (e.get_double().get(v) != simdjson::SUCCESS) fail(loc.str(suffix) + " is not a number");
     return v;
   }
 
@@ -55,7 +73,7 @@ struct Reader {
     return std::string(tok);
   }
 
-  int label_of(object vec, const std::string& where) const {
+  int label_of(object vec, const VectorLoc& loc) const {
     int64_t type = 0;
     if (vec["type"].get_int64().get(type) == simdjson::SUCCESS) {
       return type >= 0 && type < static_cast<int64_t>(class_names.size())
@@ -67,22 +85,24 @@ struct Reader {
       auto it = class_index.find(std::string(name));
       return it == class_index.end() ? -1 : it->second;
     }
-    fail(where + " has neither an integer \"type\" nor a \"cls_name\"");
+    fail(loc.str(" has neither an integer \"type\" nor a \"cls_name\""));
   }
 
-  Polyline points_of(object vec, const std::string& where) const {
+  Polyline points_of(object vec, const VectorLoc& loc) const {
     element pts_el;
-    if (vec["pts"].get(pts_el) != simdjson::SUCCESS) fail(where + " has no \"pts\"");
+    if (vec["pts"].get(pts_el) != simdjson::SUCCESS) fail(loc.str(" has no \"pts\""));
+    const array pts = as_array(pts_el, loc, ".pts");
     Polyline line;
-    for (element pt : as_array(pts_el, where + ".pts")) {
-      array xy = as_array(pt, where + ".pts[i]");
+    line.reserve(pts.size());
+    for (element pt : pts) {
+      array xy = as_array(pt, loc, ".pts[i]");
       double c[2];
       size_t k = 0;
       for (element v : xy) {
-        if (k < 2) c[k] = as_number(v, where + ".pts[i]");
+        if (k < 2) c[k] = as_number(v, loc, ".pts[i]");
         ++k;
       }
-      if (k < 2) fail(where + " has a point with " + std::to_string(k) + " coordinate(s)");
+      if (k < 2) fail(loc.str(" has a point with ") + std::to_string(k) + " coordinate(s)");
       line.push_back({c[0], c[1]});
     }
     return line;
@@ -92,16 +112,36 @@ struct Reader {
   void each_vector(element vectors, const std::string& token, Fn&& fn) const {
     size_t i = 0;
     for (element v : as_array(vectors, "sample " + token + " \"vectors\"")) {
-      const std::string where = "sample " + token + " vector " + std::to_string(i++);
-      fn(as_object(v, "a vector"), where);
+      fn(as_object(v, "a vector"), VectorLoc{token, i++});
     }
   }
 };
 
+// Reads and parses `path`. The file buffer and the parser's buffers (sized
+// for this file by allocate()) are put on huge pages before they are first
+// written: on the nuScenes-val-sized results file (272 MB) that halves the
+// read time (docs/eval.md).
 element parse(simdjson::dom::parser& parser, simdjson::padded_string& text,
               const std::string& path) {
-  if (simdjson::padded_string::load(path).get(text) != simdjson::SUCCESS) {
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  DTCL_CHECK(f != nullptr, ErrorKind::kIo, path, "cannot read the file");
+  long size = -1;
+  if (std::fseek(f, 0, SEEK_END) == 0) size = std::ftell(f);
+  std::rewind(f);
+  if (size < 0) {
+    std::fclose(f);
     DTCL_FAIL(ErrorKind::kIo, path, "cannot read the file");
+  }
+  const size_t n = static_cast<size_t>(size);
+  text = simdjson::padded_string(n);
+  advise_huge_pages(text.data(), n);
+  const size_t got = n > 0 ? std::fread(text.data(), 1, n, f) : 0;
+  std::fclose(f);
+  DTCL_CHECK(got == n, ErrorKind::kIo, path, "cannot read the file (", got, " of ", n, " bytes)");
+  if (n > 0 && parser.allocate(n) == simdjson::SUCCESS) {
+    advise_huge_pages(parser.doc.tape.get(), (n + 3) * sizeof(uint64_t));
+    advise_huge_pages(parser.doc.string_buf.get(), 5 * n / 3);
+    advise_huge_pages(parser.implementation->structural_indexes.get(), n * sizeof(uint32_t));
   }
   element doc;
   const auto err = parser.parse(text).get(doc);
@@ -168,8 +208,8 @@ GtFile read_gt_file(const std::string& path, const std::vector<std::string>& cla
       rd.fail("sample " + token + " has no \"vectors\"");
     }
     std::vector<MapInstance> insts;
-    rd.each_vector(vectors, token, [&](object v, const std::string& where) {
-      insts.push_back({rd.label_of(v, where), rd.points_of(v, where)});
+    rd.each_vector(vectors, token, [&](object v, const VectorLoc& loc) {
+      insts.push_back({rd.label_of(v, loc), rd.points_of(v, loc)});
     });
     out.tokens.push_back(std::move(token));
     out.vectors.push_back(std::move(insts));
@@ -195,15 +235,15 @@ ResultsFile read_results_file(const std::string& path,
   }
   auto read_vectors = [&](element vectors, const std::string& token) {
     std::vector<ScoredInstance> preds;
-    rd.each_vector(vectors, token, [&](object v, const std::string& where) {
+    rd.each_vector(vectors, token, [&](object v, const VectorLoc& loc) {
       element score_el;
       if (v["confidence_level"].get(score_el) != simdjson::SUCCESS) {
-        rd.fail(where + " has no \"confidence_level\"");
+        rd.fail(loc.str(" has no \"confidence_level\""));
       }
       ScoredInstance p;
-      p.label = rd.label_of(v, where);
-      p.score = rd.as_number(score_el, where + ".confidence_level");
-      p.points = rd.points_of(v, where);
+      p.label = rd.label_of(v, loc);
+      p.score = rd.as_number(score_el, loc, ".confidence_level");
+      p.points = rd.points_of(v, loc);
       preds.push_back(std::move(p));
     });
     out.tokens.push_back(token);

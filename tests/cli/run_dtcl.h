@@ -1,5 +1,5 @@
 // Runs the built dtcl binary with arguments and captures its exit code and
-// output (stdout + stderr), for the end-to-end CLI tests.
+// output (stdout and stderr together), for the end-to-end CLI tests.
 #pragma once
 
 #include <sys/wait.h>
