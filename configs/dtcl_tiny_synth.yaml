@@ -1,9 +1,13 @@
 # DTCLMapper-tiny on the built-in synthetic world (`dtcl synth`, `dtcl demo`):
 # a model small enough to train on 2 CPU cores in minutes. `dtcl synth DIR`
 # writes DIR/config.yaml with `_base_:` pointing here and data.root = DIR.
-# Small ResNet-18 (width 16), a 50 x 25 BEV (1.2 m cells over 30 x 60 m,
-# matched by data.bev_h / bev_w for the rasters), 2 decoder layers, 20
-# queries of 10 points, half-size tiny images (192 x 108 padded to 192 x 128).
+# Small ResNet-18 (width 16) read at stride 8 (out_indices [1]: a 16 x 24
+# feature map per camera; stride 32 would leave 4 x 6), a 50 x 25 BEV (1.2 m
+# cells over 30 x 60 m, matched by data.bev_h / bev_w for the rasters), 2
+# decoder layers, 30 queries of 10 points (the synthetic samples have up to
+# 18 GT instances; the one-to-one matching needs spare queries), half-size
+# tiny images (192 x 108 padded to 192 x 128), lr 1.2e-3 (twice 6e-4 trained
+# faster on this data: mAP 0.0021 vs 0.0007 after 260 steps).
 _base_: [_base_/default_runtime.yaml, _base_/data_nusc.yaml]
 name: dtcl_tiny_synth
 data:
@@ -19,7 +23,7 @@ data:
   max_orderings: 10
 model:
   embed_dims: 64
-  num_queries: 20
+  num_queries: 30
   num_points_per_line: 10
   num_decoder_layers: 2
   contrastive_dims: 32
@@ -28,6 +32,7 @@ model:
     base_width: 16
     frozen_stages: -1
     norm_eval: false
+    out_indices: [1]
   view_transformer:
     kind: gkt
     num_layers: 1
@@ -42,15 +47,18 @@ model:
     trunk_width: 16
     head_channels: 32
 train:
-  epochs: 12
+  # 75 epochs of the 16-scene demo set (65 steps each) take ~22 min at
+  # 0.27 s/step on 2 idle cores (dtcl_bench_train); the demo's 25-minute
+  # budget stops earlier on a slower machine.
+  epochs: 75
   num_threads: 2
   accumulate: 1
   clip_grad_norm: 35.0
-  eval_interval: 2
+  eval_interval: 5
   log_interval: 5
   time_budget_minutes: 25
   optimizer:
-    lr: 6.0e-4
+    lr: 1.2e-3
     weight_decay: 0.01
     backbone_lr_mult: 1.0
   schedule:

@@ -7,8 +7,8 @@ cd "$(dirname "$0")/.."
 minutes="${1:-25}"
 shift || true
 build="${DTCL_BUILD_DIR:-build-demo}"
-if [ ! -x "$build/dtcl" ]; then
+if [ ! -f "$build/build.ninja" ]; then
   cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release
 fi
 ninja -C "$build" -j"${JOBS:-2}" dtcl
-exec "$build/dtcl" demo --minutes "$minutes" --data data/synth_demo --work-dir work_dirs/demo "$@"
+exec "$build/bin/dtcl" demo --minutes "$minutes" --data data/synth_demo --work-dir work_dirs/demo "$@"
