@@ -47,10 +47,10 @@ model:
     trunk_width: 16
     head_channels: 32
 train:
-  # 75 epochs of the 16-scene demo set (65 steps each) take ~22 min at
-  # 0.27 s/step on 2 idle cores (dtcl_bench_train); the demo's 25-minute
-  # budget stops earlier on a slower machine.
-  epochs: 75
+  # 66 epochs of the 16-scene demo set (65 steps each) take ~23 min at
+  # ~0.32 s/step with evaluation and checkpoints on 2 idle cores; the 25-minute
+  # demo budget stops (and evaluates) earlier on a slower machine.
+  epochs: 66
   num_threads: 2
   accumulate: 1
   clip_grad_norm: 35.0

@@ -330,10 +330,9 @@ TrainResult Trainer::run() {
     const bool epoch_end = iter % ipe == 0;
     const int64_t epochs_done = iter / ipe;
     bool best = false;
-    if (epoch_end && iter < total && cfg.eval_interval > 0 &&
-        epochs_done % cfg.eval_interval == 0) {
-      best = evaluate();
-    }
+    const bool evaluated = epoch_end && iter < total && cfg.eval_interval > 0 &&
+                           epochs_done % cfg.eval_interval == 0;
+    if (evaluated) best = evaluate();
     const bool stop_iters = cfg.max_iters > 0 && iter - result.start_iter >= cfg.max_iters;
     const bool stopping = stop_signal || stop_budget || stop_iters;
     if (iter < total && !stopping &&
@@ -344,7 +343,11 @@ TrainResult Trainer::run() {
     }
     if (stopping && iter < total) {
       bar.finish();
-      save(false);
+      // A run stopped by its time budget or max_iters is scored like a
+      // finished one, so best-by-mAP also considers its last weights; a
+      // signal only saves (the user wants out now).
+      const bool final_best = !stop_signal && cfg.eval_interval > 0 && !evaluated && evaluate();
+      save(final_best || best);
       if (stop_signal) {
         result.interrupted = true;
         if (is_main) {

@@ -3,6 +3,7 @@
 // the history frame, the non-finite guard hook and evaluation.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 
@@ -106,7 +107,9 @@ TEST(MapTask, RealStepsChangeParametersAndLowerTheLoss) {
   torch::optim::Adam opt(task.model().parameters(), torch::optim::AdamOptions(1e-3));
   const auto before = snapshot(task.model());
   std::vector<double> losses;
-  for (int step = 0; step < 3; ++step) {
+  // Repeated steps on one sample: the loss of that sample must come down
+  // (compared over the last steps, as the matching may switch early on).
+  for (int step = 0; step < 8; ++step) {
     task.load({0});
     LossTerms t = task.forward_loss(single);
     ASSERT_TRUE(t.total.defined());
@@ -123,7 +126,8 @@ TEST(MapTask, RealStepsChangeParametersAndLowerTheLoss) {
     t.total.backward();
     opt.step();
   }
-  EXPECT_LT(losses.back(), losses.front());
+  EXPECT_LT(*std::min_element(losses.end() - 3, losses.end()), 0.9 * losses.front())
+      << "losses: " << losses.front() << " ... " << losses.back();
   const auto after = snapshot(task.model());
   double changed = 0;
   for (size_t i = 0; i < before.size(); ++i) changed += (after[i] - before[i]).abs().sum().item<double>();

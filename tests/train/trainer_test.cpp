@@ -162,6 +162,24 @@ TEST(Trainer, ResumeReproducesUninterruptedLosses) {
   EXPECT_TRUE(std::filesystem::is_directory(dir_a + "/tb"));
 }
 
+TEST(Trainer, AStoppedRunIsEvaluatedAndCanBecomeBest) {
+  const std::string dir = test::make_temp_dir("stop_eval");
+  RegressionTask t(8, 0.0);
+  Distributed single(DistEnv{}, std::chrono::seconds(10));
+  auto o = tiny_options(dir);
+  o.cfg.eval_interval = 2;  // epochs of 4 steps: periodic evaluation at step 8 only
+  o.cfg.max_iters = 6;
+  const TrainResult r = Trainer(o, t, single).run();
+  EXPECT_FALSE(r.completed);
+  // The stop at step 6 (mid-epoch) evaluates the last weights and, the
+  // first score of the run, makes them the best checkpoint.
+  const auto recs = read_metrics(dir + "/metrics.jsonl");
+  ASSERT_FALSE(recs.empty());
+  EXPECT_EQ(recs.back()["kind"].get<std::string>(), "eval");
+  EXPECT_EQ(recs.back()["iter"].get<int>(), 6);
+  EXPECT_EQ(read_checkpoint_meta(dir + "/checkpoints/best.ckpt").iter, 6);
+}
+
 TEST(Trainer, LossDecreases) {
   RegressionTask t(16, 0.0);
   Distributed single(DistEnv{}, std::chrono::seconds(10));
