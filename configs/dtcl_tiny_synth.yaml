@@ -47,10 +47,10 @@ model:
     trunk_width: 16
     head_channels: 32
 train:
-  # 66 epochs of the 16-scene demo set (65 steps each) take ~23 min at
-  # ~0.32 s/step with evaluation and checkpoints on 2 idle cores; the 25-minute
-  # demo budget stops (and evaluates) earlier on a slower machine.
-  epochs: 66
+  # 75 epochs of the 16-scene demo set (65 steps each) take ~26 min at
+  # ~0.33 s/step with evaluation and checkpoints on 2 idle cores, so the 25-minute
+  # demo budget stops (and evaluates) the run near the end of its schedule.
+  epochs: 75
   num_threads: 2
   accumulate: 1
   clip_grad_norm: 35.0
