@@ -21,11 +21,11 @@
 
 #include <algorithm>
 #include <chrono>
-#include <map>
-#include <sstream>
 #include <cstdio>
 #include <iostream>
+#include <map>
 #include <memory>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -96,6 +96,14 @@ void print_op_shapes(const torch::autograd::profiler::thread_event_lists& lists,
 struct Phases {
   double load = 0, forward = 0, loss = 0, backward = 0, step = 0;
   double total() const { return load + forward + loss + backward + step; }
+  Phases& operator+=(const Phases& o) {
+    load += o.load;
+    forward += o.forward;
+    loss += o.loss;
+    backward += o.backward;
+    step += o.step;
+    return *this;
+  }
 };
 
 int run(int argc, char** argv) {
@@ -117,7 +125,8 @@ int run(int argc, char** argv) {
     else config = a;
   }
   DTCL_CHECK(!config.empty(), dtcl::ErrorKind::kUsage, "dtcl_bench_train",
-             "usage: dtcl_bench_train CONFIG [--iters N] [--warmup N] [--set K=V] [--profile F]");
+             "usage: dtcl_bench_train CONFIG [--iters N] [--warmup N] [--set K=V] [--profile F] "
+             "[--op-shapes N]");
   DTCL_CHECK(iters >= 1 && warmup >= 0, dtcl::ErrorKind::kUsage, "--iters",
              "needs --iters >= 1 and --warmup >= 0");
   const auto rc = dtcl::train::load_experiment(config, sets);
@@ -165,13 +174,7 @@ int run(int argc, char** argv) {
     t = Clock::now();
     opt->step();
     ph.step = since(t);
-    if (it >= warmup) {
-      sum.load += ph.load;
-      sum.forward += ph.forward;
-      sum.loss += ph.loss;
-      sum.backward += ph.backward;
-      sum.step += ph.step;
-    }
+    if (it >= warmup) sum += ph;
     std::printf("  iter %d%s: %.3f s (load %.3f, forward %.3f, loss %.3f, backward %.3f, step %.3f)\n",
                 it, it < warmup ? " (warm-up)" : "", ph.total(), ph.load, ph.forward, ph.loss,
                 ph.backward, ph.step);

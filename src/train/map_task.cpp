@@ -52,14 +52,15 @@ data::Batch MapTask::build_batch(const std::vector<int64_t>& indices) const {
 }
 
 void MapTask::load(const std::vector<int64_t>& indices) {
+  bool prefetched = false;
   data::Batch cpu;
   if (pending_.valid()) {
     // get() rethrows an error of the background build; a prefetch of other
     // indices is finished and dropped.
-    data::Batch b = pending_.get();
-    if (pending_indices_ == indices) cpu = std::move(b);
+    cpu = pending_.get();
+    prefetched = pending_indices_ == indices;
   }
-  if (cpu.batch_size() == 0) cpu = build_batch(indices);
+  if (!prefetched) cpu = build_batch(indices);
   batch_ = batch_to(cpu, device_);
   ++loads_;
 }

@@ -213,6 +213,11 @@ TrainResult Trainer::run() {
     return dist_.allreduce_sum(is_main && best ? 1.0 : 0.0) > 0;
   };
 
+  // This rank's sample indices of micro-batch a of step `step`.
+  auto shard_of = [&](int64_t step, int a) {
+    return shard_indices(n, opts_.seed, step, ipe, a, A, dist_.rank(), W, B);
+  };
+
   model.train();
   while (iter < total) {
     const auto t_iter = Clock::now();
@@ -222,15 +227,12 @@ TrainResult Trainer::run() {
     double total_sum = 0;
     opt->zero_grad();
     for (int a = 0; a < A; ++a) {
-      const auto idx = shard_indices(n, opts_.seed, iter, ipe, a, A, dist_.rank(), W, B);
+      const auto idx = shard_of(iter, a);
       const auto t_data = Clock::now();
       task_.load(idx);
       data_s += seconds_since(t_data);
-      if (a + 1 < A) {
-        task_.prefetch(shard_indices(n, opts_.seed, iter, ipe, a + 1, A, dist_.rank(), W, B));
-      } else if (iter + 1 < total) {
-        task_.prefetch(shard_indices(n, opts_.seed, iter + 1, ipe, 0, A, dist_.rank(), W, B));
-      }
+      if (a + 1 < A) task_.prefetch(shard_of(iter, a + 1));
+      else if (iter + 1 < total) task_.prefetch(shard_of(iter + 1, 0));
       LossTerms lt;
       {
         if (amp) at::autocast::set_enabled(true);
