@@ -15,6 +15,7 @@
 #include "eval/map_json.h"
 #include "models/dtcl_mapper.h"
 #include "run_dtcl.h"
+#include "synth_test_options.h"
 #include "test_paths.h"
 #include "train/checkpoint.h"
 #include "train/experiment_config.h"
@@ -38,13 +39,7 @@ struct World {
 // the tests of this file.
 const World& world() {
   static const World w = [] {
-    data::synth::SynthOptions o;
-    o.out = test::make_temp_dir("cli_infer_vis_ds");
-    o.scenes = 2;
-    o.frames = 3;
-    o.seed = 0;
-    o.threads = 2;
-    o.base_config = test::source_dir() + "/configs/dtcl_tiny_synth.yaml";
+    const data::synth::SynthOptions o = test::synth_test_options("cli_infer_vis_ds", 2, 3, 0);
     data::synth::generate_dataset(o);
     World r;
     r.config = o.out + "/config.yaml";

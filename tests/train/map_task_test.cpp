@@ -8,6 +8,7 @@
 #include <filesystem>
 
 #include "data/synth/synth_dataset.h"
+#include "synth_test_options.h"
 #include "test_paths.h"
 #include "eval/map_json.h"
 #include "train/inference.h"
@@ -21,13 +22,7 @@ namespace fs = std::filesystem;
 // Two scenes of two key frames, shared by the tests of this file.
 const std::string& dataset_root() {
   static const std::string root = [] {
-    data::synth::SynthOptions o;
-    o.out = test::make_temp_dir("map_task_ds");
-    o.scenes = 2;
-    o.frames = 2;
-    o.seed = 0;
-    o.threads = 2;
-    o.base_config = test::source_dir() + "/configs/dtcl_tiny_synth.yaml";
+    const data::synth::SynthOptions o = test::synth_test_options("map_task_ds", 2, 2, 0);
     data::synth::generate_dataset(o);
     return o.out;
   }();

@@ -1,4 +1,4 @@
-// The synthetic-world options the data tests share: a fresh temporary
+// The synthetic-world options the tests share: a fresh temporary
 // output directory, 2 threads and the tiny base config (so config.yaml is
 // written).
 #pragma once
