@@ -4,7 +4,7 @@
 // data-wait share and the peak resident memory.
 //
 //   dtcl_bench_train CONFIG [--iters N] [--warmup N] [--set KEY=VALUE ...]
-//                    [--profile trace.json] [--op-shapes N]
+//                    [--weights CKPT] [--profile trace.json] [--op-shapes N]
 //
 // CONFIG needs a dataset: a synthetic one works for every config, e.g.
 //   dtcl synth --out /tmp/s --scenes 4
@@ -14,13 +14,14 @@
 //       --set data.splits_file=/tmp/s/splits.json --set data.train_split=train
 // --profile writes a chrome://tracing file of the timed iterations (libtorch's
 // legacy profiler: one event per ATen op); --op-shapes N prints the N ops
-// (name and input shapes) with the largest inclusive time instead.
+// (name and input shapes) with the largest inclusive time instead. --weights
+// starts from a checkpoint's model weights (a trained model's step costs
+// differ from a fresh one's: more confident predictions reach the losses).
 #include <sys/resource.h>
 #include <torch/csrc/autograd/profiler_legacy.h>
 #include <torch/torch.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cstdio>
 #include <iostream>
 #include <map>
@@ -30,6 +31,7 @@
 #include <vector>
 
 #include "core/error.h"
+#include "core/stopwatch.h"
 #include "core/threads.h"
 #include "train/experiment_config.h"
 #include "train/inference.h"
@@ -38,11 +40,6 @@
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
-double since(Clock::time_point t) {
-  return std::chrono::duration<double>(Clock::now() - t).count();
-}
 
 double peak_rss_mib() {
   rusage ru{};
@@ -107,7 +104,7 @@ struct Phases {
 };
 
 int run(int argc, char** argv) {
-  std::string config, profile;
+  std::string config, profile, weights;
   int iters = 5, warmup = 1, op_shapes = 0;
   std::vector<std::string> sets;
   for (int i = 1; i < argc; ++i) {
@@ -120,13 +117,14 @@ int run(int argc, char** argv) {
     else if (a == "--warmup") warmup = std::stoi(next());
     else if (a == "--set") sets.push_back(next());
     else if (a == "--profile") profile = next();
+    else if (a == "--weights") weights = next();
     else if (a == "--op-shapes") op_shapes = std::stoi(next());
     else if (!a.empty() && a[0] == '-') DTCL_FAIL(dtcl::ErrorKind::kUsage, a, "unknown option");
     else config = a;
   }
   DTCL_CHECK(!config.empty(), dtcl::ErrorKind::kUsage, "dtcl_bench_train",
-             "usage: dtcl_bench_train CONFIG [--iters N] [--warmup N] [--set K=V] [--profile F] "
-             "[--op-shapes N]");
+             "usage: dtcl_bench_train CONFIG [--iters N] [--warmup N] [--set K=V] [--weights CKPT] "
+             "[--profile F] [--op-shapes N]");
   DTCL_CHECK(iters >= 1 && warmup >= 0, dtcl::ErrorKind::kUsage, "--iters",
              "needs --iters >= 1 and --warmup >= 0");
   const auto rc = dtcl::train::load_experiment(config, sets);
@@ -137,6 +135,7 @@ int run(int argc, char** argv) {
   dtcl::train::MapTask task(cfg, device);
   dtcl::losses::Criterion criterion(dtcl::train::criterion_options(cfg));
   auto& model = task.mapper();
+  if (!weights.empty()) dtcl::train::load_model_weights(weights, model);
   model->train();
   const auto groups = dtcl::train::make_param_groups(*model, cfg.train.optimizer,
                                                      cfg.train.optimizer.lr);
@@ -157,23 +156,19 @@ int run(int argc, char** argv) {
     Phases ph;
     std::vector<int64_t> idx;
     for (int64_t b = 0; b < B; ++b) idx.push_back((it * B + b) % n);
-    auto t = Clock::now();
+    dtcl::Stopwatch t;
     task.load(idx);
-    ph.load = since(t);
-    t = Clock::now();
+    ph.load = t.lap();
     dtcl::models::MapPredictions hist;
     const auto pred = dtcl::train::forward_with_history(model, task.batch(), &hist);
-    ph.forward = since(t);
-    t = Clock::now();
+    ph.forward = t.lap();
     auto terms = criterion(pred, hist.cls_logits.defined() ? &hist : nullptr, task.batch());
-    ph.loss = since(t);
-    t = Clock::now();
+    ph.loss = t.lap();
     opt->zero_grad();
     terms.total.backward();
-    ph.backward = since(t);
-    t = Clock::now();
+    ph.backward = t.lap();
     opt->step();
-    ph.step = since(t);
+    ph.step = t.lap();
     if (it >= warmup) sum += ph;
     std::printf("  iter %d%s: %.3f s (load %.3f, forward %.3f, loss %.3f, backward %.3f, step %.3f)\n",
                 it, it < warmup ? " (warm-up)" : "", ph.total(), ph.load, ph.forward, ph.loss,

@@ -1,9 +1,12 @@
 # The MapTR baseline: the DTCLMapper-b network with every DTCLMapper module
 # off (no VPPSM: learned instance / point queries and reference points; no
-# one-to-many queries; no contrastive head).
+# one-to-many queries; no contrastive head) and MapTR's joint self-attention
+# over all 50 x 20 point queries.
 _base_: [model_dtcl_b.yaml]
 model:
   contrastive_dims: 0
+  decoder:
+    decoupled_self_attention: false
   vppsm:
     enabled: false
   hybrid:

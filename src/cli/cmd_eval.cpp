@@ -1,4 +1,3 @@
-#include <chrono>
 #include <iostream>
 
 #include "cli/args.h"
@@ -11,6 +10,7 @@
 #include "eval/map_json.h"
 #include "eval/synthetic_input.h"
 #include "core/device.h"
+#include "core/stopwatch.h"
 #include "data/dataset.h"
 #include "train/inference.h"
 #include "train/experiment_config.h"
@@ -149,10 +149,9 @@ int run_eval(const Args& args) {
     write_synthetic(n, p.get("--gt"), p.get("--results"), opt.class_names);
   }
 
-  const auto t0 = std::chrono::steady_clock::now();
+  const Stopwatch read_time;
   const std::vector<eval::EvalSample> samples = read_results_input(p, /*gt_required=*/true);
-  const double read_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double read_s = read_time.seconds();
   const eval::EvalResult r = eval::evaluate(samples, opt);
   std::cout << eval::format_table(r);
   std::cout << "read " << read_s << " s, evaluate " << r.seconds << " s; "

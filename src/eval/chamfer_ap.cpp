@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <atomic>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -14,6 +13,7 @@
 #include <thread>
 
 #include "core/error.h"
+#include "core/stopwatch.h"
 #include "eval/buffer_gate.h"
 #include "eval/chamfer.h"
 #include "eval/numpy_sum.h"
@@ -209,7 +209,7 @@ float average_precision_area(const std::vector<float>& recalls,
 
 EvalResult evaluate(const std::vector<EvalSample>& samples, const EvalOptions& options) {
   options.validate();
-  const auto t0 = std::chrono::steady_clock::now();
+  const Stopwatch since_start;
   const size_t num_classes = options.class_names.size();
   const size_t num_t = options.thresholds.size();
 
@@ -297,7 +297,7 @@ EvalResult evaluate(const std::vector<EvalSample>& samples, const EvalOptions& o
   // numpy: cls_aps.mean(0).mean(); the mean over thresholds was taken per
   // class above (axis-0 means add rows in order, as numpy_mean does for < 8).
   r.map = numpy_mean(r.ap_mean.data(), num_classes);
-  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  r.seconds = since_start.seconds();
   return r;
 }
 

@@ -1,9 +1,9 @@
 #include "train/inference.h"
 
-#include <chrono>
 
 #include "core/error.h"
 #include "core/hash.h"
+#include "core/stopwatch.h"
 #include "data/loader/data_loader.h"
 #include "eval/map_json.h"
 
@@ -89,11 +89,10 @@ void predict_samples(models::DTCLMapper& model, const std::vector<data::Sample>&
   inputs_only.depth = false;
   const data::Batch batch =
       batch_to(data::collate(samples, sample_ids, inputs_only, /*training=*/false, 0), device);
-  const auto t0 = std::chrono::steady_clock::now();
+  const Stopwatch forward_time;
   const models::MapPredictions pred = forward_with_history(model, batch, nullptr);
   auto maps = models::decode_predictions(pred, cfg.data.pc_range, max_instances);
-  out.forward_seconds +=
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  out.forward_seconds += forward_time.seconds();
   for (size_t b = 0; b < samples.size(); ++b) {
     out.tokens.push_back(samples[b].current.token);
     out.preds.push_back(std::move(maps[b]));

@@ -3,7 +3,6 @@
 #include <ATen/autocast_mode.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -13,6 +12,7 @@
 #include "core/log.h"
 #include "core/metrics_writer.h"
 #include "core/progress.h"
+#include "core/stopwatch.h"
 #include "train/checkpoint.h"
 #include "train/grad_clip.h"
 #include "train/lr_schedule.h"
@@ -22,12 +22,6 @@
 
 namespace dtcl::train {
 namespace {
-
-using Clock = std::chrono::steady_clock;
-
-double seconds_since(Clock::time_point t) {
-  return std::chrono::duration<double>(Clock::now() - t).count();
-}
 
 /// Fisher–Yates over mt19937_64 (std::shuffle's algorithm is unspecified,
 /// so the order would differ between standard libraries).
@@ -157,7 +151,7 @@ TrainResult Trainer::run() {
 
   StopSignals::install();
   NonFiniteGuard guard(cfg.nonfinite_patience);
-  const auto t_start = Clock::now();
+  const Stopwatch since_start;
   Progress bar("train", total - iter);
   const bool amp = cfg.amp;
   if (amp) {
@@ -220,7 +214,7 @@ TrainResult Trainer::run() {
 
   model.train();
   while (iter < total) {
-    const auto t_iter = Clock::now();
+    const Stopwatch iter_time;
     double data_s = 0;
     std::vector<double> term_sums;
     std::vector<std::string> term_names;
@@ -228,9 +222,9 @@ TrainResult Trainer::run() {
     opt->zero_grad();
     for (int a = 0; a < A; ++a) {
       const auto idx = shard_of(iter, a);
-      const auto t_data = Clock::now();
+      const Stopwatch data_time;
       task_.load(idx);
-      data_s += seconds_since(t_data);
+      data_s += data_time.seconds();
       if (a + 1 < A) task_.prefetch(shard_of(iter, a + 1));
       else if (iter + 1 < total) task_.prefetch(shard_of(iter + 1, 0));
       LossTerms lt;
@@ -270,7 +264,7 @@ TrainResult Trainer::run() {
     shared.push_back(total_sum);
     shared.push_back(StopSignals::requested() ? 1.0 : 0.0);
     const bool over_budget = cfg.time_budget_minutes > 0 &&
-                             seconds_since(t_start) > cfg.time_budget_minutes * 60.0;
+                             since_start.seconds() > cfg.time_budget_minutes * 60.0;
     shared.push_back(over_budget ? 1.0 : 0.0);
     shared = dist_.allreduce_sum(shared);
     for (auto& v : shared) v /= W;
@@ -291,7 +285,7 @@ TrainResult Trainer::run() {
     result.losses.push_back(total_avg);
     ++iter;
     result.end_iter = iter;
-    const double iter_s = seconds_since(t_iter);
+    const double iter_s = iter_time.seconds();
     result.data_seconds += data_s;
     window_data += data_s;
     window_total += iter_s;
@@ -303,7 +297,7 @@ TrainResult Trainer::run() {
       bar.set_postfix(post);
       bar.advance();
       if (!projected && iter - result.start_iter >= 3) {
-        const double per_it = seconds_since(t_start) / static_cast<double>(iter - result.start_iter);
+        const double per_it = since_start.seconds() / static_cast<double>(iter - result.start_iter);
         log::info("projected wall time ", format_duration(per_it * static_cast<double>(total - iter)),
                   " for the remaining ", total - iter, " iterations (", fmt(per_it),
                   " s/it, evaluation excluded)");
@@ -361,7 +355,7 @@ TrainResult Trainer::run() {
                   stop_budget ? " (time budget reached)" : " (max_iters reached)",
                   "; continue with --resume auto");
       }
-      result.wall_seconds = seconds_since(t_start);
+      result.wall_seconds = since_start.seconds();
       return result;
     }
   }
@@ -369,7 +363,7 @@ TrainResult Trainer::run() {
   const bool best = evaluate();
   save(best);
   result.completed = true;
-  result.wall_seconds = seconds_since(t_start);
+  result.wall_seconds = since_start.seconds();
   return result;
 }
 

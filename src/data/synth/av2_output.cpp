@@ -1,7 +1,6 @@
 #include "data/synth/av2_output.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <map>
@@ -10,6 +9,7 @@
 #include "core/error.h"
 #include "core/io/atomic_file.h"
 #include "core/log.h"
+#include "core/stopwatch.h"
 #include "data/av2/av2_log.h"
 #include "data/av2/av2_log_writer.h"
 #include "data/synth/camera_rig.h"
@@ -24,7 +24,6 @@ namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
-using Clock = std::chrono::steady_clock;
 
 json points_json(const std::vector<Vec2>& line) {
   json a = json::array();
@@ -139,7 +138,7 @@ std::string av2_map_json(const World& world) {
 }
 
 SynthStats generate_av2_logs(const SynthOptions& o) {
-  const auto t_start = Clock::now();
+  const Stopwatch since_start;
   const std::string root = fs::absolute(o.out).lexically_normal().string();
   io::make_dirs(root);
   const int threads = render_threads(o);
@@ -206,7 +205,7 @@ SynthStats generate_av2_logs(const SynthOptions& o) {
     writer.write_poses(ts, ego2city);
     const GroundPaint paint = paint_around(world, positions);
 
-    const auto t_render = Clock::now();
+    const Stopwatch render_time;
     parallel_for(o.frames * per_frame, threads, [&](int job) {
       const int f = job / per_frame, c = job % per_frame;
       const std::vector<Box> boxes = boxes_at(world, sc, when[job]);
@@ -237,7 +236,7 @@ SynthStats generate_av2_logs(const SynthOptions& o) {
         writer.write_sweep(stamp[job], sweep);
       }
     });
-    render_s += std::chrono::duration<double>(Clock::now() - t_render).count();
+    render_s += render_time.seconds();
     if (o.scenes == 1) {
       io::make_dirs(root + "/sensor/val");
       std::error_code ec;
@@ -274,7 +273,7 @@ SynthStats generate_av2_logs(const SynthOptions& o) {
   }
   st.render_seconds = render_s;
   st.images_per_second = render_s > 0 ? st.images / render_s : 0.0;
-  st.seconds = std::chrono::duration<double>(Clock::now() - t_start).count();
+  st.seconds = since_start.seconds();
   return st;
 }
 

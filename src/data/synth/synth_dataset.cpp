@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <array>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -15,6 +14,7 @@
 #include "core/error.h"
 #include "core/io/atomic_file.h"
 #include "core/log.h"
+#include "core/stopwatch.h"
 #include "data/synth/av2_output.h"
 #include "data/synth/ground_paint.h"
 #include "data/synth/map_writer.h"
@@ -30,12 +30,6 @@ namespace dtcl::data::synth {
 namespace {
 
 namespace fs = std::filesystem;
-using Clock = std::chrono::steady_clock;
-
-double since(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
-
 void write_binary(const std::string& path, const std::vector<float>& data) {
   std::ofstream f(path, std::ios::binary);
   DTCL_CHECK(f.good(), ErrorKind::kIo, path, "cannot open for writing");
@@ -93,7 +87,7 @@ SynthStats generate_dataset(const SynthOptions& o) {
     DTCL_CHECK(!o.preview, ErrorKind::kUsage, "--preview", "is only available with --format nuscenes");
     return generate_av2_logs(o);
   }
-  const auto t_start = Clock::now();
+  const Stopwatch since_start;
   const std::string root = fs::absolute(o.out).lexically_normal().string();
   io::make_dirs(root);
   const int threads = render_threads(o);
@@ -168,7 +162,7 @@ SynthStats generate_dataset(const SynthOptions& o) {
     }
     const GroundPaint paint = paint_around(world, positions);
 
-    const auto t_render = Clock::now();
+    const Stopwatch render_time;
     parallel_for(o.frames * kNumChannels, threads, [&](int job) {
       const int f = job / kNumChannels, c = job % kNumChannels;
       const Capture& cap = caps[f][c];
@@ -186,7 +180,7 @@ SynthStats generate_dataset(const SynthOptions& o) {
                                         mix(sc.seed, 0x11da, f)));
       }
     });
-    render_s += since(t_render);
+    render_s += render_time.seconds();
     if (o.preview && s == 0) preview_lidar = caps[preview_frame][6].ego2global * rig.lidar2ego;
     tables.add_scene(sc, caps, anns);
     st.frames += o.frames;
@@ -233,7 +227,7 @@ SynthStats generate_dataset(const SynthOptions& o) {
   }
   st.render_seconds = render_s;
   st.images_per_second = render_s > 0 ? st.images / render_s : 0.0;
-  st.seconds = since(t_start);
+  st.seconds = since_start.seconds();
   return st;
 }
 

@@ -54,3 +54,10 @@ at::Tensor polyline_raster_fast(const at::Tensor& polylines, const at::Tensor& w
                                 int64_t height, int64_t width, double sigma, double radius);
 
 }  // namespace dtcl::ops::detail
+
+namespace dtcl::ops::detail {
+
+/// occ [N, ...] with N >= 1; returns 1 − Π_n (1 − occ[n]).
+at::Tensor soft_union_fast(const at::Tensor& occ);
+
+}  // namespace dtcl::ops::detail
