@@ -12,6 +12,7 @@
 #include "ops/gkt_sample.h"
 #include "ops/ms_deform_attn.h"
 #include "ops/polyline_raster.h"
+#include "ops/soft_union.h"
 
 namespace dtcl::ops {
 namespace {
@@ -101,6 +102,20 @@ std::function<at::Tensor(KernelImpl)> raster_workload() {
   };
 }
 
+std::function<at::Tensor(KernelImpl)> soft_union_workload() {
+  // MCL's per-class union: 50 soft lines on 400 x 200, mostly background
+  // (0), a few cells exactly on a line's centre (1).
+  at::Tensor o = at::rand({50, 400, 200});
+  o.masked_fill_(o < 0.9, 0.0f);
+  o.masked_fill_(o > 0.995, 1.0f);
+  const at::Tensor occ = leaf(o);
+  const at::Tensor r = at::randn({400, 200});
+  return [=](KernelImpl impl) {
+    occ.mutable_grad().reset();
+    return forward_backward(soft_union(occ, impl), r);
+  };
+}
+
 double time_ms(const KernelWorkload& k, KernelImpl impl, int iters, at::Tensor* out) {
   *out = k.run(impl);  // warm-up
   const auto t0 = std::chrono::steady_clock::now();
@@ -113,7 +128,7 @@ double time_ms(const KernelWorkload& k, KernelImpl impl, int iters, at::Tensor* 
 
 std::vector<std::string> kernel_benchmark_names() {
   return {"ms_deform_attn_decoder", "ms_deform_attn_tsa", "gkt_sample_encoder",
-          "bev_pool_lss", "bev_pool_points", "polyline_raster_mcl"};
+          "bev_pool_lss", "bev_pool_points", "polyline_raster_mcl", "soft_union_mcl"};
 }
 
 KernelWorkload::KernelWorkload(const std::string& name) : name_(name) {
@@ -136,6 +151,9 @@ KernelWorkload::KernelWorkload(const std::string& name) : name_(name) {
   } else if (name == "polyline_raster_mcl") {
     shape_ = "N=50 P=20 canvas 400x200 sigma=1";
     run_ = raster_workload();
+  } else if (name == "soft_union_mcl") {
+    shape_ = "N=50 canvas 400x200, 10% lit, 0.5% exactly 1";
+    run_ = soft_union_workload();
   } else {
     TORCH_CHECK(false, "KernelWorkload: unknown kernel ", name);
   }

@@ -47,7 +47,7 @@ class KernelWorkload {
 /// 6x68x15x25 times context 6x256x15x25 into 200x400, LSS's lift-splat),
 /// bev_pool_points (bev_pool of the same 6x68x15x25 points as an explicit
 /// [N, 256] feature tensor), polyline_raster_mcl (50 polylines x 20 points on
-/// 400x200).
+/// 400x200), soft_union_mcl (the union of 50 such 400x200 occupancies).
 std::vector<std::string> kernel_benchmark_names();
 
 /// For every kernel: one warm-up run per implementation, then `iters` timed
