@@ -29,16 +29,21 @@ std::string make_temp_dir(const std::string& tag);
     EXPECT_TRUE(thrown_) << "expected dtcl::Error: " << (text);             \
   } while (0)
 
-/// Asserts that `stmt` throws dtcl::Error whose what() contains `sub`.
-#define DTCL_EXPECT_THROW_CONTAINS(stmt, sub)                                   \
+/// Asserts that `stmt` throws `type` (e.g. ::dtcl::Error, c10::Error) whose
+/// what() contains `sub`.
+#define DTCL_EXPECT_THROW_TYPE_CONTAINS(stmt, type, sub)                        \
   do {                                                                          \
     bool thrown_ = false;                                                       \
     try {                                                                       \
       stmt;                                                                     \
-    } catch (const ::dtcl::Error& e_) {                                         \
+    } catch (const type& e_) {                                                  \
       thrown_ = true;                                                           \
       EXPECT_NE(std::string(e_.what()).find(sub), std::string::npos)            \
           << "message: " << e_.what();                                          \
     }                                                                           \
-    EXPECT_TRUE(thrown_) << "expected dtcl::Error containing: " << (sub);       \
+    EXPECT_TRUE(thrown_) << "expected " #type " containing: " << (sub);         \
   } while (0)
+
+/// Asserts that `stmt` throws dtcl::Error whose what() contains `sub`.
+#define DTCL_EXPECT_THROW_CONTAINS(stmt, sub) \
+  DTCL_EXPECT_THROW_TYPE_CONTAINS(stmt, ::dtcl::Error, sub)

@@ -40,7 +40,6 @@
 
 namespace {
 
-
 double peak_rss_mib() {
   rusage ru{};
   getrusage(RUSAGE_SELF, &ru);

@@ -2,15 +2,15 @@
 # stem + layer1, BN in eval mode), one-level FPN, GKT encoder with one layer,
 # VPPSM with the geometric PE, 6 decoder layers with 50 x 20 queries, 300
 # one-to-many queries (K = 6) in training. The BEV grid, the range and the
-# classes come from the data section.
+# classes come from the data section. Set model.backbone.pretrained to a
+# torchvision ResNet-50 .pth (docs/models.md) for ImageNet initialisation.
 # Self-attention is MapTRv2's decoupled form (inter-instance, then
 # intra-instance): the paper's T = 300 hybrid queries come from MapTRv2, which
 # applies their block mask in that layer, and the MapTR-v1 joint form over
 # (50 + 300) x 20 = 7000 point queries needs 1.57 GB per score tensor per layer
 # (a training step does not fit in 24 GB on a CPU; docs/training.md). The
 # released code's joint form with T = 0 is
-#   --set model.decoder.decoupled_self_attention=false --set model.hybrid.num_queries=0 Set model.backbone.pretrained to a
-# torchvision ResNet-50 .pth (docs/models.md) for ImageNet initialisation.
+#   --set model.decoder.decoupled_self_attention=false --set model.hybrid.num_queries=0
 model:
   embed_dims: 256
   num_queries: 50

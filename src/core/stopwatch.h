@@ -16,7 +16,7 @@ class Stopwatch {
 
   Stopwatch() : start_(Clock::now()) {}
 
-  /// Seconds since construction or the last restart() / lap().
+  /// Seconds since construction or the last lap().
   double seconds() const { return std::chrono::duration<double>(Clock::now() - start_).count(); }
 
   /// Returns seconds() and restarts.
@@ -26,8 +26,6 @@ class Stopwatch {
     start_ = now;
     return s;
   }
-
-  void restart() { start_ = Clock::now(); }
 
  private:
   Clock::time_point start_;

@@ -4,10 +4,10 @@
 
 #include <ATen/Parallel.h>
 
-#include <chrono>
 #include <cstdio>
 #include <ostream>
 
+#include "core/stopwatch.h"
 #include "ops/bev_pool.h"
 #include "ops/gkt_sample.h"
 #include "ops/ms_deform_attn.h"
@@ -118,10 +118,9 @@ std::function<at::Tensor(KernelImpl)> soft_union_workload() {
 
 double time_ms(const KernelWorkload& k, KernelImpl impl, int iters, at::Tensor* out) {
   *out = k.run(impl);  // warm-up
-  const auto t0 = std::chrono::steady_clock::now();
+  const Stopwatch timer;
   for (int i = 0; i < iters; ++i) k.run(impl);
-  const auto t1 = std::chrono::steady_clock::now();
-  return std::chrono::duration<double, std::milli>(t1 - t0).count() / std::max(iters, 1);
+  return 1e3 * timer.seconds() / std::max(iters, 1);
 }
 
 }  // namespace

@@ -1,6 +1,5 @@
 #include "train/inference.h"
 
-
 #include "core/error.h"
 #include "core/hash.h"
 #include "core/stopwatch.h"

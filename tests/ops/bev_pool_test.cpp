@@ -7,6 +7,7 @@
 
 #include "grad_check.h"
 #include "ops/bev_pool.h"
+#include "test_paths.h"
 
 namespace dtcl::ops {
 namespace {
@@ -100,14 +101,9 @@ TEST(BevPool, HandDerivedLayoutAndDroppedPoints) {
 }
 
 TEST(BevPool, RejectsBadCoords) {
-  try {
-    bev_pool(at::zeros({3, 2}), at::zeros({3, 3}, at::kLong), BevPoolGrid{});
-    FAIL() << "expected an error";
-  } catch (const c10::Error& e) {
-    EXPECT_NE(std::string(e.what()).find("bev_pool: expected coords [3, 4] (x, y, z, b), got [3, 3]"),
-              std::string::npos)
-        << e.what();
-  }
+  DTCL_EXPECT_THROW_TYPE_CONTAINS(
+      bev_pool(at::zeros({3, 2}), at::zeros({3, 3}, at::kLong), BevPoolGrid{}), c10::Error,
+      "bev_pool: expected coords [3, 4] (x, y, z, b), got [3, 3]");
 }
 
 // ---- bev_pool_depth: the depth × context (BEVPoolv2) form ----
@@ -215,26 +211,14 @@ TEST(BevPoolDepth, HandDerivedSums) {
 }
 
 TEST(BevPoolDepth, RejectsMismatchedContext) {
-  try {
-    bev_pool_depth(at::zeros({2, 3, 4, 5}), at::zeros({2, 8, 4, 6}),
-                   at::zeros({120, 4}, at::kLong), BevPoolGrid{});
-    FAIL() << "expected an error";
-  } catch (const c10::Error& e) {
-    EXPECT_NE(std::string(e.what()).find(
-                  "bev_pool_depth: expected context [2, C, 4, 5], got [2, 8, 4, 6]"),
-              std::string::npos)
-        << e.what();
-  }
-  try {
-    bev_pool_depth(at::zeros({2, 3, 4, 5}), at::zeros({2, 8, 4, 5}), at::zeros({119, 4}, at::kLong),
-                   BevPoolGrid{});
-    FAIL() << "expected an error";
-  } catch (const c10::Error& e) {
-    EXPECT_NE(std::string(e.what()).find(
-                  "bev_pool_depth: expected coords [120, 4] (x, y, z, b), got [119, 4]"),
-              std::string::npos)
-        << e.what();
-  }
+  DTCL_EXPECT_THROW_TYPE_CONTAINS(
+      bev_pool_depth(at::zeros({2, 3, 4, 5}), at::zeros({2, 8, 4, 6}),
+                     at::zeros({120, 4}, at::kLong), BevPoolGrid{}),
+      c10::Error, "bev_pool_depth: expected context [2, C, 4, 5], got [2, 8, 4, 6]");
+  DTCL_EXPECT_THROW_TYPE_CONTAINS(
+      bev_pool_depth(at::zeros({2, 3, 4, 5}), at::zeros({2, 8, 4, 5}),
+                     at::zeros({119, 4}, at::kLong), BevPoolGrid{}),
+      c10::Error, "bev_pool_depth: expected coords [120, 4] (x, y, z, b), got [119, 4]");
 }
 
 }  // namespace

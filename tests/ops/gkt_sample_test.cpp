@@ -8,6 +8,7 @@
 #include "grad_check.h"
 #include "level_layout.h"
 #include "ops/gkt_sample.h"
+#include "test_paths.h"
 
 namespace dtcl::ops {
 namespace {
@@ -126,15 +127,10 @@ TEST(GktSample, HandDerivedTapsClampAndRoundHalfToEven) {
 
 TEST(GktSample, RejectsEvenKernel) {
   const at::Tensor shapes = at::tensor({1, 4}, at::kLong).view({1, 2});
-  try {
-    gkt_sample(one_row_value(), shapes, at::zeros({1}, at::kLong), at::zeros({1, 1, 1, 2}),
-               at::zeros({1, 1, 1, 1, 4}), GktKernelSize{2, 2});
-    FAIL() << "expected an error";
-  } catch (const c10::Error& e) {
-    EXPECT_NE(std::string(e.what()).find("gkt_sample: expected an odd positive kernel size, got (2, 2)"),
-              std::string::npos)
-        << e.what();
-  }
+  DTCL_EXPECT_THROW_TYPE_CONTAINS(
+      gkt_sample(one_row_value(), shapes, at::zeros({1}, at::kLong), at::zeros({1, 1, 1, 2}),
+                 at::zeros({1, 1, 1, 1, 4}), GktKernelSize{2, 2}),
+      c10::Error, "gkt_sample: expected an odd positive kernel size, got (2, 2)");
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 #include <set>
 
 #include "ops/kernel_bench.h"
+#include "test_paths.h"
 
 namespace dtcl::ops {
 namespace {
@@ -21,14 +22,8 @@ TEST(KernelBench, NamesAreUniqueAndCoverEveryKernel) {
 }
 
 TEST(KernelBench, UnknownWorkloadIsRejected) {
-  try {
-    KernelWorkload w("ms_deform_attn_nope");
-    FAIL() << "expected an error";
-  } catch (const c10::Error& e) {
-    EXPECT_NE(std::string(e.what()).find("KernelWorkload: unknown kernel ms_deform_attn_nope"),
-              std::string::npos)
-        << e.what();
-  }
+  DTCL_EXPECT_THROW_TYPE_CONTAINS(KernelWorkload w("ms_deform_attn_nope"), c10::Error,
+                                  "KernelWorkload: unknown kernel ms_deform_attn_nope");
 }
 
 TEST(KernelBench, ImplNamesPrint) {

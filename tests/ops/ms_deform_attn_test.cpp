@@ -8,6 +8,7 @@
 #include "grad_check.h"
 #include "level_layout.h"
 #include "ops/ms_deform_attn.h"
+#include "test_paths.h"
 
 namespace dtcl::ops {
 namespace {
@@ -127,15 +128,9 @@ TEST(MsDeformAttn, RejectsMismatchedShapes) {
   const at::Tensor starts = at::zeros({1}, at::kLong);
   const at::Tensor loc = at::zeros({1, 3, 2, 1, 4, 2});
   const at::Tensor w = at::zeros({1, 3, 2, 1, 4});
-  try {
-    ms_deform_attn(value, shapes, starts, loc, w);
-    FAIL() << "expected an error";
-  } catch (const c10::Error& e) {
-    EXPECT_NE(std::string(e.what()).find(
-                  "ms_deform_attn: expected value with S = sum H_l*W_l = 4 rows, got 6"),
-              std::string::npos)
-        << e.what();
-  }
+  DTCL_EXPECT_THROW_TYPE_CONTAINS(
+      ms_deform_attn(value, shapes, starts, loc, w), c10::Error,
+      "ms_deform_attn: expected value with S = sum H_l*W_l = 4 rows, got 6");
 }
 
 }  // namespace

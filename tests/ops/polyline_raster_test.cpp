@@ -7,6 +7,7 @@
 
 #include "grad_check.h"
 #include "ops/polyline_raster.h"
+#include "test_paths.h"
 
 namespace dtcl::ops {
 namespace {
@@ -145,15 +146,9 @@ TEST(PolylineRaster, InteriorGradientIsPerpendicular) {
 }
 
 TEST(PolylineRaster, RejectsSinglePointPolylines) {
-  try {
-    polyline_raster(at::zeros({2, 1, 2}), at::ones({2}));
-    FAIL() << "expected an error";
-  } catch (const c10::Error& e) {
-    EXPECT_NE(std::string(e.what()).find(
-                  "polyline_raster: expected polylines [N, P >= 2, 2], got [2, 1, 2]"),
-              std::string::npos)
-        << e.what();
-  }
+  DTCL_EXPECT_THROW_TYPE_CONTAINS(
+      polyline_raster(at::zeros({2, 1, 2}), at::ones({2})), c10::Error,
+      "polyline_raster: expected polylines [N, P >= 2, 2], got [2, 1, 2]");
 }
 
 }  // namespace

@@ -7,6 +7,7 @@
 #include <torch/csrc/autograd/autograd.h>
 
 #include "grad_check.h"
+#include "test_paths.h"
 
 namespace {
 
@@ -77,22 +78,10 @@ TEST(SoftUnion, NoMapsGiveZerosOfTheTrailingShape) {
 }
 
 TEST(SoftUnion, ErrorsNameTheOpAndTheExpectedForm) {
-  try {
-    soft_union(at::zeros({}));
-    FAIL() << "a scalar was accepted";
-  } catch (const c10::Error& e) {
-    EXPECT_NE(std::string(e.what()).find("soft_union: expected occupancies [N, ...], got a scalar"),
-              std::string::npos)
-        << e.what();
-  }
-  try {
-    soft_union(at::zeros({2, 3}, at::kLong));
-    FAIL() << "an integer tensor was accepted";
-  } catch (const c10::Error& e) {
-    EXPECT_NE(std::string(e.what()).find("soft_union: expected floating occupancies, got Long"),
-              std::string::npos)
-        << e.what();
-  }
+  DTCL_EXPECT_THROW_TYPE_CONTAINS(soft_union(at::zeros({})), c10::Error,
+                                  "soft_union: expected occupancies [N, ...], got a scalar");
+  DTCL_EXPECT_THROW_TYPE_CONTAINS(soft_union(at::zeros({2, 3}, at::kLong)), c10::Error,
+                                  "soft_union: expected floating occupancies, got Long");
 }
 
 }  // namespace
