@@ -1,5 +1,7 @@
 #include "core/threads.h"
 
+#include "core/parallel_for.h"
+
 #include <ATen/Parallel.h>
 
 #include <fstream>
@@ -8,13 +10,10 @@
 
 namespace dtcl {
 
-int core_count() {
-  unsigned n = std::thread::hardware_concurrency();
-  return n == 0 ? 1 : static_cast<int>(n);
-}
+int core_count() { return worker_threads(0); }
 
 int configure_threads(int n) {
-  if (n <= 0) n = core_count();
+  n = worker_threads(n);
   at::set_num_threads(n);
   return at::get_num_threads();
 }

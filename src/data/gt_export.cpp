@@ -1,40 +1,19 @@
 #include "data/gt_export.h"
 
-#include <atomic>
-#include <exception>
-#include <mutex>
 #include <nlohmann/json.hpp>
-#include <thread>
+
+#include "core/parallel_for.h"
 
 namespace dtcl::data {
 
 std::vector<SampleGt> collect_gt(const Dataset& ds, int threads, Progress* progress) {
   std::vector<SampleGt> out(ds.size());
-  std::atomic<size_t> next{0};
-  std::exception_ptr error;
-  std::mutex mu;
-  auto work = [&] {
-    for (;;) {
-      const size_t i = next++;
-      if (i >= out.size()) return;
-      try {
-        Sample s = ds.sample(i);
-        out[i].token = s.current.token;
-        out[i].gt = std::move(s.gt);
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(mu);
-        if (!error) error = std::current_exception();
-        next = out.size();  // stop the other threads early
-        return;
-      }
-      if (progress) progress->advance();
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(work);
-  work();
-  for (std::thread& t : pool) t.join();
-  if (error) std::rethrow_exception(error);
+  parallel_for(out.size(), threads, [&](size_t i) {
+    Sample s = ds.sample(i);
+    out[i].token = s.current.token;
+    out[i].gt = std::move(s.gt);
+    if (progress) progress->advance();
+  });
   return out;
 }
 

@@ -25,7 +25,8 @@ struct SampleGt {
 
 /// The vector GT of every sample of `ds`, in dataset order, computed by
 /// `threads` threads (>= 1). `progress` (may be null) advances per sample.
-/// A sample that throws rethrows here (the first error, naming the token).
+/// A sample that throws rethrows here (the error of the first failing sample,
+/// naming its token, whatever the thread count).
 std::vector<SampleGt> collect_gt(const Dataset& ds, int threads, Progress* progress);
 
 /// MapTR annotation JSON of `gts` (class names index the labels).

@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "core/error.h"
+#include "core/parallel_for.h"
 #include "core/stopwatch.h"
 #include "eval/buffer_gate.h"
 #include "eval/chamfer.h"
@@ -156,11 +157,6 @@ SampleResult evaluate_sample(const EvalSample& s, const EvalOptions& opt, Buffer
   return out;
 }
 
-int resolve_threads(int requested, size_t work) {
-  int n = requested;
-  if (n <= 0) n = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  return static_cast<int>(std::max<size_t>(1, std::min(static_cast<size_t>(n), work)));
-}
 
 }  // namespace
 
@@ -214,36 +210,12 @@ EvalResult evaluate(const std::vector<EvalSample>& samples, const EvalOptions& o
   const size_t num_t = options.thresholds.size();
 
   std::vector<SampleResult> per_sample(samples.size());
-  const int threads = resolve_threads(options.num_threads, samples.size());
-  std::atomic<size_t> next{0};
-  std::mutex err_mu;
-  size_t err_index = std::numeric_limits<size_t>::max();
-  std::exception_ptr err;
-  auto worker = [&]() {
-    BufferGate gate(options.gate_width, options.gate_proof);
-    for (;;) {
-      const size_t i = next.fetch_add(1);
-      if (i >= samples.size()) break;
-      try {
-        per_sample[i] = evaluate_sample(samples[i], options, gate);
-      } catch (...) {
-        // Report the error of the first failing sample, whatever the threads.
-        std::lock_guard<std::mutex> lock(err_mu);
-        if (i < err_index) {
-          err_index = i;
-          err = std::current_exception();
-        }
-      }
-    }
-  };
-  if (threads == 1) {
-    worker();
-  } else {
-    std::vector<std::thread> pool;
-    for (int t = 0; t < threads; ++t) pool.emplace_back(worker);
-    for (std::thread& th : pool) th.join();
-  }
-  if (err) std::rethrow_exception(err);
+  const int threads = static_cast<int>(std::max<size_t>(
+      1, std::min(static_cast<size_t>(worker_threads(options.num_threads)), samples.size())));
+  parallel_for_with_state(
+      samples.size(), threads,
+      [&] { return BufferGate(options.gate_width, options.gate_proof); },
+      [&](BufferGate& gate, size_t i) { per_sample[i] = evaluate_sample(samples[i], options, gate); });
 
   EvalResult r;
   r.class_names = options.class_names;

@@ -12,6 +12,7 @@
 #include "core/log.h"
 #include "core/metrics_writer.h"
 #include "core/progress.h"
+#include "core/random.h"
 #include "core/stopwatch.h"
 #include "train/checkpoint.h"
 #include "train/grad_clip.h"
@@ -23,17 +24,14 @@
 namespace dtcl::train {
 namespace {
 
-/// Fisher–Yates over mt19937_64 (std::shuffle's algorithm is unspecified,
-/// so the order would differ between standard libraries).
+/// The sample order of one epoch: dtcl::shuffle of 0..n-1, seeded by
+/// (seed, epoch).
 std::vector<int64_t> epoch_permutation(int64_t n, int64_t seed, int64_t epoch) {
   std::vector<int64_t> perm(static_cast<size_t>(n));
   for (int64_t i = 0; i < n; ++i) perm[static_cast<size_t>(i)] = i;
   std::mt19937_64 rng(static_cast<uint64_t>(seed) * 0x9E3779B97F4A7C15ull +
                       static_cast<uint64_t>(epoch) + 1);
-  for (int64_t i = n - 1; i > 0; --i) {
-    const auto j = static_cast<int64_t>(rng() % static_cast<uint64_t>(i + 1));
-    std::swap(perm[static_cast<size_t>(i)], perm[static_cast<size_t>(j)]);
-  }
+  shuffle(perm, rng);
   return perm;
 }
 

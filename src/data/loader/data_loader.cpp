@@ -9,6 +9,7 @@
 
 #include "core/error.h"
 #include "core/log.h"
+#include "core/random.h"
 #include "data/av2/av2_log.h"
 #include "data/map/instance_targets.h"
 #include "data/map/raster_targets.h"
@@ -300,9 +301,7 @@ std::vector<size_t> DataLoader::shard_indices(int64_t epoch) const {
   std::iota(idx.begin(), idx.end(), size_t{0});
   if (opt_.shuffle) {
     std::mt19937_64 rng(mix(opt_.seed, static_cast<uint64_t>(epoch)));
-    // Fisher–Yates with our own draws: the order is the same on every
-    // standard library.
-    for (size_t i = n; i > 1; --i) std::swap(idx[i - 1], idx[rng() % i]);
+    shuffle(idx, rng);
   }
   const size_t w = static_cast<size_t>(opt_.world_size);
   std::vector<size_t> shard;

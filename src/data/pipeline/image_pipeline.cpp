@@ -7,6 +7,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/error.h"
+#include "core/random.h"
 
 namespace dtcl::data::pipeline {
 
@@ -104,7 +105,7 @@ void photometric_distortion(float* bgr, int width, int height, std::mt19937_64& 
   if (mode == 0) contrast();
   if (coin(rng)) {
     std::array<int, 3> perm{0, 1, 2};
-    std::shuffle(perm.begin(), perm.end(), rng);
+    dtcl::shuffle(perm.begin(), perm.end(), rng);
     for (size_t i = 0; i < n; i += 3) {
       const float c[3] = {bgr[i], bgr[i + 1], bgr[i + 2]};
       for (int k = 0; k < 3; ++k) bgr[i + static_cast<size_t>(k)] = c[perm[static_cast<size_t>(k)]];

@@ -14,7 +14,7 @@
 #include "data/av2/av2_log_writer.h"
 #include "data/synth/camera_rig.h"
 #include "data/synth/ground_paint.h"
-#include "data/synth/parallel.h"
+#include "core/parallel_for.h"
 #include "data/synth/renderer.h"
 #include "data/synth/scene_plan.h"
 #include "data/synth/synth_random.h"
@@ -210,7 +210,8 @@ SynthStats generate_av2_logs(const SynthOptions& o) {
     const GroundPaint paint = paint_around(world, positions);
 
     const Stopwatch render_time;
-    parallel_for(o.frames * per_frame, threads, [&](int job) {
+    parallel_for(static_cast<size_t>(o.frames * per_frame), threads, [&](size_t job_index) {
+      const int job = static_cast<int>(job_index);
       const int f = job / per_frame, c = job % per_frame;
       const std::vector<Box> boxes = boxes_at(world, sc, when[job]);
       const Pose3& ego = poses.at(stamp[job]);

@@ -19,7 +19,7 @@
 #include "data/synth/ground_paint.h"
 #include "data/synth/map_writer.h"
 #include "data/synth/nusc_tables.h"
-#include "data/synth/parallel.h"
+#include "core/parallel_for.h"
 #include "data/synth/preview.h"
 #include "data/synth/renderer.h"
 #include "data/synth/road_network.h"
@@ -64,9 +64,7 @@ std::string config_yaml_head(const SynthOptions& o, const std::string& root) {
   return yaml;
 }
 
-int render_threads(const SynthOptions& o) {
-  return o.threads > 0 ? o.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-}
+int render_threads(const SynthOptions& o) { return worker_threads(o.threads); }
 
 std::vector<int> val_scene_indices(int scenes) {
   std::vector<int> out;
@@ -163,7 +161,8 @@ SynthStats generate_dataset(const SynthOptions& o) {
     const GroundPaint paint = paint_around(world, positions);
 
     const Stopwatch render_time;
-    parallel_for(o.frames * kNumChannels, threads, [&](int job) {
+    parallel_for(static_cast<size_t>(o.frames * kNumChannels), threads, [&](size_t job_index) {
+      const int job = static_cast<int>(job_index);
       const int f = job / kNumChannels, c = job % kNumChannels;
       const Capture& cap = caps[f][c];
       const double t = cap_time[job];
