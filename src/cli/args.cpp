@@ -3,7 +3,7 @@
 #include <iostream>
 #include <sstream>
 
-#include "core/config/tree.h"
+#include "core/config/schema.h"
 #include "core/error.h"
 #include "core/log.h"
 #include "core/threads.h"
@@ -57,14 +57,12 @@ bool ArgParser::parse(const std::vector<std::string>& args) {
       }
       const Spec* s = find(a);
       if (!s) {
-        std::string best;
-        size_t best_d = 1000;
-        for (const auto& sp : specs_) {
-          const size_t d = config::edit_distance(a, sp.name);
-          if (d < best_d) { best_d = d; best = sp.name; }
-        }
+        std::vector<std::string> names;
+        for (const auto& sp : specs_) names.push_back(sp.name);
+        // Options are short and share the "--" prefix: a fixed bound of 3 edits.
+        const std::string best = config::detail::closest(a, names, 3);
         DTCL_FAIL(ErrorKind::kUsage, a, "unknown option for 'dtcl ", command_, "'",
-                  best_d <= 3 ? " (did you mean " + best + "?)" : std::string(),
+                  best.empty() ? std::string() : " (did you mean " + best + "?)",
                   "; see dtcl ", command_, " --help");
       }
       if (s->kind == Kind::kFlag) {

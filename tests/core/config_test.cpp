@@ -179,6 +179,20 @@ TEST(EditDistance, MatchesHandComputedValues) {
   EXPECT_EQ(config::edit_distance("num_qeries", "num_queries"), 1u);
 }
 
+TEST(Closest, BoundIsRelativeToTheKeyUnlessGiven) {
+  const std::vector<std::string> names{"num_queries", "num_layers", "a_rather_long_key_name"};
+  EXPECT_EQ(config::detail::closest("num_qeries", names), "num_queries");
+  EXPECT_EQ(config::detail::closest("num_layres", names), "num_layers");
+  EXPECT_EQ(config::detail::closest("aa", {"ab", "ac"}), "ab");  // the first of a tie
+  EXPECT_EQ(config::detail::closest("zzz", names), "");
+  // 18 characters, 4 edits away: within the default max(3, 18 / 2), not within 3.
+  EXPECT_EQ(config::detail::closest("a_rathr_lng_ky_nme", names), "a_rather_long_key_name");
+  EXPECT_EQ(config::detail::closest("a_rathr_lng_ky_nme", names, 3), "");
+  EXPECT_EQ(config::detail::closest("num_qeries", names, 1), "num_queries");
+  EXPECT_EQ(config::detail::closest("num_qeries", names, 0), "");
+  EXPECT_EQ(config::detail::closest("x", {}, 3), "");
+}
+
 }  // namespace
 }  // namespace dtcl
 

@@ -10,7 +10,8 @@
 namespace dtcl::config {
 namespace detail {
 
-std::string closest(const std::string& key, const std::vector<std::string>& names) {
+std::string closest(const std::string& key, const std::vector<std::string>& names,
+                    size_t max_distance) {
   std::string best;
   size_t best_d = std::numeric_limits<size_t>::max();
   for (const auto& n : names) {
@@ -20,9 +21,13 @@ std::string closest(const std::string& key, const std::vector<std::string>& name
       best = n;
     }
   }
-  // Suggest only when the edit is small relative to the key.
-  if (best.empty() || best_d > std::max<size_t>(3, key.size() / 2)) return "";
+  if (best.empty() || best_d > max_distance) return "";
   return best;
+}
+
+std::string closest(const std::string& key, const std::vector<std::string>& names) {
+  // Suggest only when the edit is small relative to the key.
+  return closest(key, names, std::max<size_t>(3, key.size() / 2));
 }
 
 std::string node_text(const YAML::Node& n) {

@@ -110,8 +110,14 @@ std::string enum_choices() {
   return s;
 }
 
-/// Closest name in `names` to `key`, or "" if none is reasonably close.
+/// Closest name in `names` to `key` (the first of equally close ones), or ""
+/// if none is reasonably close: within max(3, key.size() / 2) edits.
 std::string closest(const std::string& key, const std::vector<std::string>& names);
+
+/// As above with an explicit bound: the closest name within `max_distance`
+/// edits (Levenshtein), or "" if there is none.
+std::string closest(const std::string& key, const std::vector<std::string>& names,
+                    size_t max_distance);
 
 std::string node_text(const YAML::Node& n);
 
