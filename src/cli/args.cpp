@@ -112,26 +112,34 @@ std::vector<std::string> ArgParser::get_list(const std::string& name) const {
   return out;
 }
 
-int ArgParser::get_int(const std::string& name) const {
-  const std::string v = get(name);
+namespace {
+
+// The whole of `v` parsed by `parse` (std::stoi-like: value, characters used),
+// else a usage error naming the option and what was `expected`.
+template <typename Parse>
+auto parse_whole(const std::string& name, const std::string& v, Parse parse,
+                 const char* expected) -> decltype(parse(v, nullptr)) {
   try {
     size_t pos = 0;
-    const int r = std::stoi(v, &pos);
+    const auto r = parse(v, &pos);
     if (pos == v.size()) return r;
   } catch (...) {
   }
-  DTCL_FAIL(ErrorKind::kUsage, name, "expected an integer, got '", v, "'");
+  DTCL_FAIL(ErrorKind::kUsage, name, "expected ", expected, ", got '", v, "'");
+}
+
+}  // namespace
+
+int ArgParser::get_int(const std::string& name) const {
+  return parse_whole(
+      name, get(name), [](const std::string& v, size_t* pos) { return std::stoi(v, pos); },
+      "an integer");
 }
 
 double ArgParser::get_double(const std::string& name) const {
-  const std::string v = get(name);
-  try {
-    size_t pos = 0;
-    const double r = std::stod(v, &pos);
-    if (pos == v.size()) return r;
-  } catch (...) {
-  }
-  DTCL_FAIL(ErrorKind::kUsage, name, "expected a number, got '", v, "'");
+  return parse_whole(
+      name, get(name), [](const std::string& v, size_t* pos) { return std::stod(v, pos); },
+      "a number");
 }
 
 bool ArgParser::has(const std::string& name) const {
