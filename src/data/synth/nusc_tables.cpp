@@ -64,17 +64,11 @@ NuscTables::NuscTables(uint64_t seed, const Rig& rig, const std::string& locatio
   }
 }
 
-void NuscTables::add_scene(const ScenePlan& sc,
-                           const std::vector<std::array<Capture, kNumChannels>>& captures,
-                           const std::vector<std::vector<Annotation>>& annotations) {
-  const uint64_t si = static_cast<uint64_t>(sc.index);
-  const std::string log_token = token(kLog, si), scene_token = token(kScene, si);
-  log_tokens_.push_back(log_token);
-  log_.push_back({{"token", log_token},
-                  {"logfile", "synth-" + sc.name},
-                  {"vehicle", "synth-ego"},
-                  {"date_captured", "2020-09-13"},
-                  {"location", location_}});
+std::string NuscTables::sample_token(uint64_t si, int f, int n) const {
+  return f < 0 || f >= n ? std::string() : token(kSample, si, f);
+}
+
+void NuscTables::add_calibrations(uint64_t si) {
   for (int c = 0; c < kNumChannels; ++c) {
     const Pose3& p = c < 6 ? rig_.cameras[c].cam2ego : rig_.lidar2ego;
     json K = json::array();
@@ -88,20 +82,23 @@ void NuscTables::add_scene(const ScenePlan& sc,
                                   {"rotation", quat(p.rotation)},
                                   {"camera_intrinsic", K}});
   }
+}
+
+void NuscTables::add_samples(uint64_t si, const std::string& scene_token,
+                             const std::vector<std::array<Capture, kNumChannels>>& captures) {
   const int n = static_cast<int>(captures.size());
-  auto sample_token = [&](int f) { return f < 0 || f >= n ? std::string() : token(kSample, si, f); };
   auto sd_token = [&](int f, int c) { return f < 0 || f >= n ? std::string() : token(kSampleData, si, f, c); };
   for (int f = 0; f < n; ++f) {
-    sample_.push_back({{"token", sample_token(f)},
+    sample_.push_back({{"token", sample_token(si, f, n)},
                        {"timestamp", captures[f][6].timestamp},
                        {"scene_token", scene_token},
-                       {"prev", sample_token(f - 1)},
-                       {"next", sample_token(f + 1)}});
+                       {"prev", sample_token(si, f - 1, n)},
+                       {"next", sample_token(si, f + 1, n)}});
     for (int c = 0; c < kNumChannels; ++c) {
       const Capture& cap = captures[f][c];
       const std::string t = sd_token(f, c);
       sample_data_.push_back({{"token", t},
-                              {"sample_token", sample_token(f)},
+                              {"sample_token", sample_token(si, f, n)},
                               {"ego_pose_token", t},
                               {"calibrated_sensor_token", token(kCalib, si, c)},
                               {"timestamp", cap.timestamp},
@@ -118,8 +115,13 @@ void NuscTables::add_scene(const ScenePlan& sc,
                            {"translation", vec3(cap.ego2global.translation)}});
     }
   }
+}
+
+void NuscTables::add_annotations(uint64_t si,
+                                 const std::vector<std::vector<Annotation>>& annotations) {
   // Vehicles: one instance per vehicle with a chain over the frames where
   // it is annotated.
+  const int n = static_cast<int>(annotations.size());
   std::map<int, std::vector<std::pair<int, const Annotation*>>> tracks;
   for (int f = 0; f < n; ++f) {
     for (const auto& a : annotations[f]) tracks[a.vehicle].push_back({f, &a});
@@ -134,7 +136,7 @@ void NuscTables::add_scene(const ScenePlan& sc,
       const Eigen::Quaterniond q(Eigen::AngleAxisd(a.yaw, Eigen::Vector3d::UnitZ()));
       sample_annotation_.push_back(
           {{"token", ann_token(k)},
-           {"sample_token", sample_token(list[k].first)},
+           {"sample_token", sample_token(si, list[k].first, n)},
            {"instance_token", inst},
            {"visibility_token", "4"},
            {"attribute_tokens", {token(kAttribute, a.moving ? 0 : 1)}},
@@ -152,11 +154,28 @@ void NuscTables::add_scene(const ScenePlan& sc,
                          {"first_annotation_token", ann_token(0)},
                          {"last_annotation_token", ann_token(list.size() - 1)}});
   }
+}
+
+void NuscTables::add_scene(const ScenePlan& sc,
+                           const std::vector<std::array<Capture, kNumChannels>>& captures,
+                           const std::vector<std::vector<Annotation>>& annotations) {
+  const uint64_t si = static_cast<uint64_t>(sc.index);
+  const std::string log_token = token(kLog, si), scene_token = token(kScene, si);
+  log_tokens_.push_back(log_token);
+  log_.push_back({{"token", log_token},
+                  {"logfile", "synth-" + sc.name},
+                  {"vehicle", "synth-ego"},
+                  {"date_captured", "2020-09-13"},
+                  {"location", location_}});
+  add_calibrations(si);
+  add_samples(si, scene_token, captures);
+  add_annotations(si, annotations);
+  const int n = static_cast<int>(captures.size());
   scene_.push_back({{"token", scene_token},
                     {"log_token", log_token},
                     {"nbr_samples", n},
-                    {"first_sample_token", sample_token(0)},
-                    {"last_sample_token", sample_token(n - 1)},
+                    {"first_sample_token", sample_token(si, 0, n)},
+                    {"last_sample_token", sample_token(si, n - 1, n)},
                     {"name", sc.name},
                     {"description", "synthetic drive, seed " + std::to_string(seed_)}});
 }

@@ -59,6 +59,14 @@ class NuscTables {
 
  private:
   std::string token(uint64_t kind, uint64_t a = 0, uint64_t b = 0, uint64_t c = 0) const;
+  /// Token of key frame f of scene si, "" outside [0, n).
+  std::string sample_token(uint64_t si, int f, int n) const;
+  // The parts of add_scene: one calibrated sensor per channel; samples with
+  // their sample data and ego poses; instances with their annotation chains.
+  void add_calibrations(uint64_t si);
+  void add_samples(uint64_t si, const std::string& scene_token,
+                   const std::vector<std::array<Capture, kNumChannels>>& captures);
+  void add_annotations(uint64_t si, const std::vector<std::vector<Annotation>>& annotations);
 
   uint64_t seed_;
   Rig rig_;

@@ -82,20 +82,21 @@ std::vector<Vec2> sample_line(const GridLine& g, double ua, double ub, double d,
   return out;
 }
 
-World build_world(uint64_t seed, int num_nodes) {
-  DTCL_CHECK(num_nodes >= 2 && num_nodes <= 12, ErrorKind::kUsage, "synth",
-             "world size must be 2..12 intersections per side, got ", num_nodes);
-  SynthRng rng(mix(seed, 0x57031d));
-  World w;
-  w.location = "synth-town";
+namespace {
+
+// Intersection coordinates: 90–130 m apart, rounded to 0.1 m.
+void place_nodes(World& w, SynthRng& rng, int n) {
   double x = 100.0, y = 100.0;
-  for (int i = 0; i < num_nodes; ++i) {
+  for (int i = 0; i < n; ++i) {
     w.xs.push_back(std::round(x * 10.0) / 10.0);
     w.ys.push_back(std::round(y * 10.0) / 10.0);
     x += rng.uniform(90.0, 130.0);
     y += rng.uniform(90.0, 130.0);
   }
-  const int n = num_nodes;
+}
+
+// One horizontal road per row, then one vertical road per column.
+void add_grid_lines(World& w, SynthRng& rng, int n) {
   auto make_line = [&](bool vertical, double pos) {
     GridLine g;
     g.vertical = vertical;
@@ -107,8 +108,10 @@ World build_world(uint64_t seed, int num_nodes) {
   };
   for (int j = 0; j < n; ++j) w.lines.push_back(make_line(false, w.ys[j]));
   for (int i = 0; i < n; ++i) w.lines.push_back(make_line(true, w.xs[i]));
+}
 
-  // Pieces: between the boxes of the crossing lines.
+// Pieces: between the boxes of the crossing lines, some of them curved.
+void cut_pieces(World& w, SynthRng& rng, int n) {
   for (int li = 0; li < 2 * n; ++li) {
     GridLine& g = w.lines[li];
     const bool vertical = g.vertical;
@@ -130,8 +133,9 @@ World build_world(uint64_t seed, int num_nodes) {
       g.pieces.push_back(p);
     }
   }
+}
 
-  // Intersection boxes.
+void add_intersection_boxes(World& w, int n) {
   for (int j = 0; j < n; ++j) {
     for (int i = 0; i < n; ++i) {
       const double hx = w.lines[w.col(i)].half_width(), hy = w.lines[w.row(j)].half_width();
@@ -142,99 +146,111 @@ World build_world(uint64_t seed, int num_nodes) {
       w.road_segments.push_back(box);
     }
   }
+}
 
-  for (int li = 0; li < 2 * n; ++li) {
-    const GridLine& g = w.lines[li];
-    const double H = g.half_width(), m = 0.5 * g.median, lw = g.lane_width;
-    for (size_t pi = 0; pi < g.pieces.size(); ++pi) {
-      const RoadPiece& p = g.pieces[pi];
-      MapPolygon seg;
-      seg.grid_line = li;
-      seg.ring = quad(g, p.u0, p.u1, -H, H);
-      const int seg_index = static_cast<int>(w.road_segments.size());
-      w.road_segments.push_back(seg);
-      for (int k = 0; k < g.lanes; ++k) {
-        for (int side : {-1, 1}) {
-          const double a = m + k * lw, b = m + (k + 1) * lw;
-          MapPolygon lane;
-          lane.grid_line = li;
-          lane.ring = side > 0 ? quad(g, p.u0, p.u1, a, b) : quad(g, p.u0, p.u1, -b, -a);
-          w.lanes.push_back(lane);
-        }
-      }
-      for (int side : {-1, 1}) {
-        MapPolygon walk;
-        walk.grid_line = li;
-        walk.ring = side > 0 ? quad(g, p.u0, p.u1, H, H + kSidewalk)
-                             : quad(g, p.u0, p.u1, -H - kSidewalk, -H);
-        w.walkways.push_back(walk);
-        w.curbs.push_back(sample_line(g, p.u0, p.u1, side * H));
-      }
-      if (!p.box0) w.curbs.push_back({round_mm(g.point(p.u0, -H)), round_mm(g.point(p.u0, H))});
-      if (!p.box1) w.curbs.push_back({round_mm(g.point(p.u1, -H)), round_mm(g.point(p.u1, H))});
-
-      // Crossings and stop lines at the ends that meet an intersection.
-      double ua = p.u0 + (p.box0 ? 1.0 : 3.0), ub = p.u1 - (p.box1 ? 1.0 : 3.0);
-      for (int end : {0, 1}) {
-        const bool box = end == 0 ? p.box0 : p.box1;
-        if (!box || !rng.chance(0.8)) continue;
-        const double cw = std::round(rng.uniform(3.0, 4.5) * 10.0) / 10.0;
-        const double dir = end == 0 ? 1.0 : -1.0;  // from the box into the piece
-        const double u_box = end == 0 ? p.u0 : p.u1;
-        const double c0 = u_box + dir * 0.5, c1 = u_box + dir * (0.5 + cw);
-        Crossing c;
-        c.grid_line = li;
-        c.ua = std::min(c0, c1);
-        c.ub = std::max(c0, c1);
-        c.road_segment = seg_index;
-        c.ring = {round_mm(g.point(c.ua, -H)), round_mm(g.point(c.ub, -H)),
-                  round_mm(g.point(c.ub, H)), round_mm(g.point(c.ua, H))};
-        w.crossings.push_back(c);
-        // Zebra stripes: 0.5 m bars along the road, 0.5 m apart.
-        for (double d = -H + 0.35; d + 0.5 <= H - 0.1; d += 1.0) {
-          w.paint_areas.push_back({g.point(c.ua + 0.2, d), g.point(c.ub - 0.2, d),
-                                   g.point(c.ub - 0.2, d + 0.5), g.point(c.ua + 0.2, d + 0.5)});
-        }
-        // Stop line across the lanes approaching the box.
-        const double s0 = u_box + dir * (0.5 + cw + 0.8), s1 = s0 + dir * 0.4;
-        const double da = end == 0 ? m : -H, db = end == 0 ? H : -m;
-        MapPolygon stop;
-        stop.grid_line = li;
-        stop.ring = quad(g, std::min(s0, s1), std::max(s0, s1), da, db);
-        w.stop_lines.push_back(stop);
-        w.paint_areas.push_back(stop.ring);
-        if (end == 0) ua = std::max(s0, s1) + 0.8; else ub = std::min(s0, s1) - 0.8;
-      }
-      if (ub - ua < 2.0) continue;
-
-      // Centre divider(s).
-      if (g.median == 0.0) {
-        w.dividers.push_back({sample_line(g, ua, ub, 0.0), true, seg_index, li, ua, ub, 0.0});
-        for (double d : {-0.1, 0.1}) {
-          w.paint.push_back({sample_line(g, ua, ub, d), 0.1, PaintKind::kYellowSolid});
-        }
-      } else {
-        for (double d : {-m, m}) {
-          w.dividers.push_back({sample_line(g, ua, ub, d), true, seg_index, li, ua, ub, d});
-          w.paint.push_back({sample_line(g, ua, ub, d), 0.15, PaintKind::kYellowSolid});
-        }
-        for (double u = ua + 1.0; u + 0.35 + g.median <= ub; u += 4.0) {
-          w.paint_areas.push_back({g.point(u, -m + 0.15), g.point(u + 0.35, -m + 0.15),
-                                   g.point(u + 0.35 + g.median - 0.3, m - 0.15),
-                                   g.point(u + g.median - 0.3, m - 0.15)});
-        }
-      }
-      // Dashed lane dividers between lanes of one direction.
-      for (int k = 1; k < g.lanes; ++k) {
-        for (int side : {-1, 1}) {
-          const double d = side * (m + k * lw);
-          w.dividers.push_back({sample_line(g, ua, ub, d), false, seg_index, li, ua, ub, d});
-          PaintLine pl{sample_line(g, ua, ub, d), 0.15, PaintKind::kWhiteDashed, 3.0, 5.0};
-          w.paint.push_back(pl);
-        }
-      }
+// The road segment of piece `p` of line `li` with its lanes, walkways and
+// curbs (dead ends closed across). Returns the segment's index.
+int add_piece_surfaces(World& w, int li, const RoadPiece& p) {
+  const GridLine& g = w.lines[li];
+  const double H = g.half_width(), m = 0.5 * g.median, lw = g.lane_width;
+  MapPolygon seg;
+  seg.grid_line = li;
+  seg.ring = quad(g, p.u0, p.u1, -H, H);
+  const int seg_index = static_cast<int>(w.road_segments.size());
+  w.road_segments.push_back(seg);
+  for (int k = 0; k < g.lanes; ++k) {
+    for (int side : {-1, 1}) {
+      const double a = m + k * lw, b = m + (k + 1) * lw;
+      MapPolygon lane;
+      lane.grid_line = li;
+      lane.ring = side > 0 ? quad(g, p.u0, p.u1, a, b) : quad(g, p.u0, p.u1, -b, -a);
+      w.lanes.push_back(lane);
     }
   }
+  for (int side : {-1, 1}) {
+    MapPolygon walk;
+    walk.grid_line = li;
+    walk.ring = side > 0 ? quad(g, p.u0, p.u1, H, H + kSidewalk)
+                         : quad(g, p.u0, p.u1, -H - kSidewalk, -H);
+    w.walkways.push_back(walk);
+    w.curbs.push_back(sample_line(g, p.u0, p.u1, side * H));
+  }
+  if (!p.box0) w.curbs.push_back({round_mm(g.point(p.u0, -H)), round_mm(g.point(p.u0, H))});
+  if (!p.box1) w.curbs.push_back({round_mm(g.point(p.u1, -H)), round_mm(g.point(p.u1, H))});
+  return seg_index;
+}
+
+// Crossings and stop lines at the ends of piece `p` that meet an
+// intersection. Narrows [ua, ub], the span left for the dividers.
+void add_crossings(World& w, SynthRng& rng, int li, const RoadPiece& p, int seg_index,
+                   double& ua, double& ub) {
+  const GridLine& g = w.lines[li];
+  const double H = g.half_width(), m = 0.5 * g.median;
+  for (int end : {0, 1}) {
+    const bool box = end == 0 ? p.box0 : p.box1;
+    if (!box || !rng.chance(0.8)) continue;
+    const double cw = std::round(rng.uniform(3.0, 4.5) * 10.0) / 10.0;
+    const double dir = end == 0 ? 1.0 : -1.0;  // from the box into the piece
+    const double u_box = end == 0 ? p.u0 : p.u1;
+    const double c0 = u_box + dir * 0.5, c1 = u_box + dir * (0.5 + cw);
+    Crossing c;
+    c.grid_line = li;
+    c.ua = std::min(c0, c1);
+    c.ub = std::max(c0, c1);
+    c.road_segment = seg_index;
+    c.ring = {round_mm(g.point(c.ua, -H)), round_mm(g.point(c.ub, -H)),
+              round_mm(g.point(c.ub, H)), round_mm(g.point(c.ua, H))};
+    w.crossings.push_back(c);
+    // Zebra stripes: 0.5 m bars along the road, 0.5 m apart.
+    for (double d = -H + 0.35; d + 0.5 <= H - 0.1; d += 1.0) {
+      w.paint_areas.push_back({g.point(c.ua + 0.2, d), g.point(c.ub - 0.2, d),
+                               g.point(c.ub - 0.2, d + 0.5), g.point(c.ua + 0.2, d + 0.5)});
+    }
+    // Stop line across the lanes approaching the box.
+    const double s0 = u_box + dir * (0.5 + cw + 0.8), s1 = s0 + dir * 0.4;
+    const double da = end == 0 ? m : -H, db = end == 0 ? H : -m;
+    MapPolygon stop;
+    stop.grid_line = li;
+    stop.ring = quad(g, std::min(s0, s1), std::max(s0, s1), da, db);
+    w.stop_lines.push_back(stop);
+    w.paint_areas.push_back(stop.ring);
+    if (end == 0) ua = std::max(s0, s1) + 0.8; else ub = std::min(s0, s1) - 0.8;
+  }
+}
+
+// The centre divider(s) (solid yellow; with a hatched median) and the dashed
+// lane dividers between the lanes of one direction, over [ua, ub].
+void add_dividers(World& w, int li, int seg_index, double ua, double ub) {
+  const GridLine& g = w.lines[li];
+  const double m = 0.5 * g.median, lw = g.lane_width;
+  if (g.median == 0.0) {
+    w.dividers.push_back({sample_line(g, ua, ub, 0.0), true, seg_index, li, ua, ub, 0.0});
+    for (double d : {-0.1, 0.1}) {
+      w.paint.push_back({sample_line(g, ua, ub, d), 0.1, PaintKind::kYellowSolid});
+    }
+  } else {
+    for (double d : {-m, m}) {
+      w.dividers.push_back({sample_line(g, ua, ub, d), true, seg_index, li, ua, ub, d});
+      w.paint.push_back({sample_line(g, ua, ub, d), 0.15, PaintKind::kYellowSolid});
+    }
+    for (double u = ua + 1.0; u + 0.35 + g.median <= ub; u += 4.0) {
+      w.paint_areas.push_back({g.point(u, -m + 0.15), g.point(u + 0.35, -m + 0.15),
+                               g.point(u + 0.35 + g.median - 0.3, m - 0.15),
+                               g.point(u + g.median - 0.3, m - 0.15)});
+    }
+  }
+  for (int k = 1; k < g.lanes; ++k) {
+    for (int side : {-1, 1}) {
+      const double d = side * (m + k * lw);
+      w.dividers.push_back({sample_line(g, ua, ub, d), false, seg_index, li, ua, ub, d});
+      PaintLine pl{sample_line(g, ua, ub, d), 0.15, PaintKind::kWhiteDashed, 3.0, 5.0};
+      w.paint.push_back(pl);
+    }
+  }
+}
+
+// The world's extent: the bounding box of the walkways.
+void set_bounds(World& w) {
   w.xmin = w.ymin = 1e30;
   w.xmax = w.ymax = -1e30;
   for (const auto& poly : w.walkways) {
@@ -245,6 +261,34 @@ World build_world(uint64_t seed, int num_nodes) {
       w.ymax = std::max(w.ymax, v.y());
     }
   }
+}
+
+}  // namespace
+
+// The steps draw from one stream in this order (nodes, lines, pieces, then
+// per piece its crossings): reordering them changes every world.
+World build_world(uint64_t seed, int num_nodes) {
+  DTCL_CHECK(num_nodes >= 2 && num_nodes <= 12, ErrorKind::kUsage, "synth",
+             "world size must be 2..12 intersections per side, got ", num_nodes);
+  SynthRng rng(mix(seed, 0x57031d));
+  World w;
+  w.location = "synth-town";
+  const int n = num_nodes;
+  place_nodes(w, rng, n);
+  add_grid_lines(w, rng, n);
+  cut_pieces(w, rng, n);
+  add_intersection_boxes(w, n);
+  for (int li = 0; li < 2 * n; ++li) {
+    for (size_t pi = 0; pi < w.lines[li].pieces.size(); ++pi) {
+      const RoadPiece& p = w.lines[li].pieces[pi];
+      const int seg_index = add_piece_surfaces(w, li, p);
+      double ua = p.u0 + (p.box0 ? 1.0 : 3.0), ub = p.u1 - (p.box1 ? 1.0 : 3.0);
+      add_crossings(w, rng, li, p, seg_index, ua, ub);
+      if (ub - ua < 2.0) continue;
+      add_dividers(w, li, seg_index, ua, ub);
+    }
+  }
+  set_bounds(w);
   return w;
 }
 

@@ -84,8 +84,115 @@ void random_body(SynthRng& rng, Vehicle* v) {
   }
 }
 
+// The ego's lane: a grid line, a direction, the intersection it drives
+// towards and a lane of its direction.
+struct EgoLane {
+  int line = 0;
+  double dir = 1.0;
+  double u_node = 0.0;
+  int lane = 0;
+};
+
+EgoLane choose_ego_lane(const World& world, SynthRng& rng) {
+  const int n = static_cast<int>(world.xs.size());
+  EgoLane e;
+  e.line = rng.integer(0, 2 * n - 1);
+  const GridLine& g = world.lines[e.line];
+  e.dir = rng.chance(0.5) ? 1.0 : -1.0;
+  const std::vector<double>& nodes = g.vertical ? world.ys : world.xs;
+  e.u_node = nodes[rng.integer(0, n - 1)];
+  e.lane = rng.integer(0, g.lanes - 1);
+  return e;
+}
+
+void plan_ego(const World& world, SynthRng& rng, const EgoLane& e, double duration, Track& ego) {
+  ego.line = e.line;
+  ego.dir = e.dir;
+  ego.d = lane_offset(world.lines[e.line], e.lane, e.dir);
+  ego.u_start = e.u_node - e.dir * rng.uniform(12.0, 30.0);
+  ego.v0 = rng.uniform(5.0, 11.0);
+  ego.va = rng.uniform(0.0, 1.0);
+  ego.w = rng.uniform(0.3, 0.8);
+  ego.build(world, ego.arc(duration) + 40.0);
+}
+
+// Lead car in the ego lane, keeping its gap.
+void add_lead_car(const World& world, SynthRng& rng, double duration, ScenePlan& sc) {
+  if (!rng.chance(0.6)) return;
+  Vehicle v;
+  random_body(rng, &v);
+  v.track = sc.ego;
+  v.track.s0 = rng.uniform(11.0, 20.0) + 0.5 * v.length;
+  v.track.build(world, v.track.arc(duration) + 5.0);
+  sc.vehicles.push_back(v);
+}
+
+// Oncoming traffic, spaced so that it never overlaps.
+void add_oncoming_cars(const World& world, SynthRng& rng, const EgoLane& e, double duration,
+                       ScenePlan& sc) {
+  const GridLine& g = world.lines[e.line];
+  const int oncoming = rng.integer(1, 3);
+  const double v_on = rng.uniform(6.0, 12.0);
+  for (int q = 0; q < oncoming; ++q) {
+    Vehicle v;
+    random_body(rng, &v);
+    v.track.line = e.line;
+    v.track.dir = -e.dir;
+    v.track.d = lane_offset(g, rng.integer(0, g.lanes - 1), -e.dir);
+    v.track.u_start = sc.ego.u_start + e.dir * (25.0 + 24.0 * q + rng.uniform(0.0, 6.0));
+    v.track.v0 = v_on;
+    v.track.va = 0.0;
+    v.track.build(world, v.track.arc(duration) + 5.0);
+    sc.vehicles.push_back(v);
+  }
+}
+
+// A car in a neighbouring lane of the ego's direction.
+void add_neighbour_car(const World& world, SynthRng& rng, const EgoLane& e, double duration,
+                       ScenePlan& sc) {
+  const GridLine& g = world.lines[e.line];
+  if (g.lanes < 2 || !rng.chance(0.7)) return;
+  Vehicle v;
+  random_body(rng, &v);
+  v.track = sc.ego;
+  v.track.d = lane_offset(g, e.lane == 0 ? 1 : e.lane - 1, e.dir);
+  v.track.s0 = rng.uniform(-12.0, 25.0);
+  v.track.v0 = sc.ego.v0 + rng.uniform(-1.5, 1.5);
+  v.track.build(world, std::max(0.0, v.track.arc(duration)) + 5.0);
+  sc.vehicles.push_back(v);
+}
+
+// Cars waiting at the crossing road's stop lines.
+void add_waiting_cars(const World& world, SynthRng& rng, const EgoLane& e, ScenePlan& sc) {
+  const int n = static_cast<int>(world.xs.size());
+  const GridLine& g = world.lines[e.line];
+  const std::vector<double>& nodes = g.vertical ? world.ys : world.xs;
+  int node_index = 0;
+  for (int k = 0; k < n; ++k) {
+    if (nodes[k] == e.u_node) node_index = k;
+  }
+  const int cross = g.vertical ? world.row(node_index) : world.col(node_index);
+  const GridLine& c = world.lines[cross];
+  // The ego's line crosses the crossing line at axis coordinate g.pos.
+  const double u_here = g.pos;
+  for (double cdir : {1.0, -1.0}) {
+    if (!rng.chance(0.6)) continue;
+    Vehicle v;
+    random_body(rng, &v);
+    v.moving = false;
+    v.track.line = cross;
+    v.track.dir = cdir;
+    v.track.d = lane_offset(c, rng.integer(0, c.lanes - 1), cdir);
+    v.track.u_start = u_here - cdir * (g.half_width() + 6.5 + 0.5 * v.length);
+    v.track.v0 = 0.0;
+    sc.vehicles.push_back(v);
+  }
+}
+
 }  // namespace
 
+// The parts draw from one stream in this order (ego, lead, oncoming,
+// neighbour, waiting cars, light): reordering them changes every scene.
 ScenePlan plan_scene(const World& world, uint64_t seed, int index, int num_frames) {
   SynthRng rng(mix(seed, 0x5ce7e, index));
   ScenePlan sc;
@@ -98,82 +205,12 @@ ScenePlan plan_scene(const World& world, uint64_t seed, int index, int num_frame
   sc.seed = mix(seed, 0x7e57, index);
   const double duration = (num_frames - 1) * kKeyFramePeriod + 0.2;
 
-  const int n = static_cast<int>(world.xs.size());
-  const int line = rng.integer(0, 2 * n - 1);
-  const GridLine& g = world.lines[line];
-  const double dir = rng.chance(0.5) ? 1.0 : -1.0;
-  const std::vector<double>& nodes = g.vertical ? world.ys : world.xs;
-  const double u_node = nodes[rng.integer(0, n - 1)];
-  const int lane = rng.integer(0, g.lanes - 1);
-
-  Track& ego = sc.ego;
-  ego.line = line;
-  ego.dir = dir;
-  ego.d = lane_offset(g, lane, dir);
-  ego.u_start = u_node - dir * rng.uniform(12.0, 30.0);
-  ego.v0 = rng.uniform(5.0, 11.0);
-  ego.va = rng.uniform(0.0, 1.0);
-  ego.w = rng.uniform(0.3, 0.8);
-  ego.build(world, ego.arc(duration) + 40.0);
-
-  // Lead car in the ego lane, keeping its gap.
-  if (rng.chance(0.6)) {
-    Vehicle v;
-    random_body(rng, &v);
-    v.track = ego;
-    v.track.s0 = rng.uniform(11.0, 20.0) + 0.5 * v.length;
-    v.track.build(world, v.track.arc(duration) + 5.0);
-    sc.vehicles.push_back(v);
-  }
-  // Oncoming traffic, spaced so that it never overlaps.
-  const int oncoming = rng.integer(1, 3);
-  const double v_on = rng.uniform(6.0, 12.0);
-  for (int q = 0; q < oncoming; ++q) {
-    Vehicle v;
-    random_body(rng, &v);
-    v.track.line = line;
-    v.track.dir = -dir;
-    v.track.d = lane_offset(g, rng.integer(0, g.lanes - 1), -dir);
-    v.track.u_start = ego.u_start + dir * (25.0 + 24.0 * q + rng.uniform(0.0, 6.0));
-    v.track.v0 = v_on;
-    v.track.va = 0.0;
-    v.track.build(world, v.track.arc(duration) + 5.0);
-    sc.vehicles.push_back(v);
-  }
-  // A car in a neighbouring lane of the ego's direction.
-  if (g.lanes >= 2 && rng.chance(0.7)) {
-    Vehicle v;
-    random_body(rng, &v);
-    v.track = ego;
-    v.track.d = lane_offset(g, lane == 0 ? 1 : lane - 1, dir);
-    v.track.s0 = rng.uniform(-12.0, 25.0);
-    v.track.v0 = ego.v0 + rng.uniform(-1.5, 1.5);
-    v.track.build(world, std::max(0.0, v.track.arc(duration)) + 5.0);
-    sc.vehicles.push_back(v);
-  }
-  // Cars waiting at the crossing road's stop lines.
-  {
-    int node_index = 0;
-    for (int k = 0; k < n; ++k) {
-      if (nodes[k] == u_node) node_index = k;
-    }
-    const int cross = g.vertical ? world.row(node_index) : world.col(node_index);
-    const GridLine& c = world.lines[cross];
-    // The ego's line crosses the crossing line at axis coordinate g.pos.
-    const double u_here = g.pos;
-    for (double cdir : {1.0, -1.0}) {
-      if (!rng.chance(0.6)) continue;
-      Vehicle v;
-      random_body(rng, &v);
-      v.moving = false;
-      v.track.line = cross;
-      v.track.dir = cdir;
-      v.track.d = lane_offset(c, rng.integer(0, c.lanes - 1), cdir);
-      v.track.u_start = u_here - cdir * (g.half_width() + 6.5 + 0.5 * v.length);
-      v.track.v0 = 0.0;
-      sc.vehicles.push_back(v);
-    }
-  }
+  const EgoLane e = choose_ego_lane(world, rng);
+  plan_ego(world, rng, e, duration, sc.ego);
+  add_lead_car(world, rng, duration, sc);
+  add_oncoming_cars(world, rng, e, duration, sc);
+  add_neighbour_car(world, rng, e, duration, sc);
+  add_waiting_cars(world, rng, e, sc);
 
   sc.exposure = rng.uniform(0.8, 1.15);
   sc.sun_azimuth = rng.uniform(-3.14159, 3.14159);
