@@ -45,6 +45,189 @@ std::array<double, 4> bbox_of(const Polyline& p) {
   return b;
 }
 
+using Record = NuscMap::Record;
+using Layers = std::array<std::vector<Record>, NuscMap::kNumLayers>;
+
+// The tables of a map expansion file as read, before node tokens resolve.
+struct RawMap {
+  std::string version;
+  std::array<double, 2> canvas_edge{0, 0};
+  std::unordered_map<std::string, Point2> nodes;
+  std::vector<RawLine> lines;
+  std::vector<RawPolygon> polys;
+  std::array<std::vector<RawRef>, NuscMap::kNumLayers> refs;
+  std::array<bool, NuscMap::kNumLayers> seen{};
+  bool has_version = false, has_node = false, has_line = false, has_polygon = false;
+};
+
+bool is_line_layer(int l) { return l == NuscMap::kRoadDivider || l == NuscMap::kLaneDivider; }
+
+void read_nodes(json::value& v, const std::string& where, std::string_view key, RawMap& raw) {
+  for (auto el : json::take(v.get_array(), where, key)) {
+    std::string tok;
+    Point2 p;
+    for (auto f : json::take(el.get_object(), where, key)) {
+      std::string_view k = json::take(f.unescaped_key(), where, key);
+      if (k == "token") tok = json::str(json::take(f.value(), where, k), where, k);
+      else if (k == "x") p.x = json::number(json::take(f.value(), where, k), where, k);
+      else if (k == "y") p.y = json::number(json::take(f.value(), where, k), where, k);
+    }
+    raw.nodes[tok] = p;
+  }
+}
+
+void read_lines(json::value& v, const std::string& where, std::string_view key, RawMap& raw) {
+  for (auto el : json::take(v.get_array(), where, key)) {
+    RawLine l;
+    for (auto f : json::take(el.get_object(), where, key)) {
+      std::string_view k = json::take(f.unescaped_key(), where, key);
+      if (k == "token") l.token = json::str(json::take(f.value(), where, k), where, k);
+      else if (k == "node_tokens") l.nodes = json::strings(json::take(f.value(), where, k), where, k);
+    }
+    raw.lines.push_back(std::move(l));
+  }
+}
+
+void read_polygons(json::value& v, const std::string& where, std::string_view key, RawMap& raw) {
+  for (auto el : json::take(v.get_array(), where, key)) {
+    RawPolygon p;
+    for (auto f : json::take(el.get_object(), where, key)) {
+      std::string_view k = json::take(f.unescaped_key(), where, key);
+      if (k == "token") {
+        p.token = json::str(json::take(f.value(), where, k), where, k);
+      } else if (k == "exterior_node_tokens") {
+        p.exterior = json::strings(json::take(f.value(), where, k), where, k);
+      } else if (k == "holes") {
+        for (auto h : json::take(json::take(f.value(), where, k).get_array(), where, k)) {
+          std::vector<std::string> hole;
+          for (auto hf : json::take(h.get_object(), where, k)) {
+            std::string_view hk = json::take(hf.unescaped_key(), where, k);
+            if (hk == "node_tokens")
+              hole = json::strings(json::take(hf.value(), where, hk), where, hk);
+          }
+          p.holes.push_back(std::move(hole));
+        }
+      }
+    }
+    raw.polys.push_back(std::move(p));
+  }
+}
+
+// The records of layer l (token and line_token / polygon_token).
+void read_refs(json::value& v, const std::string& where, std::string_view key, int l,
+               RawMap& raw) {
+  raw.seen[static_cast<size_t>(l)] = true;
+  const char* ref_key = is_line_layer(l) ? "line_token" : "polygon_token";
+  for (auto el : json::take(v.get_array(), where, key)) {
+    RawRef r;
+    for (auto f : json::take(el.get_object(), where, key)) {
+      std::string_view k = json::take(f.unescaped_key(), where, key);
+      if (k == "token") r.token = json::str(json::take(f.value(), where, k), where, k);
+      else if (k == ref_key) r.ref = json::str(json::take(f.value(), where, k), where, k);
+    }
+    raw.refs[static_cast<size_t>(l)].push_back(std::move(r));
+  }
+}
+
+RawMap read_raw(const std::string& text, const std::string& where) {
+  RawMap raw;
+  simdjson::padded_string padded(text);
+  simdjson::ondemand::parser parser;
+  simdjson::ondemand::document doc = json::take(parser.iterate(padded), where, "document");
+  simdjson::ondemand::object root = json::take(doc.get_object(), where, "top level");
+  for (auto field : root) {
+    std::string_view key = json::take(field.unescaped_key(), where, "key");
+    json::value v = json::take(field.value(), where, key);
+    if (key == "version") {
+      raw.version = json::str(v, where, key);
+      raw.has_version = true;
+    } else if (key == "canvas_edge") {
+      std::vector<double> e;
+      json::numbers(v, e, where, key);
+      if (e.size() == 2) raw.canvas_edge = {e[0], e[1]};
+    } else if (key == "node") {
+      raw.has_node = true;
+      read_nodes(v, where, key, raw);
+    } else if (key == "line") {
+      raw.has_line = true;
+      read_lines(v, where, key, raw);
+    } else if (key == "polygon") {
+      raw.has_polygon = true;
+      read_polygons(v, where, key, raw);
+    } else {
+      for (int l = 0; l < NuscMap::kNumLayers; ++l) {
+        if (key == layer_name(l)) read_refs(v, where, key, l, raw);
+      }
+    }
+  }
+  return raw;
+}
+
+void check_raw(const RawMap& raw, const std::string& where) {
+  DTCL_CHECK(raw.has_version, ErrorKind::kData, where, "map expansion has no 'version'");
+  DTCL_CHECK(map_version_supported(raw.version), ErrorKind::kData, where,
+             "map expansion version ", raw.version, " is not supported (expected >= 1.3)");
+  DTCL_CHECK(raw.has_node, ErrorKind::kData, where, "map expansion has no layer 'node'");
+  DTCL_CHECK(raw.has_line, ErrorKind::kData, where, "map expansion has no layer 'line'");
+  DTCL_CHECK(raw.has_polygon, ErrorKind::kData, where, "map expansion has no layer 'polygon'");
+  for (int l = 0; l < NuscMap::kNumLayers; ++l)
+    DTCL_CHECK(raw.seen[static_cast<size_t>(l)], ErrorKind::kData, where,
+               "map expansion has no layer '", layer_name(l), "'");
+}
+
+// The layers' records with their node tokens resolved to points (lines and
+// polygons without nodes dropped, as MapTR does).
+Layers resolve_records(const RawMap& raw, const std::string& where) {
+  auto node_list = [&](const std::vector<std::string>& toks, const std::string& owner) {
+    Polyline out;
+    out.reserve(toks.size());
+    for (const std::string& t : toks) {
+      auto it = raw.nodes.find(t);
+      DTCL_CHECK(it != raw.nodes.end(), ErrorKind::kData, where, "unknown node token ", t, " in ",
+                 owner);
+      out.push_back(it->second);
+    }
+    return out;
+  };
+  std::unordered_map<std::string, size_t> line_index, poly_index;
+  for (size_t i = 0; i < raw.lines.size(); ++i) line_index[raw.lines[i].token] = i;
+  for (size_t i = 0; i < raw.polys.size(); ++i) poly_index[raw.polys[i].token] = i;
+
+  Layers layers;
+  GeosContext& g = GeosContext::local();
+  for (int l = 0; l < NuscMap::kNumLayers; ++l) {
+    for (const RawRef& r : raw.refs[static_cast<size_t>(l)]) {
+      Record rec;
+      rec.token = r.token;
+      rec.is_line = is_line_layer(l);
+      if (rec.is_line) {
+        auto it = line_index.find(r.ref);
+        DTCL_CHECK(it != line_index.end(), ErrorKind::kData, where, "unknown line token ", r.ref,
+                   " in ", layer_name(l), " ", r.token);
+        rec.line = node_list(raw.lines[it->second].nodes, "line " + r.ref);
+        if (rec.line.empty()) continue;  // MapTR skips lines without nodes
+        rec.bbox = bbox_of(rec.line);
+      } else {
+        // lane_connector-like records without a polygon carry nothing.
+        if (r.ref.empty()) continue;
+        auto it = poly_index.find(r.ref);
+        DTCL_CHECK(it != poly_index.end(), ErrorKind::kData, where, "unknown polygon token ",
+                   r.ref, " in ", layer_name(l), " ", r.token);
+        const RawPolygon& rp = raw.polys[it->second];
+        rec.polygon.exterior = node_list(rp.exterior, "polygon " + rp.token);
+        for (const auto& h : rp.holes)
+          if (!h.empty()) rec.polygon.holes.push_back(node_list(h, "polygon " + rp.token));
+        Geom geom = g.polygon(rec.polygon);
+        rec.valid = g.is_valid(geom);
+        if (rec.polygon.exterior.empty()) continue;
+        rec.bbox = bbox_of(rec.polygon.exterior);
+      }
+      layers[static_cast<size_t>(l)].push_back(std::move(rec));
+    }
+  }
+  return layers;
+}
+
 }  // namespace
 
 bool map_version_supported(const std::string& version) { return version >= std::string("1.3"); }
@@ -58,154 +241,13 @@ NuscMap NuscMap::load(const std::string& path) {
 }
 
 NuscMap NuscMap::parse(const std::string& text, const std::string& where) {
+  RawMap raw = read_raw(text, where);
+  check_raw(raw, where);
   NuscMap m;
   m.where_ = where;
-  simdjson::padded_string padded(text);
-  simdjson::ondemand::parser parser;
-  simdjson::ondemand::document doc = json::take(parser.iterate(padded), where, "document");
-  simdjson::ondemand::object root = json::take(doc.get_object(), where, "top level");
-
-  std::unordered_map<std::string, Point2> nodes;
-  std::vector<RawLine> lines;
-  std::vector<RawPolygon> polys;
-  std::array<std::vector<RawRef>, kNumLayers> refs;
-  std::array<bool, kNumLayers> seen{};
-  bool has_version = false, has_node = false, has_line = false, has_polygon = false;
-
-  for (auto field : root) {
-    std::string_view key = json::take(field.unescaped_key(), where, "key");
-    json::value v = json::take(field.value(), where, key);
-    if (key == "version") {
-      m.version_ = json::str(v, where, key);
-      has_version = true;
-    } else if (key == "canvas_edge") {
-      std::vector<double> e;
-      json::numbers(v, e, where, key);
-      if (e.size() == 2) m.canvas_edge_ = {e[0], e[1]};
-    } else if (key == "node") {
-      has_node = true;
-      for (auto el : json::take(v.get_array(), where, key)) {
-        std::string tok;
-        Point2 p;
-        for (auto f : json::take(el.get_object(), where, key)) {
-          std::string_view k = json::take(f.unescaped_key(), where, key);
-          if (k == "token") tok = json::str(json::take(f.value(), where, k), where, k);
-          else if (k == "x") p.x = json::number(json::take(f.value(), where, k), where, k);
-          else if (k == "y") p.y = json::number(json::take(f.value(), where, k), where, k);
-        }
-        nodes[tok] = p;
-      }
-    } else if (key == "line") {
-      has_line = true;
-      for (auto el : json::take(v.get_array(), where, key)) {
-        RawLine l;
-        for (auto f : json::take(el.get_object(), where, key)) {
-          std::string_view k = json::take(f.unescaped_key(), where, key);
-          if (k == "token") l.token = json::str(json::take(f.value(), where, k), where, k);
-          else if (k == "node_tokens") l.nodes = json::strings(json::take(f.value(), where, k), where, k);
-        }
-        lines.push_back(std::move(l));
-      }
-    } else if (key == "polygon") {
-      has_polygon = true;
-      for (auto el : json::take(v.get_array(), where, key)) {
-        RawPolygon p;
-        for (auto f : json::take(el.get_object(), where, key)) {
-          std::string_view k = json::take(f.unescaped_key(), where, key);
-          if (k == "token") {
-            p.token = json::str(json::take(f.value(), where, k), where, k);
-          } else if (k == "exterior_node_tokens") {
-            p.exterior = json::strings(json::take(f.value(), where, k), where, k);
-          } else if (k == "holes") {
-            for (auto h : json::take(json::take(f.value(), where, k).get_array(), where, k)) {
-              std::vector<std::string> hole;
-              for (auto hf : json::take(h.get_object(), where, k)) {
-                std::string_view hk = json::take(hf.unescaped_key(), where, k);
-                if (hk == "node_tokens")
-                  hole = json::strings(json::take(hf.value(), where, hk), where, hk);
-              }
-              p.holes.push_back(std::move(hole));
-            }
-          }
-        }
-        polys.push_back(std::move(p));
-      }
-    } else {
-      for (int l = 0; l < kNumLayers; ++l) {
-        if (key != layer_name(l)) continue;
-        seen[static_cast<size_t>(l)] = true;
-        const bool is_line_layer = l == kRoadDivider || l == kLaneDivider;
-        const char* ref_key = is_line_layer ? "line_token" : "polygon_token";
-        for (auto el : json::take(v.get_array(), where, key)) {
-          RawRef r;
-          for (auto f : json::take(el.get_object(), where, key)) {
-            std::string_view k = json::take(f.unescaped_key(), where, key);
-            if (k == "token") r.token = json::str(json::take(f.value(), where, k), where, k);
-            else if (k == ref_key) r.ref = json::str(json::take(f.value(), where, k), where, k);
-          }
-          refs[static_cast<size_t>(l)].push_back(std::move(r));
-        }
-      }
-    }
-  }
-
-  DTCL_CHECK(has_version, ErrorKind::kData, where, "map expansion has no 'version'");
-  DTCL_CHECK(map_version_supported(m.version_), ErrorKind::kData, where,
-             "map expansion version ", m.version_, " is not supported (expected >= 1.3)");
-  DTCL_CHECK(has_node, ErrorKind::kData, where, "map expansion has no layer 'node'");
-  DTCL_CHECK(has_line, ErrorKind::kData, where, "map expansion has no layer 'line'");
-  DTCL_CHECK(has_polygon, ErrorKind::kData, where, "map expansion has no layer 'polygon'");
-  for (int l = 0; l < kNumLayers; ++l)
-    DTCL_CHECK(seen[static_cast<size_t>(l)], ErrorKind::kData, where,
-               "map expansion has no layer '", layer_name(l), "'");
-
-  auto node_list = [&](const std::vector<std::string>& toks, const std::string& owner) {
-    Polyline out;
-    out.reserve(toks.size());
-    for (const std::string& t : toks) {
-      auto it = nodes.find(t);
-      DTCL_CHECK(it != nodes.end(), ErrorKind::kData, where, "unknown node token ", t, " in ",
-                 owner);
-      out.push_back(it->second);
-    }
-    return out;
-  };
-  std::unordered_map<std::string, size_t> line_index, poly_index;
-  for (size_t i = 0; i < lines.size(); ++i) line_index[lines[i].token] = i;
-  for (size_t i = 0; i < polys.size(); ++i) poly_index[polys[i].token] = i;
-
-  GeosContext& g = GeosContext::local();
-  for (int l = 0; l < kNumLayers; ++l) {
-    const bool is_line_layer = l == kRoadDivider || l == kLaneDivider;
-    for (const RawRef& r : refs[static_cast<size_t>(l)]) {
-      Record rec;
-      rec.token = r.token;
-      rec.is_line = is_line_layer;
-      if (is_line_layer) {
-        auto it = line_index.find(r.ref);
-        DTCL_CHECK(it != line_index.end(), ErrorKind::kData, where, "unknown line token ", r.ref,
-                   " in ", layer_name(l), " ", r.token);
-        rec.line = node_list(lines[it->second].nodes, "line " + r.ref);
-        if (rec.line.empty()) continue;  // MapTR skips lines without nodes
-        rec.bbox = bbox_of(rec.line);
-      } else {
-        // lane_connector-like records without a polygon carry nothing.
-        if (r.ref.empty()) continue;
-        auto it = poly_index.find(r.ref);
-        DTCL_CHECK(it != poly_index.end(), ErrorKind::kData, where, "unknown polygon token ",
-                   r.ref, " in ", layer_name(l), " ", r.token);
-        const RawPolygon& rp = polys[it->second];
-        rec.polygon.exterior = node_list(rp.exterior, "polygon " + rp.token);
-        for (const auto& h : rp.holes)
-          if (!h.empty()) rec.polygon.holes.push_back(node_list(h, "polygon " + rp.token));
-        Geom geom = g.polygon(rec.polygon);
-        rec.valid = g.is_valid(geom);
-        if (rec.polygon.exterior.empty()) continue;
-        rec.bbox = bbox_of(rec.polygon.exterior);
-      }
-      m.layers_[static_cast<size_t>(l)].push_back(std::move(rec));
-    }
-  }
+  m.version_ = std::move(raw.version);
+  m.canvas_edge_ = raw.canvas_edge;
+  m.layers_ = resolve_records(raw, where);
   m.build_index();
   return m;
 }
