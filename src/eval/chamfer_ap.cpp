@@ -56,19 +56,15 @@ std::vector<int> order_by_score(const std::vector<double>& scores) {
   return order;
 }
 
-SampleResult evaluate_sample(const EvalSample& s, const EvalOptions& opt, BufferGate& gate) {
+// The sample's GT lines per class, resampled to opt.num_sample_points;
+// labels outside the classes are counted and skipped.
+std::vector<std::vector<PointSet>> class_gts(const EvalSample& s, const EvalOptions& opt,
+                                             EvalCounters& counters) {
   const int num_classes = static_cast<int>(opt.class_names.size());
-  const int n_pts = opt.num_sample_points;
-  const double t_max = *std::max_element(opt.thresholds.begin(), opt.thresholds.end());
-  const int64_t geos_before = gate.stats().geos;
-  SampleResult out;
-  out.per_class.resize(static_cast<size_t>(num_classes));
-  out.num_gts.assign(static_cast<size_t>(num_classes), 0);
-
   std::vector<std::vector<PointSet>> gts(static_cast<size_t>(num_classes));
   for (const MapInstance& g : s.gts) {
     if (g.label < 0 || g.label >= num_classes) {
-      ++out.counters.ignored_labels;
+      ++counters.ignored_labels;
       continue;
     }
     DTCL_CHECK(g.points.size() >= 2, ErrorKind::kData, s.token,
@@ -76,17 +72,27 @@ SampleResult evaluate_sample(const EvalSample& s, const EvalOptions& opt, Buffer
                " has ", g.points.size(), " point(s); GT lines need at least 2");
     DTCL_CHECK(finite_line(g.points), ErrorKind::kData, s.token,
                "a GT instance has a non-finite coordinate");
-    gts[static_cast<size_t>(g.label)].emplace_back(resample_linear(g.points, n_pts));
+    gts[static_cast<size_t>(g.label)].emplace_back(resample_linear(g.points, opt.num_sample_points));
   }
-  std::vector<std::vector<PointSet>> preds(static_cast<size_t>(num_classes));
-  std::vector<std::vector<double>> scores(static_cast<size_t>(num_classes));
+  return gts;
+}
+
+// The sample's predictions per class (resampled unless kept presampled) and
+// their scores; bad labels and lines of < 2 points are counted and skipped.
+void class_preds(const EvalSample& s, const EvalOptions& opt, EvalCounters& counters,
+                 std::vector<std::vector<PointSet>>& preds,
+                 std::vector<std::vector<double>>& scores) {
+  const int num_classes = static_cast<int>(opt.class_names.size());
+  const int n_pts = opt.num_sample_points;
+  preds.assign(static_cast<size_t>(num_classes), {});
+  scores.assign(static_cast<size_t>(num_classes), {});
   for (const ScoredInstance& p : s.preds) {
     if (p.label < 0 || p.label >= num_classes) {
-      ++out.counters.ignored_labels;
+      ++counters.ignored_labels;
       continue;
     }
     if (p.points.size() < 2) {  // MapTR drops these silently: not a detection
-      ++out.counters.dropped_preds;
+      ++counters.dropped_preds;
       continue;
     }
     DTCL_CHECK(finite_line(p.points) && std::isfinite(p.score), ErrorKind::kData, s.token,
@@ -99,8 +105,76 @@ SampleResult evaluate_sample(const EvalSample& s, const EvalOptions& opt, Buffer
     }
     scores[c].push_back(p.score);
   }
+}
 
-  const size_t num_t = opt.thresholds.size();
+// Best GT per prediction, fixed up front (MapTR's argmax of -CD, lowest GT
+// index on ties, whether or not the GT gets taken later): best_gt[k] = -1
+// when no GT is within t_max and through the buffer gate.
+void best_gts(const std::vector<PointSet>& p, const std::vector<PointSet>& g, double t_max,
+              BufferGate& gate, EvalCounters& counters, std::vector<double>& best_cd,
+              std::vector<int>& best_gt) {
+  std::vector<GateLine> g_lines, p_lines;
+  g_lines.reserve(g.size());
+  p_lines.reserve(p.size());
+  for (const PointSet& x : g) g_lines.emplace_back(x);
+  for (const PointSet& x : p) p_lines.emplace_back(x);
+  best_cd.assign(p.size(), std::numeric_limits<double>::infinity());
+  best_gt.assign(p.size(), -1);
+  for (size_t k = 0; k < p.size(); ++k) {
+    for (size_t j = 0; j < g.size(); ++j) {
+      ++counters.pairs;
+      if (bbox_distance(p[k], g[j]) > t_max + kBoundSlack) continue;
+      if (chamfer_lower_bound(p[k], g[j]) > t_max + kBoundSlack) continue;
+      ++counters.pairs_exact;
+      const double cd = chamfer_distance(p[k], g[j]);
+      if (!(cd <= t_max) || !(cd < best_cd[k])) continue;
+      ++counters.gate_calls;
+      if (gate.intersects(p_lines[k], g_lines[j])) {
+        best_cd[k] = cd;
+        best_gt[k] = static_cast<int>(j);
+      }
+    }
+  }
+}
+
+// Per threshold, greedy matching in descending score: a prediction is a TP
+// when its best GT is within the threshold and not yet taken.
+void mark_true_positives(const std::vector<double>& scores, const std::vector<double>& best_cd,
+                         const std::vector<int>& best_gt, size_t num_gts,
+                         const std::vector<double>& thresholds, std::vector<PredResult>& res) {
+  const std::vector<int> order = order_by_score(scores);
+  std::vector<char> taken(num_gts);
+  for (size_t t = 0; t < thresholds.size(); ++t) {
+    const double thr = thresholds[t];
+    std::fill(taken.begin(), taken.end(), 0);
+    for (int k : order) {
+      const auto ku = static_cast<size_t>(k);
+      if (best_gt[ku] >= 0 && best_cd[ku] <= thr) {
+        char& tk = taken[static_cast<size_t>(best_gt[ku])];
+        if (!tk) {
+          tk = 1;
+          res[ku].tp_bits |= (1u << t);
+        }
+      }
+    }
+  }
+}
+
+SampleResult evaluate_sample(const EvalSample& s, const EvalOptions& opt, BufferGate& gate) {
+  const int num_classes = static_cast<int>(opt.class_names.size());
+  const double t_max = *std::max_element(opt.thresholds.begin(), opt.thresholds.end());
+  const int64_t geos_before = gate.stats().geos;
+  SampleResult out;
+  out.per_class.resize(static_cast<size_t>(num_classes));
+  out.num_gts.assign(static_cast<size_t>(num_classes), 0);
+
+  const std::vector<std::vector<PointSet>> gts = class_gts(s, opt, out.counters);
+  std::vector<std::vector<PointSet>> preds;
+  std::vector<std::vector<double>> scores;
+  class_preds(s, opt, out.counters, preds, scores);
+
+  std::vector<double> best_cd;
+  std::vector<int> best_gt;
   for (size_t c = 0; c < static_cast<size_t>(num_classes); ++c) {
     const std::vector<PointSet>& g = gts[c];
     const std::vector<PointSet>& p = preds[c];
@@ -109,54 +183,12 @@ SampleResult evaluate_sample(const EvalSample& s, const EvalOptions& opt, Buffer
     res.resize(p.size());
     for (size_t k = 0; k < p.size(); ++k) res[k] = {scores[c][k], 0u};
     if (p.empty() || g.empty()) continue;
-
-    std::vector<GateLine> g_lines, p_lines;
-    g_lines.reserve(g.size());
-    p_lines.reserve(p.size());
-    for (const PointSet& x : g) g_lines.emplace_back(x);
-    for (const PointSet& x : p) p_lines.emplace_back(x);
-
-    // Best GT per prediction, fixed up front (MapTR's argmax of -CD, lowest
-    // GT index on ties, whether or not the GT gets taken later).
-    std::vector<double> best_cd(p.size(), std::numeric_limits<double>::infinity());
-    std::vector<int> best_gt(p.size(), -1);
-    for (size_t k = 0; k < p.size(); ++k) {
-      for (size_t j = 0; j < g.size(); ++j) {
-        ++out.counters.pairs;
-        if (bbox_distance(p[k], g[j]) > t_max + kBoundSlack) continue;
-        if (chamfer_lower_bound(p[k], g[j]) > t_max + kBoundSlack) continue;
-        ++out.counters.pairs_exact;
-        const double cd = chamfer_distance(p[k], g[j]);
-        if (!(cd <= t_max) || !(cd < best_cd[k])) continue;
-        ++out.counters.gate_calls;
-        if (gate.intersects(p_lines[k], g_lines[j])) {
-          best_cd[k] = cd;
-          best_gt[k] = static_cast<int>(j);
-        }
-      }
-    }
-
-    const std::vector<int> order = order_by_score(scores[c]);
-    std::vector<char> taken(g.size());
-    for (size_t t = 0; t < num_t; ++t) {
-      const double thr = opt.thresholds[t];
-      std::fill(taken.begin(), taken.end(), 0);
-      for (int k : order) {
-        const auto ku = static_cast<size_t>(k);
-        if (best_gt[ku] >= 0 && best_cd[ku] <= thr) {
-          char& tk = taken[static_cast<size_t>(best_gt[ku])];
-          if (!tk) {
-            tk = 1;
-            res[ku].tp_bits |= (1u << t);
-          }
-        }
-      }
-    }
+    best_gts(p, g, t_max, gate, out.counters, best_cd, best_gt);
+    mark_true_positives(scores[c], best_cd, best_gt, g.size(), opt.thresholds, res);
   }
   out.counters.gate_geos = gate.stats().geos - geos_before;
   return out;
 }
-
 
 }  // namespace
 
