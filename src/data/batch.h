@@ -40,8 +40,19 @@ struct FrameBatch {
   /// float32 [B, N, 4, 4], image augmentation (original pixels → `images`
   /// pixels: resize, crop, flip).
   at::Tensor img_aug;
-  /// float32 [B, 18], MapTR's can_bus vector (ego translation, rotation,
-  /// yaw; deltas relative to the previous frame as in model.md §2.2).
+  /// float32 [B, N, 3, 3], intrinsics at the original image resolution
+  /// (before img_aug; MapTRv2's `camera_intrinsics`).
+  at::Tensor cam_intrinsics;
+  /// float32 [B, N, 4, 4], camera → ego: the static calibration, without
+  /// the ego motion between the camera and key-frame timestamps that
+  /// cam2model includes (MapTRv2's `camera2ego`).
+  at::Tensor cam2ego;
+  /// float32 [B, 4, 4], model frame → ego at the key frame (nuScenes:
+  /// LIDAR_TOP → ego, MapTRv2's `lidar2ego`; Argoverse 2: identity).
+  at::Tensor model2ego;
+  /// float32 [B, 18], MapTR's can_bus vector as the network sees it
+  /// (data/can_bus.h: [0:3] and [17] are deltas to the previous frame,
+  /// zero without one, as in model.md §2.2; [7:16] the CAN signals).
   at::Tensor can_bus;
   /// float32 [B, N, H, W], LiDAR depth in metres at `images` resolution
   /// (nearest return, 0 = none). Undefined unless depth supervision is on.

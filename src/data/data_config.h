@@ -13,6 +13,17 @@ enum class DatasetKind { kNuScenes, kArgoverse2 };
 DTCL_CONFIG_ENUM(DatasetKind, {DatasetKind::kNuScenes, "nuscenes"},
                  {DatasetKind::kArgoverse2, "av2"})
 
+/// Where can_bus[7:16] (CAN accel / rotation rate / velocity) come from on
+/// nuScenes: the CAN-bus expansion's pose messages as MapTR's info converter
+/// picks them (nuscenes/can_bus_expansion.h), or zeros.
+enum class CanBusSource {
+  kAuto,      ///< the expansion when its folder exists, zeros otherwise
+  kNone,      ///< zeros
+  kRequired,  ///< the expansion; a missing folder is an error
+};
+DTCL_CONFIG_ENUM(CanBusSource, {CanBusSource::kAuto, "auto"}, {CanBusSource::kNone, "none"},
+                 {CanBusSource::kRequired, "required"})
+
 struct DataConfig {
   DatasetKind dataset = DatasetKind::kNuScenes;
   std::string root;            ///< dataset root directory
@@ -21,6 +32,12 @@ struct DataConfig {
   std::string train_split = "train";
   std::string val_split = "val";
   std::string cache_dir;       ///< `dtcl prepare` output; empty = <root>/.dtcl_cache
+  /// nuScenes can_bus[7:16] source (CanBusSource); scenes without pose
+  /// messages (blacklisted / no file) get zeros either way, as in MapTR.
+  CanBusSource can_bus = CanBusSource::kAuto;
+  /// The CAN-bus expansion folder (`<scene>_pose.json` files); empty =
+  /// <root>/can_bus. MapTR's layout has it beside the root: ../can_bus.
+  std::string can_bus_dir;
   /// Model-frame range [xmin, ymin, xmax, ymax] in metres.
   std::vector<double> pc_range{-15.0, -30.0, 15.0, 30.0};
   std::vector<std::string> classes{"divider", "ped_crossing", "boundary"};
@@ -60,6 +77,8 @@ struct DataConfig {
     v("train_split", train_split, "split used for training");
     v("val_split", val_split, "split used for evaluation");
     v("cache_dir", cache_dir, "prepare cache directory");
+    v("can_bus", can_bus, "nuScenes can_bus[7:16] from the CAN-bus expansion: auto | none | required");
+    v("can_bus_dir", can_bus_dir, "CAN-bus expansion folder (empty = <root>/can_bus)");
     v("pc_range", pc_range, "[xmin, ymin, xmax, ymax] metres");
     v("classes", classes, "map class names, in label order");
     v("num_points", num_points, "points per GT instance");
@@ -85,6 +104,9 @@ struct DataConfig {
   }
 
   void validate(const config::Key& k) const {
+    config::require(can_bus != CanBusSource::kRequired || dataset == DatasetKind::kNuScenes,
+                    k / "can_bus", "'required' needs dataset nuscenes (the CAN-bus expansion is "
+                    "nuScenes only), got dataset av2");
     config::require(pc_range.size() == 4, k / "pc_range",
                     "expected 4 values [xmin, ymin, xmax, ymax], got ", pc_range.size());
     config::require(pc_range[0] < pc_range[2] && pc_range[1] < pc_range[3],

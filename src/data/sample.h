@@ -10,11 +10,13 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "core/geometry/polyline.h"
 #include "core/geometry/pose.h"
+#include "data/can_bus.h"
 
 namespace dtcl::data {
 
@@ -45,6 +47,11 @@ struct FrameInfo {
   Pose3 ego2global;          ///< ego pose at the key frame (lidar) timestamp
   std::string lidar_path;    ///< LiDAR sweep of the key frame ("" if none)
   std::vector<CameraInfo> cameras;  ///< in the configured camera order
+  /// MapTR's absolute can_bus of this frame (data/can_bus.h) when its CAN
+  /// signals are known: from the nuScenes CAN-bus expansion (data.can_bus),
+  /// or verbatim from a calibration file's "can_bus". Unset: the loader
+  /// builds it from ego2global with zeros at [7:16].
+  std::optional<CanBusVector> can_bus;
 };
 
 /// A training / evaluation sample: the current key frame, its history and

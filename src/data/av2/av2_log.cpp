@@ -6,6 +6,7 @@
 
 #include "core/error.h"
 #include "data/av2/feather_table.h"
+#include "data/camera_projection.h"
 
 namespace dtcl::data::av2 {
 
@@ -214,9 +215,7 @@ FrameInfo Av2Log::frame_info(const Av2Frame& frame, int frame_index) const {
     cam.cam2ego = calib_.sensor2ego.at(name);
     cam.ego2global = poses_.at(frame.camera_ns[c]);
     cam.cam2model = global2model * cam.ego2global * cam.cam2ego;
-    Eigen::Matrix4d K4 = Eigen::Matrix4d::Identity();
-    K4.topLeftCorner<3, 3>() = k.K;
-    cam.model2img = K4 * cam.cam2model.inverse().matrix();
+    cam.model2img = model2img(cam.intrinsics, cam.cam2model);
     f.cameras.push_back(std::move(cam));
   }
   return f;

@@ -11,6 +11,7 @@
 #include "core/log.h"
 #include "core/random.h"
 #include "data/av2/av2_log.h"
+#include "data/can_bus.h"
 #include "data/map/instance_targets.h"
 #include "data/map/raster_targets.h"
 #include "data/pipeline/image_pipeline.h"
@@ -60,27 +61,19 @@ pipeline::ImageOptions image_options(const DataConfig& cfg, bool training) {
   return o;
 }
 
-// MapTR's can_bus layout: [0:3] ego translation, [3:7] ego quaternion
-// (w, x, y, z), [7:16] CAN signals (zeros: no CAN-bus expansion), [16] yaw
-// (rad, [0, 2π)), [17] yaw (deg, [0, 360)); [0:3] and [17] become deltas
-// to the previous frame of the queue (zero for the oldest).
+// The network's can_bus (data/can_bus.h): the frame's absolute vector
+// (FrameInfo::can_bus, else built from ego2global with zero CAN signals),
+// with [0:3] and [17] replaced by deltas to the previous frame of the queue
+// (zero for the oldest), as MapTR's forward_test / union2one do.
 void can_bus(const FrameInfo& f, const FrameInfo* prev, float* out) {
+  const CanBusVector v = f.can_bus ? *f.can_bus : maptr_can_bus(f.ego2global, CanSignals{});
   std::fill(out, out + 18, 0.0f);
-  auto yaw_rad = [](const FrameInfo& x) {
-    double y = x.ego2global.yaw();
-    if (y < 0) y += 2 * M_PI;
-    return y;
-  };
-  const Eigen::Quaterniond& q = f.ego2global.rotation;
-  out[3] = static_cast<float>(q.w());
-  out[4] = static_cast<float>(q.x());
-  out[5] = static_cast<float>(q.y());
-  out[6] = static_cast<float>(q.z());
-  out[16] = static_cast<float>(yaw_rad(f));
+  for (size_t i = 3; i < 17; ++i) out[i] = static_cast<float>(v[i]);
   if (prev) {
     const Eigen::Vector3d d = f.ego2global.translation - prev->ego2global.translation;
     for (int i = 0; i < 3; ++i) out[i] = static_cast<float>(d[i]);
-    out[17] = static_cast<float>((yaw_rad(f) - yaw_rad(*prev)) * 180.0 / M_PI);
+    out[17] = static_cast<float>(
+        (patch_angle_rad(f.ego2global) - patch_angle_rad(prev->ego2global)) * 180.0 / M_PI);
   }
 }
 
@@ -168,6 +161,9 @@ FrameBatch frame_batch(const std::vector<const FrameInfo*>& frames,
   fb.intrinsics = at::zeros({B, N, 3, 3}, at::kFloat);
   fb.cam2model = at::empty({B, N, 4, 4}, at::kFloat);
   fb.img_aug = at::empty({B, N, 4, 4}, at::kFloat);
+  fb.cam_intrinsics = at::empty({B, N, 3, 3}, at::kFloat);
+  fb.cam2ego = at::empty({B, N, 4, 4}, at::kFloat);
+  fb.model2ego = at::empty({B, 4, 4}, at::kFloat);
   fb.can_bus = at::empty({B, 18}, at::kFloat);
   if (with_depth) fb.depth = at::zeros({B, N, H, W}, at::kFloat);
   float* img = fb.images.data_ptr<float>();
@@ -177,6 +173,7 @@ FrameBatch frame_batch(const std::vector<const FrameInfo*>& frames,
     const FrameInfo& f = *frames[static_cast<size_t>(b)];
     fb.tokens.push_back(f.token);
     can_bus(f, prevs[static_cast<size_t>(b)], fb.can_bus.data_ptr<float>() + b * 18);
+    put4(fb.model2ego.data_ptr<float>() + b * 16, f.model2ego.matrix());
     std::mt19937_64 rng(mix(seeds[static_cast<size_t>(b)], 0xC0FFEE));
     std::vector<pipeline::LidarPoint> pts;
     if (with_depth) pts = lidar_points(f.lidar_path);
@@ -200,6 +197,9 @@ FrameBatch frame_batch(const std::vector<const FrameInfo*>& frames,
       put4(fb.model2img.data_ptr<float>() + bn * 16, P);
       put4(fb.cam2model.data_ptr<float>() + bn * 16, c.cam2model.matrix());
       put4(fb.img_aug.data_ptr<float>() + bn * 16, g.img_aug);
+      put4(fb.cam2ego.data_ptr<float>() + bn * 16, c.cam2ego.matrix());
+      float* kraw = fb.cam_intrinsics.data_ptr<float>() + bn * 9;
+      for (int i = 0; i < 9; ++i) kraw[i] = static_cast<float>(c.intrinsics(i / 3, i % 3));
       const Eigen::Matrix3d K = g.img_aug.topLeftCorner<3, 3>() * c.intrinsics;
       float* kp = fb.intrinsics.data_ptr<float>() + bn * 9;
       for (int i = 0; i < 9; ++i) kp[i] = static_cast<float>(K(i / 3, i % 3));
@@ -231,8 +231,11 @@ uint64_t epoch_seed(uint64_t seed, int64_t epoch) {
 
 Batch collate(const std::vector<Sample>& samples, const std::vector<size_t>& sample_ids,
               const DataConfig& cfg, bool training, uint64_t epoch_seed) {
-  TORCH_CHECK(!samples.empty(), "collate: expected at least one sample");
-  TORCH_CHECK(samples.size() == sample_ids.size(), "collate: expected one id per sample");
+  DTCL_CHECK(!samples.empty(), ErrorKind::kRuntime, "collate",
+             "expected at least one sample, got none");
+  DTCL_CHECK(samples.size() == sample_ids.size(), ErrorKind::kRuntime, "collate",
+             "expected one sample id per sample, got ", sample_ids.size(), " ids for ",
+             samples.size(), " samples");
   Batch out;
   const size_t B = samples.size();
   // The samples' history frames, of which the first cfg.history_frames are

@@ -10,7 +10,9 @@
 
 #include "core/error.h"
 #include "core/log.h"
+#include "data/camera_projection.h"
 #include "data/map/json_fields.h"
+#include "data/nuscenes/can_bus_expansion.h"
 #include "data/nuscenes/official_splits.h"
 
 namespace dtcl::data::nusc {
@@ -76,8 +78,11 @@ void NuScenesDataset::build(const std::string& split) {
   const std::vector<std::string> names = split_scenes(cfg_.splits_file, split, cfg_.version);
   const std::set<std::string> wanted(names.begin(), names.end());
   const auto& samples = db_->samples();
-  for (const SceneRow& sc : db_->scenes()) {
+  std::vector<uint32_t> scene_rows;
+  for (uint32_t r = 0; r < db_->scenes().size(); ++r) {
+    const SceneRow& sc = db_->scenes()[r];
     if (!wanted.count(sc.name)) continue;
+    scene_rows.push_back(r);
     const std::vector<uint32_t> chain = db_->scene_samples(sc);
     for (size_t i = 0; i < chain.size(); ++i) {
       const uint32_t s = chain[i];
@@ -110,6 +115,35 @@ void NuScenesDataset::build(const std::string& split) {
   if (skipped_ > 0)
     log::warn("nuScenes ", split, ": skipped ", skipped_,
               " samples with a missing camera, sweep or image file");
+  load_can_bus(scene_rows);
+}
+
+void NuScenesDataset::load_can_bus(const std::vector<uint32_t>& scenes) {
+  if (cfg_.can_bus == CanBusSource::kNone) return;
+  const std::string dir = cfg_.can_bus_dir.empty() ? db_->root() + "/can_bus" : cfg_.can_bus_dir;
+  if (!std::filesystem::is_directory(dir)) {
+    DTCL_CHECK(cfg_.can_bus != CanBusSource::kRequired, ErrorKind::kData, dir,
+               "CAN-bus expansion folder not found (data.can_bus: required; unpack the "
+               "expansion's can_bus.zip there or set data.can_bus_dir)");
+    log::info("nuScenes ", split_, ": no CAN-bus expansion at ", dir,
+              " (data.can_bus: auto): can_bus[7:16] are zeros");
+    return;
+  }
+  size_t with = 0, without = 0;
+  for (uint32_t r : scenes) {
+    const SceneRow& sc = db_->scenes()[r];
+    const std::string path = can_pose_path(dir, sc.name);
+    std::vector<CanPoseMessage> msgs;
+    // MapTR's converter: no CAN data (blacklist, bad name, no file) → zeros.
+    if (!can_bus_unavailable(sc.name) && std::filesystem::exists(path))
+      msgs = read_can_pose_messages(path);
+    ++(msgs.empty() ? without : with);
+    for (uint32_t s : db_->scene_samples(sc))
+      can_signals_[s] = msgs.empty() ? CanSignals{}
+                                     : maptr_can_signals(msgs, db_->samples()[s].timestamp);
+  }
+  log::info("nuScenes ", split_, ": can_bus[7:16] from the CAN-bus expansion ", dir, " (", with,
+            " scenes with pose messages, ", without, " without: zeros, as MapTR)");
 }
 
 FrameInfo NuScenesDataset::frame(uint32_t s, int frame_index) const {
@@ -147,11 +181,11 @@ FrameInfo NuScenesDataset::frame(uint32_t s, int frame_index) const {
     c.ego2global = db.ego_poses()[csd.ego_pose].ego2global;
     // Each camera through its own ego pose (MapTR's lidar2img).
     c.cam2model = global2model * c.ego2global * c.cam2ego;
-    Eigen::Matrix4d k4 = Eigen::Matrix4d::Identity();
-    k4.topLeftCorner<3, 3>() = c.intrinsics;
-    c.model2img = k4 * c.cam2model.inverse().matrix();
+    c.model2img = model2img(c.intrinsics, c.cam2model);
     f.cameras.push_back(std::move(c));
   }
+  if (auto it = can_signals_.find(s); it != can_signals_.end())
+    f.can_bus = maptr_can_bus(f.ego2global, it->second);
   return f;
 }
 

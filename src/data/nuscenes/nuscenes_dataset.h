@@ -9,12 +9,17 @@
 // Splits come from cfg.splits_file (JSON {split: [scene names]}) or the
 // official lists built in; with the built-in lists and version v1.0-mini, "train"/"val" mean
 // mini_train/mini_val. Frames: model frame = the key frame's LIDAR_TOP.
+// With data.can_bus (auto / required) and the CAN-bus expansion present, every
+// frame carries MapTR's can_bus (FrameInfo::can_bus) with [7:16] from the
+// expansion's pose messages (nuscenes/can_bus_expansion.h); the pose files of
+// the split's scenes are read and checked once, at construction.
 #pragma once
 
 #include <map>
 #include <memory>
 #include <mutex>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "data/dataset.h"
@@ -64,11 +69,15 @@ class NuScenesDataset : public Dataset {
     std::vector<uint32_t> history;  ///< sample rows k+1 steps back (clamped)
   };
   void build(const std::string& split);
+  /// Fills can_signals_ for every sample of `scenes` per data.can_bus.
+  void load_can_bus(const std::vector<uint32_t>& scenes);
 
   DataConfig cfg_;
   std::string split_;
   std::shared_ptr<const NuScenesDb> db_;
   std::vector<Key> keys_;
+  /// can_bus[7:16] by sample row; empty when the expansion is not used.
+  std::unordered_map<uint32_t, CanSignals> can_signals_;
   mutable std::mutex maps_mutex_;  ///< guards maps_ (loaded on first use)
   mutable std::map<std::string, std::shared_ptr<const map::NuscMap>> maps_;
   size_t skipped_ = 0;
