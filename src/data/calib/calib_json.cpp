@@ -8,6 +8,7 @@
 
 #include "core/error.h"
 #include "core/io/atomic_file.h"
+#include "data/camera_projection.h"
 
 namespace dtcl::data {
 namespace {
@@ -148,6 +149,17 @@ FrameInfo frame_from_calib_json(const json& j, const std::string& where,
   DTCL_CHECK(image_paths.size() == camera_names.size(), ErrorKind::kUsage, "--image", "expected ",
              camera_names.size(), " images, one per camera in data.cameras order (",
              join(camera_names), "), got ", image_paths.size());
+  if (j.contains("can_bus")) {
+    const json& cb = j.at("can_bus");
+    if (!cb.is_array() || cb.size() != 18)
+      rd.fail("can_bus", "expected an array of 18 numbers (MapTR's img_metas can_bus: "
+                         "translation[3], quaternion w x y z[4], CAN signals[9], patch angle "
+                         "rad, deg), got " + Reader::kind(cb));
+    CanBusVector v{};
+    for (size_t i = 0; i < v.size(); ++i)
+      v[i] = rd.number(cb[i], "can_bus[" + std::to_string(i) + "]");
+    f.can_bus = v;
+  }
   const Pose3 global2model = (f.ego2global * f.model2ego).inverse();
   for (size_t i = 0; i < cams.size(); ++i) {
     const std::string key = "cameras[" + std::to_string(i) + "]";
@@ -180,13 +192,9 @@ FrameInfo frame_from_calib_json(const json& j, const std::string& where,
       c.cam2model = rd.pose(cj.at("sensor2lidar"), key + ".sensor2lidar");
       c.cam2ego = f.model2ego * c.cam2model;
     }
-    if (cj.contains("lidar2img")) {
-      c.model2img = rd.matrix<4, 4>(cj.at("lidar2img"), key + ".lidar2img");
-    } else {
-      Eigen::Matrix4d k4 = Eigen::Matrix4d::Identity();
-      k4.topLeftCorner<3, 3>() = c.intrinsics;
-      c.model2img = k4 * c.cam2model.inverse().matrix();
-    }
+    c.model2img = cj.contains("lidar2img")
+                      ? rd.matrix<4, 4>(cj.at("lidar2img"), key + ".lidar2img")
+                      : model2img(c.intrinsics, c.cam2model);
     f.cameras.push_back(std::move(c));
   }
   return f;
@@ -215,11 +223,13 @@ json calib_json(const FrameInfo& frame) {
                     {"sensor2ego", pose_json(c.cam2ego)},
                     {"ego2global", pose_json(c.ego2global)}});
   }
-  return {{"format", kFormat},
-          {"token", frame.token},
-          {"ego2global", pose_json(frame.ego2global)},
-          {"lidar2ego", pose_json(frame.model2ego)},
-          {"cameras", cams}};
+  json out = {{"format", kFormat},
+              {"token", frame.token},
+              {"ego2global", pose_json(frame.ego2global)},
+              {"lidar2ego", pose_json(frame.model2ego)},
+              {"cameras", cams}};
+  if (frame.can_bus) out["can_bus"] = *frame.can_bus;
+  return out;
 }
 
 void write_calib_json(const std::string& path, const FrameInfo& frame) {

@@ -13,7 +13,8 @@
 //       "sensor2ego": {"rotation": [...], "translation": [...]},
 //       "ego2global": {...},                  // optional: the camera's own ego pose
 //       "lidar2img": [[...], [...], [...], [...]]},            // optional
-//      ...]}
+//      ...],
+//    "can_bus": [18 numbers]}                                // optional
 //
 // "lidar" is the model frame (nuScenes: LIDAR_TOP; Argoverse 2: the ego
 // frame, lidar2ego = identity). Poses follow nuScenes' calibrated_sensor /
@@ -27,6 +28,16 @@
 //   lidar2img    = [K 0; 0 1] · sensor2lidar⁻¹   (original resolution)
 // A given "lidar2img" replaces the computed projection. The image pipeline
 // then resizes / pads the images and scales lidar2img with them.
+//
+// "can_bus" is MapTR's img_metas can_bus of the frame in the absolute form its
+// dataset builds (data/can_bus.h): translation, quaternion (w, x, y, z), the
+// 9 CAN signals, patch angle in rad and deg. The frame then carries it
+// (FrameInfo::can_bus): the network gets [3:17] verbatim, and [0:3] / [17]
+// become the deltas to the previous frame, which a calibration frame does
+// not have, so they are 0 whatever the file says: MapTR's forward_test
+// rule for a scene's first frame. Without the key, can_bus is built from
+// "ego2global" with zeros at [7:16]. calib_json writes it when the frame
+// carries one (a nuScenes frame read with the CAN-bus expansion).
 //
 // Errors name the file and the key (e.g. "cameras[2].intrinsics") and the
 // expected form: dtcl::Error(kData, path, ...).
