@@ -112,7 +112,7 @@ Scored score_untrained(const data::Dataset& val, const train::ExperimentConfig& 
 train::TrainResult train_schedule(const train::ResolvedConfig& rc, const DemoPaths& paths) {
   train::RunOptions ro;
   ro.work_dir = paths.work;
-  ro.resume = "auto";
+  ro.resume = train::ResumeFrom::latest();
   ro.command_line = "dtcl demo";
   train::MapTaskOptions mo;
   mo.results_dir = paths.work + "/results";

@@ -51,7 +51,7 @@ int run_train(const Args& args) {
   train::RunOptions o;
   o.work_dir = p.get("--work-dir");
   if (o.work_dir.empty()) o.work_dir = train::default_work_dir(rc.config);
-  o.resume = p.get("--resume");
+  o.resume = train::ResumeFrom::parse(p.get("--resume"));
   o.device = p.get("--device");
   o.deterministic = p.has("--deterministic");
   o.command_line = command_line;

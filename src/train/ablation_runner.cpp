@@ -37,7 +37,7 @@ std::vector<AblationRow> run_ablation(const std::string& config_file,
       if (classes.empty()) classes = rc.config.data.classes;
       RunOptions o;
       o.work_dir = work_dir + "/" + variant_dir_name(v.name);
-      o.resume = "auto";
+      o.resume = ResumeFrom::latest();
       o.command_line = "dtcl ablate " + config_file + " (variant " + v.name + ")";
       const TrainResult r = run_training(rc, o, make_task);
       if (r.last_eval.is_null()) {

@@ -2,7 +2,7 @@
 // and `dtcl demo` do it: work directory and resolved config, the process
 // group from torchrun's environment, the task, the trainer, and a summary.
 //
-//   RunOptions o;  o.work_dir = "work_dirs/x";  o.resume = "auto";
+//   RunOptions o;  o.work_dir = "work_dirs/x";  o.resume = ResumeFrom::latest();
 //   TrainResult r = run_training(load_experiment(cfg_path, sets), o, make_map_task);
 //
 // `dtcl train --nproc N` re-executes the binary N times through
@@ -22,7 +22,7 @@ namespace dtcl::train {
 
 struct RunOptions {
   std::string work_dir;  ///< "" = work_dirs/<config name>
-  std::string resume;    ///< "", "auto" or a checkpoint path
+  ResumeFrom resume;     ///< fresh, the work dir's latest, or a file
   std::string device;    ///< "" = train.device
   bool deterministic = false;  ///< overrides train.deterministic when true
   std::string command_line;

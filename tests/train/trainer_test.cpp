@@ -95,23 +95,40 @@ TrainerOptions tiny_options(const std::string& work_dir) {
   return o;
 }
 
-TEST(ShardIndices, RanksSplitTheCombinedBatch) {
-  // One process with batch 4 sees exactly what two processes with batch 2 see.
+TEST(ShardLayout, RanksAndForwardsSplitTheCombinedBatch) {
+  // num_samples, seed, batch, accumulate, world size
+  const ShardLayout one{12, 3, 4, 1, 1};
+  const ShardLayout ranks{12, 3, 2, 1, 2};
+  const ShardLayout forwards{12, 3, 2, 2, 1};
+  ASSERT_EQ(one.iters_per_epoch(), 3);
+  ASSERT_EQ(ranks.iters_per_epoch(), 3);
+  ASSERT_EQ(forwards.iters_per_epoch(), 3);
+  // One process with batch 4 sees exactly what two processes with batch 2
+  // see, and what one process of batch 2 sees in two accumulated forwards.
   for (int64_t iter : {0, 1, 2, 5}) {
-    auto one = shard_indices(12, 3, iter, 3, 0, 1, 0, 1, 4);
-    auto r0 = shard_indices(12, 3, iter, 3, 0, 1, 0, 2, 2);
-    auto r1 = shard_indices(12, 3, iter, 3, 0, 1, 1, 2, 2);
+    auto r0 = ranks.indices(iter, 0, 0);
+    auto r1 = ranks.indices(iter, 0, 1);
     r0.insert(r0.end(), r1.begin(), r1.end());
-    EXPECT_EQ(one, r0) << "iter " << iter;
+    EXPECT_EQ(one.indices(iter, 0, 0), r0) << "iter " << iter;
+    auto f0 = forwards.indices(iter, 0, 0);
+    auto f1 = forwards.indices(iter, 1, 0);
+    f0.insert(f0.end(), f1.begin(), f1.end());
+    EXPECT_EQ(one.indices(iter, 0, 0), f0) << "iter " << iter;
+    EXPECT_EQ(one.request(iter, 0, 0).epoch, iter / 3);
   }
   // An epoch visits every sample once.
   std::set<int64_t> all;
   for (int64_t it = 0; it < 3; ++it) {
-    for (int64_t i : shard_indices(12, 3, it, 3, 0, 1, 0, 1, 4)) all.insert(i);
+    for (int64_t i : one.indices(it, 0, 0)) all.insert(i);
   }
   EXPECT_EQ(all.size(), 12u);
   // Different epochs are shuffled differently.
-  EXPECT_NE(shard_indices(12, 3, 0, 3, 0, 1, 0, 1, 4), shard_indices(12, 3, 3, 3, 0, 1, 0, 1, 4));
+  EXPECT_NE(one.indices(0, 0, 0), one.indices(3, 0, 0));
+  // A forward or rank the layout does not have, and a split smaller than
+  // one effective batch, are errors naming what is wrong.
+  DTCL_EXPECT_THROW_CONTAINS(forwards.indices(0, 2, 0), "shard of forward 2 on rank 0");
+  DTCL_EXPECT_THROW_CONTAINS((ShardLayout{3, 0, 2, 1, 2}.indices(0, 0, 0)),
+                             "fewer than one effective batch of 4");
 }
 
 TEST(Trainer, ResumeReproducesUninterruptedLosses) {
@@ -139,7 +156,7 @@ TEST(Trainer, ResumeReproducesUninterruptedLosses) {
     for (auto& p : tc.model().parameters()) p.fill_(0.7f);
   }
   auto o = tiny_options(dir_b);
-  o.resume = "auto";
+  o.resume = ResumeFrom::latest();
   const TrainResult rest = Trainer(o, tc, single).run();
   EXPECT_EQ(rest.start_iter, 5);
   ASSERT_EQ(rest.losses.size(), 7u);
