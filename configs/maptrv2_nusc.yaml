@@ -18,7 +18,8 @@ model:
     lss_z_range: [-10.0, 10.0]
     lss_downsample: 2
     lss_aspp_mid: 96
-    lss_voxel_trunc: true     # MapTRv2 voxel_pooling_prepare_v2: .long() truncates
+    lss_voxel_trunc: true     # MapTRv2 LSSTransform bev_pool: .long() truncates
+    lss_geometry: maptrv2     # static camera2ego, ego->lidar, original K (get_geometry_v1)
   decoder:
     decoupled_self_attention: true
   hybrid:

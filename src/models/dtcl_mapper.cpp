@@ -32,7 +32,8 @@ DTCLMapperImpl::DTCLMapperImpl(const DTCLMapperOptions& options) : options_(opti
                                          .z_range(vt.lss_z_range)
                                          .downsample(vt.lss_downsample)
                                          .aspp_mid(vt.lss_aspp_mid)
-                                         .truncate_voxel_index(vt.lss_voxel_trunc)));
+                                         .truncate_voxel_index(vt.lss_voxel_trunc)
+                                         .geometry(vt.lss_geometry)));
   } else {
     encoder = register_module(
         "encoder",
@@ -110,7 +111,9 @@ MapPredictions DTCLMapperImpl::forward(const data::FrameBatch& frame, const Forw
   MapPredictions out;
   torch::Tensor bev;  // [B, C, H, W]
   if (lss) {
-    auto l = lss->forward(feats[0], frame.intrinsics, frame.cam2model, frame.img_aug, img_h, img_w);
+    const LssCameraInputs cams{frame.intrinsics, frame.cam2model, frame.img_aug,
+                               frame.cam_intrinsics, frame.cam2ego, frame.model2ego};
+    auto l = lss->forward(feats[0], cams, img_h, img_w);
     bev = l.bev;
     out.depth = l.depth;
   } else {

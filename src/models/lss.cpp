@@ -103,6 +103,43 @@ torch::Tensor lss_frustum_points(const torch::Tensor& K, const torch::Tensor& ca
   return pts + trans.view({B, N, 1, 1, 1, 3});
 }
 
+torch::Tensor lss_frustum_points_maptrv2(const torch::Tensor& K, const torch::Tensor& img_aug,
+                                         const torch::Tensor& cam2ego,
+                                         const torch::Tensor& model2ego,
+                                         const torch::Tensor& depths, int64_t h, int64_t w,
+                                         int64_t img_h, int64_t img_w) {
+  auto o = depths.options();
+  const int64_t D = depths.size(0), B = K.size(0), N = K.size(1);
+  TORCH_CHECK(K.dim() == 4 && K.size(2) == 3 && K.size(3) == 3, "Lss: expected cam_intrinsics ",
+              "[B, N, 3, 3], got ", K.sizes());
+  TORCH_CHECK(img_aug.sizes() == torch::IntArrayRef({B, N, 4, 4}) &&
+                  cam2ego.sizes() == torch::IntArrayRef({B, N, 4, 4}),
+              "Lss: expected img_aug and cam2ego [", B, ", ", N, ", 4, 4], got ", img_aug.sizes(),
+              " and ", cam2ego.sizes());
+  TORCH_CHECK(model2ego.sizes() == torch::IntArrayRef({B, 4, 4}), "Lss: expected model2ego [", B,
+              ", 4, 4], got ", model2ego.sizes());
+  auto xs = torch::linspace(0, static_cast<double>(img_w - 1), w, o).view({1, 1, w}).expand({D, h, w});
+  auto ys = torch::linspace(0, static_cast<double>(img_h - 1), h, o).view({1, h, 1}).expand({D, h, w});
+  auto ds = depths.view({D, 1, 1}).expand({D, h, w});
+  auto frustum = torch::stack({xs, ys, ds}, -1);                        // [D, h, w, 3]
+  auto aug = img_aug.to(o), c2e = cam2ego.to(o), m2e = model2ego.to(o);
+  auto post_rot = aug.narrow(2, 0, 3).narrow(3, 0, 3);
+  auto post_trans = aug.narrow(2, 0, 3).select(3, 3);                   // [B, N, 3]
+  // Undo the image augmentation: [B, N, D, h, w, 3, 1].
+  auto pts = frustum.view({1, 1, D, h, w, 3}) - post_trans.view({B, N, 1, 1, 1, 3});
+  pts = torch::matmul(torch::inverse(post_rot).view({B, N, 1, 1, 1, 3, 3}), pts.unsqueeze(-1));
+  pts = torch::cat({pts.narrow(5, 0, 2) * pts.narrow(5, 2, 1), pts.narrow(5, 2, 1)}, 5);
+  // Camera → ego with the static extrinsics.
+  auto combine = torch::matmul(c2e.narrow(2, 0, 3).narrow(3, 0, 3), torch::inverse(K.to(o)));
+  pts = torch::matmul(combine.view({B, N, 1, 1, 1, 3, 3}), pts).squeeze(-1);
+  pts = pts + c2e.narrow(2, 0, 3).select(3, 3).view({B, N, 1, 1, 1, 3});
+  // Ego → model frame (lidar) at the key frame.
+  pts = pts - m2e.narrow(1, 0, 3).select(2, 3).view({B, 1, 1, 1, 1, 3});
+  auto m2e_rot = m2e.narrow(1, 0, 3).narrow(2, 0, 3);
+  return torch::matmul(torch::inverse(m2e_rot).view({B, 1, 1, 1, 1, 3, 3}), pts.unsqueeze(-1))
+      .squeeze(-1);
+}
+
 torch::Tensor lss_voxel_index(const torch::Tensor& pts, const torch::Tensor& lo,
                               const torch::Tensor& cell, bool truncate) {
   auto scaled = (pts - lo) / cell;
@@ -122,17 +159,46 @@ LssImpl::LssImpl(const LssOptions& o) : options_(o) {
 LssOutput LssImpl::forward(const torch::Tensor& feats, const torch::Tensor& intrinsics,
                            const torch::Tensor& cam2model, const torch::Tensor& img_aug,
                            int64_t img_h, int64_t img_w) {
+  TORCH_CHECK(options_.geometry() == LssGeometry::kModelFrame,
+              "Lss: the maptrv2 geometry needs cam_intrinsics, cam2ego and model2ego "
+              "(forward with LssCameraInputs)");
+  LssCameraInputs cams;
+  cams.intrinsics = intrinsics;
+  cams.cam2model = cam2model;
+  cams.img_aug = img_aug;
+  return forward(feats, cams, img_h, img_w);
+}
+
+LssOutput LssImpl::forward(const torch::Tensor& feats, const LssCameraInputs& cams, int64_t img_h,
+                           int64_t img_w) {
   const auto& o = options_;
   TORCH_CHECK(feats.dim() == 5 && feats.size(2) == o.embed_dims(), "Lss: expected feats [B, N, ",
               o.embed_dims(), ", h, w], got ", feats.sizes());
   const int64_t B = feats.size(0), N = feats.size(1);
   const int64_t h = feats.size(3), w = feats.size(4), D = num_bins_;
-  auto cam = lss_camera_vector(intrinsics, img_aug, cam2model).to(feats.options());
+  const bool v2 = o.geometry() == LssGeometry::kMapTRv2;
+  TORCH_CHECK(cams.img_aug.defined(), "Lss: expected img_aug [B, N, 4, 4], got undefined");
+  if (v2) {
+    TORCH_CHECK(cams.cam_intrinsics.defined() && cams.cam2ego.defined() &&
+                    cams.model2ego.defined(),
+                "Lss: lss_geometry maptrv2 expects cam_intrinsics, cam2ego and model2ego, got",
+                cams.cam_intrinsics.defined() ? "" : " no cam_intrinsics",
+                cams.cam2ego.defined() ? "" : " no cam2ego",
+                cams.model2ego.defined() ? "" : " no model2ego");
+  } else {
+    TORCH_CHECK(cams.intrinsics.defined() && cams.cam2model.defined(),
+                "Lss: lss_geometry model_frame expects intrinsics and cam2model");
+  }
+  auto cam = (v2 ? lss_camera_vector(cams.cam_intrinsics, cams.img_aug, cams.cam2ego)
+                 : lss_camera_vector(cams.intrinsics, cams.img_aug, cams.cam2model))
+                 .to(feats.options());
   auto [depth_logits, context] = depthnet(feats.flatten(0, 1), cam);
   auto depth = torch::softmax(depth_logits, 1);                        // [BN, D, h, w]
   auto depths = torch::arange(o.dbound()[0], o.dbound()[1] - 1e-6, o.dbound()[2], feats.options())
                     .narrow(0, 0, D);
-  auto pts = lss_frustum_points(intrinsics, cam2model, depths, h, w, img_h, img_w);
+  auto pts = v2 ? lss_frustum_points_maptrv2(cams.cam_intrinsics, cams.img_aug, cams.cam2ego,
+                                             cams.model2ego, depths, h, w, img_h, img_w)
+                : lss_frustum_points(cams.intrinsics, cams.cam2model, depths, h, w, img_h, img_w);
   const auto& pc = o.pc_range();
   const int64_t nx = o.bev_w() * o.downsample(), ny = o.bev_h() * o.downsample();
   auto lo = torch::tensor({pc[0], pc[1], o.z_range()[0]}, pts.options());

@@ -27,6 +27,21 @@ DTCL_CONFIG_ENUM(ViewTransformerKind, {ViewTransformerKind::kGkt, "gkt"},
                  {ViewTransformerKind::kBevFormer, "bevformer"},
                  {ViewTransformerKind::kLss, "lss"})
 
+/// The camera geometry the LSS encoder lifts with (models/lss.h).
+enum class LssGeometry {
+  /// camera → model frame through each camera's own ego pose (cam2model,
+  /// the projection every other encoder uses), intrinsics at the network
+  /// input resolution.
+  kModelFrame,
+  /// MapTRv2's inputs: static camera → ego then ego → lidar (no ego motion
+  /// between camera and key-frame timestamps), original intrinsics with
+  /// img_aug undone first (v2 modules/encoder.py get_geometry_v1 /
+  /// get_mlp_input).
+  kMapTRv2,
+};
+DTCL_CONFIG_ENUM(LssGeometry, {LssGeometry::kModelFrame, "model_frame"},
+                 {LssGeometry::kMapTRv2, "maptrv2"})
+
 enum class PointOrder { kPrincipalAxis, kScore };
 DTCL_CONFIG_ENUM(PointOrder, {PointOrder::kPrincipalAxis, "principal_axis"},
                  {PointOrder::kScore, "score"})
@@ -92,6 +107,7 @@ struct ViewTransformerConfig {
   int lss_downsample = 2;
   int lss_aspp_mid = 96;
   bool lss_voxel_trunc = false;  ///< MapTRv2's voxel index: truncate toward zero (not floor)
+  LssGeometry lss_geometry = LssGeometry::kModelFrame;  ///< frustum + DepthNet camera inputs
 
   template <class V>
   void visit(V& v) {
@@ -113,6 +129,9 @@ struct ViewTransformerConfig {
     v("lss_aspp_mid", lss_aspp_mid, "LSS DepthNet ASPP mid channels");
     v("lss_voxel_trunc", lss_voxel_trunc,
       "LSS voxel index truncates toward zero like MapTRv2's .long() (false = floor)");
+    v("lss_geometry", lss_geometry,
+      "LSS camera geometry: model_frame (cam2model with ego motion) | maptrv2 (static "
+      "cam2ego, ego->lidar, original intrinsics)");
   }
   void validate(const config::Key& k) const {
     config::require(num_layers >= 1, k / "num_layers", "must be >= 1, got ", num_layers);

@@ -32,6 +32,10 @@ data::FrameBatch make_synthetic_frame(int64_t B, int64_t N, int64_t img_h, int64
   f.model2img = torch::stack(m2i).to(torch::kFloat).unsqueeze(0).repeat({B, 1, 1, 1});
   f.intrinsics = K.to(torch::kFloat).view({1, 1, 3, 3}).repeat({B, N, 1, 1});
   f.img_aug = torch::eye(4).view({1, 1, 4, 4}).repeat({B, N, 1, 1});
+  // A static rig in the ego frame = model frame (lidar2ego = I).
+  f.cam_intrinsics = f.intrinsics.clone();
+  f.cam2ego = f.cam2model.clone();
+  f.model2ego = torch::eye(4).view({1, 4, 4}).repeat({B, 1, 1});
   f.can_bus = torch::zeros({B, 18});
   return f;
 }

@@ -26,6 +26,9 @@ data::FrameBatch frame_to(const data::FrameBatch& f, const c10::Device& d) {
   o.intrinsics = move(f.intrinsics, d);
   o.cam2model = move(f.cam2model, d);
   o.img_aug = move(f.img_aug, d);
+  o.cam_intrinsics = move(f.cam_intrinsics, d);
+  o.cam2ego = move(f.cam2ego, d);
+  o.model2ego = move(f.model2ego, d);
   o.can_bus = move(f.can_bus, d);
   o.depth = move(f.depth, d);
   o.targets.labels = move_all(f.targets.labels, d);
