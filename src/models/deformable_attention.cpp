@@ -17,6 +17,22 @@ torch::Tensor deform_offset_bias_init(int64_t heads, int64_t groups, int64_t poi
   return (grid * scale).flatten();
 }
 
+void init_deform_attention(const nn::Linear& sampling_offsets, const nn::Linear& attention_weights,
+                           int64_t heads, int64_t groups, int64_t points,
+                           std::initializer_list<const nn::Linear*> projections) {
+  if (sampling_offsets) {
+    nn::init::zeros_(sampling_offsets->weight);
+    sampling_offsets->bias.copy_(deform_offset_bias_init(heads, groups, points));
+    nn::init::zeros_(attention_weights->weight);
+    nn::init::zeros_(attention_weights->bias);
+  }
+  for (const nn::Linear* lin : projections) {
+    if (!*lin) continue;
+    nn::init::xavier_uniform_((*lin)->weight);
+    nn::init::zeros_((*lin)->bias);
+  }
+}
+
 torch::Tensor bev_cell_centres(int64_t bev_h, int64_t bev_w, const torch::TensorOptions& o) {
   auto ys = (torch::arange(bev_h, o) + 0.5) / static_cast<double>(bev_h);
   auto xs = (torch::arange(bev_w, o) + 0.5) / static_cast<double>(bev_w);
@@ -40,17 +56,9 @@ MsDeformAttentionImpl::MsDeformAttentionImpl(const MsDeformAttentionOptions& o) 
 
 void MsDeformAttentionImpl::reset_parameters() {
   torch::NoGradGuard ng;
-  nn::init::zeros_(sampling_offsets->weight);
-  sampling_offsets->bias.copy_(deform_offset_bias_init(options_.num_heads(), options_.num_levels(),
-                                                       options_.num_points()));
-  nn::init::zeros_(attention_weights->weight);
-  nn::init::zeros_(attention_weights->bias);
-  nn::init::xavier_uniform_(value_proj->weight);
-  nn::init::zeros_(value_proj->bias);
-  if (out_proj) {
-    nn::init::xavier_uniform_(out_proj->weight);
-    nn::init::zeros_(out_proj->bias);
-  }
+  init_deform_attention(sampling_offsets, attention_weights, options_.num_heads(),
+                        options_.num_levels(), options_.num_points(),
+                        {&value_proj, &out_proj});  // out_proj may be absent
 }
 
 torch::Tensor MsDeformAttentionImpl::forward(const torch::Tensor& query,
@@ -105,15 +113,9 @@ TemporalSelfAttentionImpl::TemporalSelfAttentionImpl(const TemporalSelfAttention
 
 void TemporalSelfAttentionImpl::reset_parameters() {
   torch::NoGradGuard ng;
-  nn::init::zeros_(sampling_offsets->weight);
-  sampling_offsets->bias.copy_(deform_offset_bias_init(options_.num_heads(), 2,
-                                                       options_.num_points()));
-  nn::init::zeros_(attention_weights->weight);
-  nn::init::zeros_(attention_weights->bias);
-  for (auto* lin : {value_proj.get(), out_proj.get()}) {
-    nn::init::xavier_uniform_(lin->weight);
-    nn::init::zeros_(lin->bias);
-  }
+  // The two BEV queues take the place of levels.
+  init_deform_attention(sampling_offsets, attention_weights, options_.num_heads(), 2,
+                        options_.num_points(), {&value_proj, &out_proj});
 }
 
 torch::Tensor TemporalSelfAttentionImpl::forward(const torch::Tensor& query,

@@ -21,6 +21,19 @@ namespace dtcl::models {
 /// → float [heads, groups, points, 2] flattened to heads·groups·points·2.
 torch::Tensor deform_offset_bias_init(int64_t heads, int64_t groups, int64_t points);
 
+/// mmcv's init of the deformable-attention Linears, in this order (the RNG
+/// stream, and so every seeded model, depends on it):
+///   - if `sampling_offsets` is not empty: its weight 0 and its bias
+///     deform_offset_bias_init(heads, groups, points), then
+///     `attention_weights` weight and bias 0;
+///   - each of `projections` in turn (empty ones skipped): xavier-uniform
+///     weight, zero bias.
+/// Call under torch::NoGradGuard (reset_parameters does).
+void init_deform_attention(const torch::nn::Linear& sampling_offsets,
+                           const torch::nn::Linear& attention_weights, int64_t heads,
+                           int64_t groups, int64_t points,
+                           std::initializer_list<const torch::nn::Linear*> projections);
+
 struct MsDeformAttentionOptions {
   explicit MsDeformAttentionOptions(int64_t embed_dims) : embed_dims_(embed_dims) {}
   TORCH_ARG(int64_t, embed_dims);

@@ -76,18 +76,12 @@ void SpatialCrossAttentionImpl::reset_parameters() {
   torch::NoGradGuard ng;
   // model.md §3.2: GKT's zero init is overwritten by the transformer's xavier
   // pass; the deformable variant keeps mmcv's circle / zero init.
+  // NOTE: the xavier draw comes first for both variants (the deformable one
+  // then zeroes it): it is part of the RNG stream of every seeded model.
   nn::init::xavier_uniform_(attention_weights->weight);
   nn::init::zeros_(attention_weights->bias);
-  if (sampling_offsets) {
-    nn::init::zeros_(sampling_offsets->weight);
-    sampling_offsets->bias.copy_(deform_offset_bias_init(
-        options_.num_heads(), options_.num_levels(), options_.num_points()));
-    nn::init::zeros_(attention_weights->weight);
-  }
-  for (auto* lin : {value_proj.get(), out_proj.get()}) {
-    nn::init::xavier_uniform_(lin->weight);
-    nn::init::zeros_(lin->bias);
-  }
+  init_deform_attention(sampling_offsets, attention_weights, options_.num_heads(),
+                        options_.num_levels(), options_.num_points(), {&value_proj, &out_proj});
 }
 
 torch::Tensor SpatialCrossAttentionImpl::forward(const torch::Tensor& query,
