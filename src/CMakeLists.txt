@@ -23,8 +23,10 @@ dtcl_add_layer(dtcl_eval DIR eval PCH none
 dtcl_add_layer(dtcl_data DIR data PCH none
   DEPS dtcl_core PkgConfig::GEOS PkgConfig::LZ4 PkgConfig::ZSTD simdjson::simdjson
        opencv_core opencv_imgproc opencv_imgcodecs)
+# models uses data's batch types (data/batch.h) and ModelDataSpec; data never
+# includes models.
 dtcl_add_layer(dtcl_models DIR models PCH torch
-  DEPS dtcl_ops dtcl_core)
+  DEPS dtcl_data dtcl_ops dtcl_core)
 dtcl_add_layer(dtcl_losses DIR losses PCH torch
   DEPS dtcl_models dtcl_ops dtcl_data dtcl_core)
 dtcl_add_layer(dtcl_train DIR train PCH torch

@@ -18,6 +18,7 @@
 #include "core/op_profile.h"
 #include "core/stopwatch.h"
 #include "core/threads.h"
+#include "data/camera_count.h"
 #include "models/dtcl_mapper.h"
 #include "models/synthetic_frame.h"
 #include "ops/kernel_bench.h"
@@ -207,7 +208,7 @@ int run_bench(const Args& args) {
   const auto& cfg = rc.config;
   const auto device = parse_device(p.get("--device"));
   const models::InferenceOptions inference = read_inference_options(p);
-  auto model = models::build_model(cfg.model, cfg.data);
+  auto model = models::build_model(cfg.model, data::model_data_spec(cfg.data));
   if (p.num_pos() >= 2) torch::load(model, p.pos(1));
   model->to(device);
   const auto [params, trainable] = models::count_parameters(*model);
@@ -216,9 +217,7 @@ int run_bench(const Args& args) {
     return 0;
   }
   models::prepare_inference(*model, inference, device);
-  const int64_t cams = cfg.data.cameras.empty()
-                           ? (cfg.data.dataset == data::DatasetKind::kArgoverse2 ? 7 : 6)
-                           : static_cast<int64_t>(cfg.data.cameras.size());
+  const int64_t cams = data::num_cameras(cfg.data);
   // The padded network input of the reference pipeline: 0.5 × 1600 × 900 → 480 × 800.
   const int64_t img_h = 480, img_w = 800, batch = p.get_int("--batch");
   auto frame = to_device(models::make_synthetic_frame(batch, cams, img_h, img_w), device);

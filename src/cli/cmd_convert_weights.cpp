@@ -35,7 +35,7 @@ int run_convert_weights(const Args& args) {
 
   const auto rc = train::load_experiment(p.get("--config"), p.all("--set"));
   const auto source = models::read_state_dict(p.pos(0));
-  auto model = models::build_model(rc.config.model, rc.config.data);
+  auto model = models::build_model(rc.config.model, data::model_data_spec(rc.config.data));
   const train::ConvertReport report = train::convert_weights(
       source, format, rc.config.model, *model, p.all("--allow-missing"), p.pos(0));
   train::write_converted_checkpoint(p.get("--out"), model, rc, report, p.pos(0), format,

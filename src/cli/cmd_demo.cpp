@@ -99,7 +99,7 @@ Scored score(models::DTCLMapper& model, const data::Dataset& val, const train::E
 Scored score_untrained(const data::Dataset& val, const train::ExperimentConfig& cfg,
                        const c10::Device& device) {
   torch::manual_seed(static_cast<uint64_t>(cfg.seed));
-  auto model = models::build_model(cfg.model, cfg.data);
+  auto model = models::build_model(cfg.model, data::model_data_spec(cfg.data));
   model->to(device);
   Scored s = score(model, val, cfg, device);
   std::cout << "demo: untrained mAP " << s.eval.map << " on " << s.pred.tokens.size()
@@ -136,7 +136,7 @@ Scored score_trained(const train::ResolvedConfig& rc, const train::TrainResult& 
   const std::string& ckpt = tr.last_checkpoint;
   DTCL_CHECK(!ckpt.empty() && fs::exists(ckpt), ErrorKind::kRuntime, paths.work,
              "training wrote no checkpoint to evaluate");
-  auto model = models::build_model(cfg.model, cfg.data);
+  auto model = models::build_model(cfg.model, data::model_data_spec(cfg.data));
   train::load_model_weights(ckpt, model);
   model->to(device);
   Scored s = score(model, val, cfg, device);

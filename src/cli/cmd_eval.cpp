@@ -68,7 +68,7 @@ int eval_checkpoint(const ArgParser& p) {
   const auto& cfg = rc.config;
   const std::string split = p.get("--split").empty() ? cfg.data.val_split : p.get("--split");
   const c10::Device device = parse_device(cfg.train.device);
-  auto model = models::build_model(cfg.model, cfg.data);
+  auto model = models::build_model(cfg.model, data::model_data_spec(cfg.data));
   const train::CheckpointMeta meta = train::load_model_weights(p.pos(1), model);
   if (!meta.config_hash.empty() && meta.config_hash != rc.hash) {
     log::warn("checkpoint config hash ", meta.config_hash, " differs from the config's ", rc.hash);

@@ -81,7 +81,7 @@ int run_infer(const Args& args) {
   }
 
   const c10::Device device = parse_device(cfg.train.device);
-  auto model = models::build_model(cfg.model, cfg.data);
+  auto model = models::build_model(cfg.model, data::model_data_spec(cfg.data));
   train::load_model_weights(p.pos(1), model);
   model->to(device);
   models::prepare_inference(*model, read_inference_options(p), device);

@@ -160,19 +160,15 @@ MapPredictions DTCLMapperImpl::forward(const data::FrameBatch& frame, const Forw
   return out;
 }
 
-DTCLMapper build_model(const ModelConfig& model, const data::DataConfig& data) {
-  const int cells = data.bev_h * data.bev_w;
+DTCLMapper build_model(const ModelConfig& model, const data::ModelDataSpec& data) {
+  const int64_t cells = data.bev_h * data.bev_w;
   DTCL_CHECK(model.num_points_per_line <= cells, ErrorKind::kConfig, "model.num_points_per_line",
              "must be <= the BEV cells (data.bev_h x data.bev_w = ", cells,
              ") for the VPPSM top-k, got ", model.num_points_per_line);
-  const int64_t cams = !data.cameras.empty() ? static_cast<int64_t>(data.cameras.size())
-                       : data.dataset == data::DatasetKind::kArgoverse2 ? 7
-                                                                         : 6;
-  DTCLMapper net(DTCLMapperOptions(model, data.pc_range,
-                                   static_cast<int64_t>(data.classes.size()))
+  DTCLMapper net(DTCLMapperOptions(model, data.pc_range, data.num_classes)
                      .bev_h(data.bev_h)
                      .bev_w(data.bev_w)
-                     .num_cams(cams));
+                     .num_cams(data.num_cams));
   return net;
 }
 

@@ -6,7 +6,7 @@
 // The trainer runs each history frame through the same module under
 // torch::NoGradGuard, then the current frame with gradients.
 //
-//   auto model = build_model(cfg.model, cfg.data);
+//   auto model = build_model(cfg.model, data::model_data_spec(cfg.data));
 //   MapPredictions p = model->forward(batch.current, {});
 //   auto maps = decode_predictions(p, cfg.data.pc_range);   // per sample
 #pragma once
@@ -17,7 +17,7 @@
 
 #include "core/geometry/polyline.h"
 #include "data/batch.h"
-#include "data/data_config.h"
+#include "data/model_data_spec.h"
 #include "models/bev_former_encoder.h"
 #include "models/fpn.h"
 #include "models/lss.h"
@@ -82,12 +82,11 @@ class DTCLMapperImpl : public torch::nn::Module {
 };
 TORCH_MODULE(DTCLMapper);
 
-/// Builds the model of `model` for the dataset of `data` (pc_range, classes,
-/// bev_h × bev_w, cameras: 6 for nuScenes and 7 for AV2 when the list is
-/// empty), randomly initialised (training loads model.backbone.pretrained:
-/// models/pretrained.h). Throws
-/// dtcl::Error(kConfig) for a BEV too small for the VPPSM top-k.
-DTCLMapper build_model(const ModelConfig& model, const data::DataConfig& data);
+/// Builds the model of `model` for the data of `data` (pc_range, class count,
+/// bev_h × bev_w, cameras: data::model_data_spec of the config), randomly
+/// initialised (training loads model.backbone.pretrained: models/pretrained.h).
+/// Throws dtcl::Error(kConfig) for a BEV too small for the VPPSM top-k.
+DTCLMapper build_model(const ModelConfig& model, const data::ModelDataSpec& data);
 
 /// Number of parameters (all, and those with requires_grad).
 std::pair<int64_t, int64_t> count_parameters(const torch::nn::Module& m);

@@ -3,7 +3,7 @@
 // frame's BEV), a whole split predicted and scored by the Chamfer-AP
 // evaluator, and the MapTR results JSON written with provenance.
 //
-//   auto model = models::build_model(cfg.model, cfg.data);
+//   auto model = models::build_model(cfg.model, data::model_data_spec(cfg.data));
 //   load_model_weights("work_dirs/x/best.ckpt", *model);
 //   auto ds = data::make_dataset(cfg.data, cfg.data.val_split);
 //   SplitPredictions p = predict_split(model, *ds, cfg, device);

@@ -24,7 +24,7 @@ MapTask::MapTask(const ExperimentConfig& cfg, const c10::Device& device, MapTask
   train_ds_ = data::make_dataset(cfg_.data, cfg_.data.train_split);
   DTCL_CHECK(train_ds_->size() > 0, ErrorKind::kData, cfg_.data.root,
              "training split '", cfg_.data.train_split, "' has no samples");
-  model_ = models::build_model(cfg_.model, cfg_.data);
+  model_ = models::build_model(cfg_.model, data::model_data_spec(cfg_.data));
   if (opts_.load_pretrained) {
     models::load_pretrained_backbone(*model_->backbone, cfg_.model.backbone.pretrained);
   }

@@ -5,7 +5,7 @@
 // optimiser state, so `dtcl train --resume` fine-tunes from it).
 //
 //   auto src = models::read_state_dict("maptr_tiny_r50_24e.pth");
-//   auto model = models::build_model(rc.config.model, rc.config.data);
+//   auto model = models::build_model(rc.config.model, data::model_data_spec(rc.config.data));
 //   ConvertReport r = convert_weights(src, SourceFormat::kMapTR, rc.config.model, *model, {});
 //   write_converted_checkpoint("maptr_tiny.ckpt", model, rc, r, "maptr_tiny_r50_24e.pth", argv);
 #pragma once

@@ -46,7 +46,7 @@ const World& world() {
     for (const std::string& s : kSets) r.sets += " --set " + s;
     const train::ExperimentConfig cfg = train::load_experiment(r.config, kSets).config;
     torch::manual_seed(0);
-    auto model = models::build_model(cfg.model, cfg.data);
+    auto model = models::build_model(cfg.model, data::model_data_spec(cfg.data));
     r.ckpt = o.out + "/random.ckpt";
     train::save_checkpoint(r.ckpt, *model, nullptr, train::CheckpointMeta{});
     r.val = data::make_dataset(cfg.data, cfg.data.val_split);

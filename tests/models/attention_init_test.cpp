@@ -68,7 +68,7 @@ TEST(AttentionInit, TinyModelIsUnchanged) {
     d.bev_w = 8;
     d.cameras = {"CAM_FRONT", "CAM_BACK"};
     torch::manual_seed(0);
-    auto net = build_model(m, d);
+    auto net = build_model(m, data::model_data_spec(d));
     EXPECT_EQ(parameter_hash(*net),
               kind == ViewTransformerKind::kGkt ? "6029c321fa506a2b" : "2d8385cb8f11fc7e")
         << static_cast<int>(kind);

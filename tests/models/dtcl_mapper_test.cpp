@@ -4,6 +4,7 @@
 #include <torch/torch.h>
 
 #include "core/error.h"
+#include "data/data_config.h"
 #include "model_test_util.h"
 #include "models/dtcl_mapper.h"
 #include "test_paths.h"
@@ -22,7 +23,7 @@ void check_model(const ModelConfig& m) {
   d.bev_w = 8;
   d.cameras = {"CAM_FRONT", "CAM_BACK"};
   m.validate(config::Key("model"));
-  auto net = build_model(m, d);
+  auto net = build_model(m, data::model_data_spec(d));
   net->train();
   auto frame = test_util::make_frame(2, 2, 64, 96);
   ForwardOptions fo;
@@ -129,7 +130,7 @@ TEST(DTCLMapper, RealDtclBShapes) {
   data::DataConfig d;
   m.validate(config::Key("model"));
   torch::manual_seed(0);
-  auto net = build_model(m, d);
+  auto net = build_model(m, data::model_data_spec(d));
   net->eval();
   torch::NoGradGuard ng;
   auto frame = test_util::make_frame(1, 6, 480, 800);

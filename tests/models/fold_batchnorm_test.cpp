@@ -6,6 +6,7 @@
 
 #include "core/cpu_features.h"
 #include "core/error.h"
+#include "data/data_config.h"
 #include "model_test_util.h"
 #include "models/fold_batchnorm.h"
 #include "models/inference_mode.h"
@@ -135,7 +136,7 @@ TEST(InferenceMode, PreparedModelMatchesTheEvalModel) {
   d.cameras = {"CAM_FRONT", "CAM_BACK"};
   const ModelConfig m = tiny_vppsm_config();
   m.validate(config::Key("model"));
-  auto net = build_model(m, d);
+  auto net = build_model(m, data::model_data_spec(d));
   randomise_batchnorms(*net);
   net->eval();
   torch::NoGradGuard ng;
@@ -173,7 +174,7 @@ TEST(InferenceMode, OptionErrorsNameTheFlag) {
   d.bev_h = 16;
   d.bev_w = 8;
   d.cameras = {"CAM_FRONT"};
-  auto net = build_model(tiny_vppsm_config(), d);
+  auto net = build_model(tiny_vppsm_config(), data::model_data_spec(d));
   DTCL_EXPECT_THROW_TYPE_CONTAINS(prepare_inference(*net, o, torch::kCPU), dtcl::Error,
                                   "--no-fold");
   if (!cpu_has_flag("avx512_bf16")) {

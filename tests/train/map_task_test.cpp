@@ -272,7 +272,7 @@ TEST(Inference, PredictSamplesNeedsNeitherGtNorLidar) {
   for (data::FrameInfo& h : s.history) h.lidar_path = s.current.lidar_path;
   s.gt.clear();
   torch::manual_seed(0);
-  auto model = models::build_model(cfg.model, cfg.data);
+  auto model = models::build_model(cfg.model, data::model_data_spec(cfg.data));
   SplitPredictions p;
   predict_samples(model, {s}, {0}, cfg, torch::kCPU, p);
   ASSERT_EQ(p.tokens, std::vector<std::string>{s.current.token});

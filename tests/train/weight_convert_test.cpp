@@ -80,7 +80,7 @@ void write_mmdet_checkpoint(const std::string& path,
 }
 
 models::DTCLMapper build(const ResolvedConfig& rc) {
-  return models::build_model(rc.config.model, rc.config.data);
+  return models::build_model(rc.config.model, data::model_data_spec(rc.config.data));
 }
 
 const WeightRule& rule_of(const std::string& key, std::string* target) {
