@@ -18,7 +18,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-TARGETS_ALL=(config nuscenes nusc_map calib map_json state_dict feather)
+TARGETS_ALL=(config nuscenes nusc_map calib map_json state_dict weight_map feather)
 SECONDS_EACH=600
 BUILD_ONLY=0
 BUILD=1
