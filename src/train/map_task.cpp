@@ -20,7 +20,8 @@ losses::CriterionOptions criterion_options(const ExperimentConfig& cfg) {
 }
 
 MapTask::MapTask(const ExperimentConfig& cfg, const c10::Device& device, MapTaskOptions opts)
-    : cfg_(cfg), device_(device), opts_(std::move(opts)) {
+    : cfg_(cfg), device_(device), opts_(std::move(opts)),
+      ahead_([this](const BatchRequest& r) { return build_batch(r); }) {
   train_ds_ = data::make_dataset(cfg_.data, cfg_.data.train_split);
   DTCL_CHECK(train_ds_->size() > 0, ErrorKind::kData, cfg_.data.root,
              "training split '", cfg_.data.train_split, "' has no samples");
@@ -50,24 +51,11 @@ data::Batch MapTask::build_batch(const BatchRequest& request) const {
 }
 
 void MapTask::load(const BatchRequest& request) {
-  bool prefetched = false;
-  data::Batch cpu;
-  if (pending_.valid()) {
-    // get() rethrows an error of the background build; a prefetch of other
-    // indices is finished and dropped.
-    cpu = pending_.get();
-    prefetched = pending_request_ == request;
-  }
-  if (!prefetched) cpu = build_batch(request);
-  batch_ = batch_to(cpu, device_);
+  batch_ = batch_to(ahead_.get(request), device_);
   ++loads_;
 }
 
-void MapTask::prefetch(const BatchRequest& request) {
-  if (pending_.valid()) pending_.wait();
-  pending_request_ = request;
-  pending_ = std::async(std::launch::async, [this, request] { return build_batch(request); });
-}
+void MapTask::prefetch(const BatchRequest& request) { ahead_.prefetch(request); }
 
 LossTerms MapTask::forward_loss(Distributed& dist) {
   DTCL_CHECK(batch_.batch_size() > 0, ErrorKind::kRuntime, "train", "forward_loss before load");

@@ -13,12 +13,12 @@
 // config hash, the dataset hash and the iteration in meta.
 #pragma once
 
-#include <future>
 #include <memory>
 #include <string>
 #include <vector>
 
 #include "data/dataset.h"
+#include "data/loader/batch_prefetch.h"
 #include "losses/criterion.h"
 #include "models/dtcl_mapper.h"
 #include "train/experiment_config.h"
@@ -49,7 +49,7 @@ class MapTask : public TrainTask {
   int64_t num_train_samples() const override;
   /// Uses the batch prefetch() built for the same indices, else builds it.
   void load(const BatchRequest& request) override;
-  /// Builds the batch of `indices` on a background thread (one at a time).
+  /// Builds the batch of `request` on a background thread (one at a time).
   void prefetch(const BatchRequest& request) override;
   LossTerms forward_loss(Distributed& dist) override;
   nlohmann::json evaluate(Distributed& dist) override;
@@ -70,10 +70,9 @@ class MapTask : public TrainTask {
   std::unique_ptr<losses::Criterion> criterion_;
   std::string dataset_hash_;
   data::Batch batch_;
-  /// The batch being built by prefetch() (CPU tensors) and its indices;
-  /// declared after the dataset so it is finished before the dataset goes.
-  std::future<data::Batch> pending_;
-  BatchRequest pending_request_;
+  /// Builds the next batch (CPU tensors) in the background; declared after
+  /// the dataset so a build in flight ends before the dataset goes.
+  data::BatchPrefetch<BatchRequest> ahead_;
   int64_t loads_ = 0;
   int64_t evals_ = 0;
   Distributed* dist_ = nullptr;  ///< of the latest forward_loss (for reduce_num_pos)

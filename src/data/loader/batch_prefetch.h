@@ -1,0 +1,58 @@
+// The one way batches are built ahead of their use: while the model trains
+// on one batch, the next is built on a background thread (collation itself
+// loads the batch's samples on data.num_workers threads, data/loader/
+// collate.h). Training (train::MapTask) and data::DataLoader both use it.
+//
+//   BatchPrefetch<Request> ahead([&](const Request& r) { return build(r); });
+//   ahead.prefetch(next);           // starts building `next` in the background
+//   data::Batch b = ahead.get(now); // the prefetched batch when it is `now`'s, else built here
+#pragma once
+
+#include <functional>
+#include <future>
+#include <utility>
+
+#include "data/batch.h"
+
+namespace dtcl::data {
+
+template <typename Key>
+class BatchPrefetch {
+ public:
+  using Build = std::function<Batch(const Key&)>;
+  explicit BatchPrefetch(Build build) : build_(std::move(build)) {}
+  /// Waits for a build in flight (it may read objects its owner destroys next).
+  ~BatchPrefetch() { wait(); }
+  BatchPrefetch(const BatchPrefetch&) = delete;
+  BatchPrefetch& operator=(const BatchPrefetch&) = delete;
+
+  /// Starts building `key`'s batch after the build in flight, if any, ends
+  /// (one background build at a time).
+  void prefetch(const Key& key) {
+    wait();
+    pending_key_ = key;
+    pending_ = std::async(std::launch::async, [this, key] { return build_(key); });
+  }
+
+  /// `key`'s batch: the prefetched one when it was built for `key`, else
+  /// built on this thread. An error of the background build is rethrown here
+  /// (also when it was for another key: the data it read is damaged).
+  Batch get(const Key& key) {
+    if (pending_.valid()) {
+      Batch b = pending_.get();
+      if (pending_key_ == key) return b;
+    }
+    return build_(key);
+  }
+
+ private:
+  void wait() {
+    if (pending_.valid()) pending_.wait();
+  }
+
+  Build build_;
+  std::future<Batch> pending_;
+  Key pending_key_{};
+};
+
+}  // namespace dtcl::data
