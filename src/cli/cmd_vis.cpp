@@ -108,10 +108,7 @@ class Drawer {
   int camera_width_;
 };
 
-}  // namespace
-
-int run_vis(const Args& args) {
-  ArgParser p("vis", "Draw predictions beside GT, camera projections, rasters, merged scene maps, videos.");
+void declare_vis_options(ArgParser& p) {
   p.positional("CONFIG", "config file: dataset samples for camera overlays and scene merging", false);
   add_results_options(p, "GT JSON to draw beside the predictions (default with CONFIG: the dataset's)");
   p.option("--split", "NAME", "with CONFIG: split holding the samples (default data.val_split)");
@@ -124,6 +121,13 @@ int run_vis(const Args& args) {
   p.option("--video", "FILE", "also write the drawn frames as a video (.mp4 or .avi)");
   p.option("--fps", "F", "video frame rate", "2");
   p.common_config_options();
+}
+
+}  // namespace
+
+int run_vis(const Args& args) {
+  ArgParser p("vis", "Draw predictions beside GT, camera projections, rasters, merged scene maps, videos.");
+  declare_vis_options(p);
   if (!p.parse(args)) return 0;
   apply_common_options(p);
   DTCL_CHECK(!p.has("--scene") || p.num_pos() > 0, ErrorKind::kUsage, "--scene",

@@ -9,6 +9,9 @@ namespace dtcl::models {
 
 namespace nn = torch::nn;
 
+// Kept as one constructor (84 lines): the order of register_module calls is
+// the order of the parameters (checkpoints, optimiser groups) and of the
+// seeded initialisation, so the modules are built in one visible sequence.
 DTCLMapperImpl::DTCLMapperImpl(const DTCLMapperOptions& options) : options_(options) {
   const ModelConfig& m = options.model();
   const auto& vt = m.view_transformer;

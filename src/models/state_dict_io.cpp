@@ -46,6 +46,9 @@ class StateDictUnpickler {
     data_.assign(p, p + size);
   }
 
+  // One switch over the accepted opcodes, kept whole (114 lines): each case
+  // is a few lines against the shared stack and memo, and the list of cases
+  // is the whitelist a reader audits (anything else is refused below).
   ValuePtr run() {
     while (true) {
       const uint8_t op = byte();

@@ -46,22 +46,28 @@ int exit_code_of(int status) {
 
 }  // namespace
 
-int launch_local_workers(int nproc, const std::string& executable,
-                         const std::vector<std::string>& argv,
-                         const std::vector<std::string>& extra_env) {
-  DTCL_CHECK(nproc >= 1, ErrorKind::kUsage, "--nproc", "must be >= 1, got ", nproc);
-  const int port = find_free_port();
-  std::vector<std::string> base_env;
+namespace {
+
+/// This process's environment without the torchrun variables, plus `extra`.
+std::vector<std::string> worker_base_env(const std::vector<std::string>& extra) {
+  std::vector<std::string> env;
   const char* skip[] = {"RANK=", "WORLD_SIZE=", "LOCAL_RANK=", "LOCAL_WORLD_SIZE=",
                         "MASTER_ADDR=", "MASTER_PORT="};
   for (char** e = environ; *e != nullptr; ++e) {
     bool drop = false;
     for (const char* s : skip) drop = drop || std::strncmp(*e, s, std::strlen(s)) == 0;
-    if (!drop) base_env.emplace_back(*e);
+    if (!drop) env.emplace_back(*e);
   }
-  for (const auto& e : extra_env) base_env.push_back(e);
+  for (const auto& e : extra) env.push_back(e);
+  return env;
+}
 
-  StopSignals::install();
+/// Starts worker r = 0 .. nproc-1 with torchrun's variables for a group on
+/// 127.0.0.1:port; if one cannot start, stops those already running and
+/// throws.
+std::vector<pid_t> spawn_workers(int nproc, int port, const std::string& executable,
+                                 const std::vector<std::string>& argv,
+                                 const std::vector<std::string>& base_env) {
   std::vector<pid_t> pids;
   for (int r = 0; r < nproc; ++r) {
     std::vector<std::string> env = base_env;
@@ -87,18 +93,28 @@ int launch_local_workers(int nproc, const std::string& executable,
     }
     pids.push_back(pid);
   }
-  log::info("launched ", nproc, " workers on 127.0.0.1:", port);
+  return pids;
+}
 
+void signal_alive(const std::vector<pid_t>& pids, const std::vector<bool>& alive, int sig) {
+  for (size_t r = 0; r < pids.size(); ++r) {
+    if (alive[r]) ::kill(pids[r], sig);
+  }
+}
+
+/// Waits for every worker: forwards a SIGINT / SIGTERM of this process,
+/// stops the others when one fails (SIGTERM, then SIGKILL after 30 s), and
+/// returns the first failing worker's exit code, the signal's code, or 0.
+int supervise(const std::vector<pid_t>& pids) {
+  const int nproc = static_cast<int>(pids.size());
   int first_failure = 0;
-  std::vector<bool> alive(nproc, true);
+  std::vector<bool> alive(pids.size(), true);
   int remaining = nproc;
   bool forwarded = false;
   auto failure_time = std::chrono::steady_clock::time_point::max();
   while (remaining > 0) {
     if (StopSignals::requested() && !forwarded) {
-      for (int r = 0; r < nproc; ++r) {
-        if (alive[r]) ::kill(pids[r], SIGTERM);
-      }
+      signal_alive(pids, alive, SIGTERM);
       forwarded = true;
     }
     int status = 0;
@@ -115,9 +131,7 @@ int launch_local_workers(int nproc, const std::string& executable,
         if (code != 0 && !stopped && first_failure == 0) {
           first_failure = code;
           log::error("worker ", r, " exited with code ", code, "; stopping the other workers");
-          for (int o = 0; o < nproc; ++o) {
-            if (alive[o]) ::kill(pids[o], SIGTERM);
-          }
+          signal_alive(pids, alive, SIGTERM);
           failure_time = std::chrono::steady_clock::now();
         }
       }
@@ -126,14 +140,26 @@ int launch_local_workers(int nproc, const std::string& executable,
     if (done < 0 && errno == ECHILD) break;
     // Workers that ignore SIGTERM for 30 s after a failure are killed.
     if (std::chrono::steady_clock::now() - failure_time > std::chrono::seconds(30)) {
-      for (int r = 0; r < nproc; ++r) {
-        if (alive[r]) ::kill(pids[r], SIGKILL);
-      }
+      signal_alive(pids, alive, SIGKILL);
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
   if (first_failure == 0 && forwarded) return StopSignals::exit_code();
   return first_failure;
+}
+
+}  // namespace
+
+int launch_local_workers(int nproc, const std::string& executable,
+                         const std::vector<std::string>& argv,
+                         const std::vector<std::string>& extra_env) {
+  DTCL_CHECK(nproc >= 1, ErrorKind::kUsage, "--nproc", "must be >= 1, got ", nproc);
+  const int port = find_free_port();
+  const std::vector<std::string> base_env = worker_base_env(extra_env);
+  StopSignals::install();
+  const std::vector<pid_t> pids = spawn_workers(nproc, port, executable, argv, base_env);
+  log::info("launched ", nproc, " workers on 127.0.0.1:", port);
+  return supervise(pids);
 }
 
 }  // namespace dtcl::train

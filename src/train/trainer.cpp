@@ -56,6 +56,20 @@ void Trainer::log_setup(const ShardLayout& layout, double lr, int64_t total,
   }
 }
 
+StepLoggerOptions Trainer::logger_options(int64_t start_iter, int64_t total,
+                                          int64_t iters_per_epoch, double lr) const {
+  StepLoggerOptions lo;
+  lo.is_main = dist_.is_main();
+  lo.work_dir = opts_.work_dir;
+  lo.write_files = opts_.write_logs;
+  lo.log_interval = opts_.cfg.log_interval;
+  lo.start_iter = start_iter;
+  lo.total_iters = total;
+  lo.iters_per_epoch = iters_per_epoch;
+  lo.base_lr = lr;
+  return lo;
+}
+
 TrainResult Trainer::run() {
   const TrainConfig& cfg = opts_.cfg;
   const bool is_main = dist_.is_main();
@@ -91,16 +105,7 @@ TrainResult Trainer::run() {
   result.start_iter = iter;
   dist_.broadcast_parameters(model);
 
-  StepLoggerOptions lo;
-  lo.is_main = is_main;
-  lo.work_dir = opts_.work_dir;
-  lo.write_files = opts_.write_logs;
-  lo.log_interval = cfg.log_interval;
-  lo.start_iter = iter;
-  lo.total_iters = total;
-  lo.iters_per_epoch = ipe;
-  lo.base_lr = lr;
-  StepLogger logger(lo, schedule);
+  StepLogger logger(logger_options(iter, total, ipe, lr), schedule);
   if (is_main) log_setup(layout, lr, total, groups);
 
   StopSignals::install();

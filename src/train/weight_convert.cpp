@@ -86,6 +86,41 @@ bool glob_match(const std::string& pattern, const std::string& text) {
   return p == pattern.size();
 }
 
+namespace {
+
+/// The first rule matching source `key`, with its target in `*target`; null
+/// if none matches.
+const WeightRule* find_rule(const std::vector<WeightRule>& rules, const std::string& key,
+                            std::string* target) {
+  for (const auto& candidate : rules) {
+    if (auto t = match_weight_rule(candidate, key)) {
+      *target = *t;
+      return &candidate;
+    }
+  }
+  return nullptr;
+}
+
+/// The source key whose rule produces `target` ("" if no rule does).
+std::string expected_source_key(const std::vector<WeightRule>& rules, const std::string& target) {
+  for (const auto& rule : rules) {
+    if (auto s = invert_weight_rule(rule, target)) return *s;
+  }
+  return "";
+}
+
+/// Throws one error listing every problem of the report, if any.
+void fail_on_problems(const ConvertReport& r, SourceFormat format, const std::string& source_name) {
+  if (r.problems.empty()) return;
+  std::string msg = std::to_string(r.problems.size()) + " problem(s) converting with the " +
+                    source_format_name(format) + " table:";
+  for (const auto& p : r.problems) msg += "\n  " + p;
+  msg += "\n(--allow-missing PATTERN accepts the keys it matches; see docs/models.md)";
+  DTCL_FAIL(ErrorKind::kData, source_name, msg);
+}
+
+}  // namespace
+
 ConvertReport convert_weights(const std::map<std::string, torch::Tensor>& source,
                               SourceFormat format, const models::ModelConfig& model_cfg,
                               torch::nn::Module& model,
@@ -104,15 +139,8 @@ ConvertReport convert_weights(const std::map<std::string, torch::Tensor>& source
   };
   torch::NoGradGuard no_grad;
   for (const auto& [key, src] : source) {
-    const WeightRule* rule = nullptr;
     std::string target;
-    for (const auto& candidate : rules) {
-      if (auto t = match_weight_rule(candidate, key)) {
-        rule = &candidate;
-        target = *t;
-        break;
-      }
-    }
+    const WeightRule* rule = find_rule(rules, key, &target);
     const bool waived = any_glob(allow_missing, key);
     if (rule == nullptr) {
       problem(waived, "unmapped source key " + key + " " + shape_of(src) + ": no rule of the " +
@@ -160,25 +188,13 @@ ConvertReport convert_weights(const std::map<std::string, torch::Tensor>& source
   }
   for (const auto& [name, t] : targets) {
     if (filled_by.count(name) || mismatched.count(name)) continue;
-    std::string expected;
-    for (const auto& rule : rules) {
-      if (auto s = invert_weight_rule(rule, name)) {
-        expected = *s;
-        break;
-      }
-    }
+    const std::string expected = expected_source_key(rules, name);
     const std::string from = expected.empty() ? std::string(" (no rule produces it)")
                                               : " (expected source key " + expected + ")";
     problem(any_glob(allow_missing, name, expected),
             "unfilled target " + name + " " + shape_of(t) + from);
   }
-  if (!r.problems.empty()) {
-    std::string msg = std::to_string(r.problems.size()) + " problem(s) converting with the " +
-                      source_format_name(format) + " table:";
-    for (const auto& p : r.problems) msg += "\n  " + p;
-    msg += "\n(--allow-missing PATTERN accepts the keys it matches; see docs/models.md)";
-    DTCL_FAIL(ErrorKind::kData, source_name, msg);
-  }
+  fail_on_problems(r, format, source_name);
   return r;
 }
 

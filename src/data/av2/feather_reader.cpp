@@ -241,6 +241,9 @@ void append_batch(Column& c, const BodyReader& body, const FbVector& buffers, si
 
 }  // namespace
 
+// Kept as one function (81 lines): the checks of the file's framing
+// (magics, footer length, schema, batch offsets) are one sequence, each
+// bounding the reads of the next.
 FeatherTable parse_feather(const uint8_t* data, size_t size, const std::string& where) {
   DTCL_CHECK(size >= 8 + 10 && std::memcmp(data, kMagic, 6) == 0 &&
                  std::memcmp(data + size - 6, kMagic, 6) == 0,

@@ -197,6 +197,9 @@ FeatherWriter& FeatherWriter::add_column(Column column) {
   return *this;
 }
 
+// Kept as one function (93 lines): it writes the Arrow IPC file front to
+// back (magic, schema message, record batches, footer, magic), and the
+// offsets the footer records are the positions written just above them.
 std::vector<uint8_t> FeatherWriter::encode(Compression compression,
                                            int64_t max_rows_per_batch) const {
   DTCL_CHECK(compression != Compression::kZstd, ErrorKind::kUsage, "feather",
