@@ -32,6 +32,7 @@
 #include <functional>
 #include <limits>
 #include <map>
+#include <memory>
 #include <string>
 #include <type_traits>
 #include <utility>
@@ -323,9 +324,11 @@ class Validator {
 template <typename T>
 std::vector<KeyInfo> list_keys() {
   std::vector<KeyInfo> keys;
-  T t{};
+  // On the heap: GCC 12 warns (-Wmaybe-uninitialized, a false positive) about
+  // the strings of a large default-constructed section on the stack.
+  const auto t = std::make_unique<T>();
   KeyLister lister(keys, "");
-  t.visit(lister);
+  t->visit(lister);
   return keys;
 }
 
