@@ -25,9 +25,7 @@ struct World {
     test::NuscWorld w;
     w.frames = frames;
     w.write(root);
-    cfg.root = root;
-    cfg.version = "v1.0-mini";
-    cfg.splits_file = root + "/splits.json";
+    cfg = w.data_config(root);
     cfg.batch_size = 2;
   }
   std::shared_ptr<const Dataset> dataset() const {

@@ -123,9 +123,7 @@ struct World {
     w.scene = scene;
     w.write_images = images;
     w.write(root);
-    cfg.root = root;
-    cfg.version = "v1.0-mini";
-    cfg.splits_file = root + "/splits.json";
+    cfg = w.data_config(root);
     cfg.rasters = false;
   }
   void add_expansion(const std::string& scene = "scene-0061") const {

@@ -22,9 +22,7 @@ struct World {
     w.frames = frames;
     w.write_images = false;
     w.write(root);
-    cfg.root = root;
-    cfg.version = "v1.0-mini";
-    cfg.splits_file = root + "/splits.json";
+    cfg = w.data_config(root);
   }
 };
 

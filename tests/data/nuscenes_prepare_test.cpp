@@ -24,9 +24,7 @@ struct World {
     test::NuscWorld w;
     w.write_images = false;
     w.write(root);
-    cfg.root = root;
-    cfg.version = "v1.0-mini";
-    cfg.splits_file = root + "/splits.json";
+    cfg = w.data_config(root);
     cfg.cache_dir = root + "/cache";
     cfg.cameras = nusc::default_cameras();
   }

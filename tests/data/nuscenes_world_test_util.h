@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "core/io/atomic_file.h"
+#include "data/data_config.h"
 
 namespace dtcl::test {
 
@@ -43,6 +44,15 @@ struct NuscWorld {
     char buf[64];
     std::snprintf(buf, sizeof buf, "%s%04d", kind.c_str(), i);
     return buf;
+  }
+
+  /// A data config that reads the world written to `root`.
+  data::DataConfig data_config(const std::string& root) const {
+    data::DataConfig cfg;
+    cfg.root = root;
+    cfg.version = version;
+    cfg.splits_file = root + "/splits.json";
+    return cfg;
   }
 
   void write(const std::string& root) const {
