@@ -1,5 +1,8 @@
 // The multi-threaded data loader: Dataset samples → data::Batch tensors
-// (data/batch.h documents every field's dtype, shape and frame).
+// through data::collate (data/loader/collate.h; data/batch.h documents every
+// field's dtype, shape and frame). Training builds its batches through
+// train::MapTask (the trainer's sampling and BatchPrefetch); this loader is
+// the standalone form (benchmarks, tests, tools).
 //
 //   auto ds = std::shared_ptr<const data::Dataset>(data::make_dataset(cfg.data, "train"));
 //   data::LoaderOptions lo = data::LoaderOptions::from_config(cfg.data, /*training=*/true);
@@ -11,21 +14,11 @@
 //     while (loader.next(b)) { ... b.current.images: float32 [B, N, 3, H, W] ... }
 //   }
 //
-// What is produced (data config switches; all off = images + matrices +
-// vector GT only):
-//   current frame: images, model2img, intrinsics, cam2model, img_aug,
-//     can_bus, tokens; targets.labels / points (every equivalent ordering,
-//     padded to data.max_orderings); rasters (semantic + instance masks) when
-//     data.rasters; depth when data.depth.
-//   history[k] (data.history_frames): the same sensor tensors and vector GT
-//     (no rasters, no depth); history2current (SE(3), 4×4) and its SE(2)
-//     part (3×3).
-// Determinism: the sample order depends on (seed, epoch) only; the
-// photometric augmentation and the subsampling of > max_orderings shifts
-// are seeded by (seed, epoch, sample index), so a run is reproducible
-// whatever the thread count. Sharding follows torch's DistributedSampler:
-// the shuffled index list is padded by wrapping to a multiple of
-// world_size and rank r takes positions r, r + world_size, ...
+// Determinism: the sample order depends on (seed, epoch) only; per-sample
+// randomness is collate's (seeded by seed, epoch and sample index), so a
+// run is reproducible whatever the thread count. Sharding follows torch's
+// DistributedSampler: the shuffled index list is padded by wrapping to a
+// multiple of world_size and rank r takes positions r, r + world_size, ...
 // Errors: a worker's dtcl::Error is rethrown by next(); with
 // data.skip_bad_samples the sample is dropped from its batch instead and
 // counted (skipped()).
@@ -47,6 +40,7 @@
 #include "data/batch.h"
 #include "data/data_config.h"
 #include "data/dataset.h"
+#include "data/loader/collate.h"
 
 namespace dtcl::data {
 
@@ -66,17 +60,6 @@ struct LoaderOptions {
   /// follow `training`.
   static LoaderOptions from_config(const DataConfig& cfg, bool training);
 };
-
-/// The seed of an epoch's per-sample randomness: `seed` and `epoch` mixed
-/// (splitmix64), the `epoch_seed` argument of collate().
-uint64_t epoch_seed(uint64_t seed, int64_t epoch);
-
-/// Collates samples into a Batch (synchronously). `sample_ids` seed the
-/// per-sample randomness (see the banner); `epoch_seed` mixes seed and epoch.
-/// Of each sample's history frames the first cfg.history_frames are batched;
-/// the can_bus deltas use the sample's previous frame either way.
-Batch collate(const std::vector<Sample>& samples, const std::vector<size_t>& sample_ids,
-              const DataConfig& cfg, bool training, uint64_t epoch_seed);
 
 class DataLoader {
  public:
