@@ -86,15 +86,33 @@ torch::Tensor lss_camera_vector(const torch::Tensor& K, const torch::Tensor& aug
                     1);
 }
 
+namespace {
+
+/// The frustum's pixel grid × depths, (u, v, d) at [D, h, w, 3]: h × w
+/// pixels spread over the img_h × img_w input, d from `depths` [D].
+torch::Tensor frustum_grid(const torch::Tensor& depths, int64_t h, int64_t w, int64_t img_h,
+                           int64_t img_w) {
+  auto o = depths.options();
+  const int64_t D = depths.size(0);
+  auto xs = torch::linspace(0, static_cast<double>(img_w - 1), w, o).view({1, 1, w}).expand({D, h, w});
+  auto ys = torch::linspace(0, static_cast<double>(img_h - 1), h, o).view({1, h, 1}).expand({D, h, w});
+  auto ds = depths.view({D, 1, 1}).expand({D, h, w});
+  return torch::stack({xs, ys, ds}, -1);
+}
+
+/// (u, v, d) → (u·d, v·d, d) along dimension `dim`.
+torch::Tensor scale_by_depth(const torch::Tensor& uvd, int64_t dim) {
+  return torch::cat({uvd.narrow(dim, 0, 2) * uvd.narrow(dim, 2, 1), uvd.narrow(dim, 2, 1)}, dim);
+}
+
+}  // namespace
+
 torch::Tensor lss_frustum_points(const torch::Tensor& K, const torch::Tensor& cam2model,
                                  const torch::Tensor& depths, int64_t h, int64_t w,
                                  int64_t img_h, int64_t img_w) {
   auto o = depths.options();
   const int64_t D = depths.size(0), B = K.size(0), N = K.size(1);
-  auto xs = torch::linspace(0, static_cast<double>(img_w - 1), w, o).view({1, 1, w}).expand({D, h, w});
-  auto ys = torch::linspace(0, static_cast<double>(img_h - 1), h, o).view({1, h, 1}).expand({D, h, w});
-  auto ds = depths.view({D, 1, 1}).expand({D, h, w});
-  auto pix = torch::stack({xs * ds, ys * ds, ds}, -1);                  // [D, h, w, 3]
+  auto pix = scale_by_depth(frustum_grid(depths, h, w, img_h, img_w), 3);  // [D, h, w, 3]
   auto kinv = torch::inverse(K.to(o));                                  // [B, N, 3, 3]
   auto rot = torch::matmul(cam2model.to(o).narrow(2, 0, 3).narrow(3, 0, 3), kinv);
   auto trans = cam2model.to(o).narrow(2, 0, 3).select(3, 3);            // [B, N, 3]
@@ -118,17 +136,14 @@ torch::Tensor lss_frustum_points_maptrv2(const torch::Tensor& K, const torch::Te
               " and ", cam2ego.sizes());
   TORCH_CHECK(model2ego.sizes() == torch::IntArrayRef({B, 4, 4}), "Lss: expected model2ego [", B,
               ", 4, 4], got ", model2ego.sizes());
-  auto xs = torch::linspace(0, static_cast<double>(img_w - 1), w, o).view({1, 1, w}).expand({D, h, w});
-  auto ys = torch::linspace(0, static_cast<double>(img_h - 1), h, o).view({1, h, 1}).expand({D, h, w});
-  auto ds = depths.view({D, 1, 1}).expand({D, h, w});
-  auto frustum = torch::stack({xs, ys, ds}, -1);                        // [D, h, w, 3]
+  auto frustum = frustum_grid(depths, h, w, img_h, img_w);              // [D, h, w, 3]
   auto aug = img_aug.to(o), c2e = cam2ego.to(o), m2e = model2ego.to(o);
   auto post_rot = aug.narrow(2, 0, 3).narrow(3, 0, 3);
   auto post_trans = aug.narrow(2, 0, 3).select(3, 3);                   // [B, N, 3]
   // Undo the image augmentation: [B, N, D, h, w, 3, 1].
   auto pts = frustum.view({1, 1, D, h, w, 3}) - post_trans.view({B, N, 1, 1, 1, 3});
   pts = torch::matmul(torch::inverse(post_rot).view({B, N, 1, 1, 1, 3, 3}), pts.unsqueeze(-1));
-  pts = torch::cat({pts.narrow(5, 0, 2) * pts.narrow(5, 2, 1), pts.narrow(5, 2, 1)}, 5);
+  pts = scale_by_depth(pts, 5);
   // Camera → ego with the static extrinsics.
   auto combine = torch::matmul(c2e.narrow(2, 0, 3).narrow(3, 0, 3), torch::inverse(K.to(o)));
   pts = torch::matmul(combine.view({B, N, 1, 1, 1, 3, 3}), pts).squeeze(-1);
@@ -154,19 +169,6 @@ LssImpl::LssImpl(const LssOptions& o) : options_(o) {
   downsample = register_module("downsample", conv_bn_relu(C, C, 3, 1));
   append_modules(downsample, conv_bn_relu(C, C, 3, o.downsample()));
   append_modules(downsample, conv_bn_relu(C, C, 3, 1));
-}
-
-LssOutput LssImpl::forward(const torch::Tensor& feats, const torch::Tensor& intrinsics,
-                           const torch::Tensor& cam2model, const torch::Tensor& img_aug,
-                           int64_t img_h, int64_t img_w) {
-  TORCH_CHECK(options_.geometry() == LssGeometry::kModelFrame,
-              "Lss: the maptrv2 geometry needs cam_intrinsics, cam2ego and model2ego "
-              "(forward with LssCameraInputs)");
-  LssCameraInputs cams;
-  cams.intrinsics = intrinsics;
-  cams.cam2model = cam2model;
-  cams.img_aug = img_aug;
-  return forward(feats, cams, img_h, img_w);
 }
 
 LssOutput LssImpl::forward(const torch::Tensor& feats, const LssCameraInputs& cams, int64_t img_h,

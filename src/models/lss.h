@@ -138,10 +138,6 @@ class LssImpl : public torch::nn::Module {
   /// input size (padded).
   LssOutput forward(const torch::Tensor& feats, const LssCameraInputs& cams, int64_t img_h,
                     int64_t img_w);
-  /// kModelFrame only: forward(feats, {intrinsics, cam2model, img_aug}, ...).
-  LssOutput forward(const torch::Tensor& feats, const torch::Tensor& intrinsics,
-                    const torch::Tensor& cam2model, const torch::Tensor& img_aug,
-                    int64_t img_h, int64_t img_w);
   const LssOptions& options() const { return options_; }
   DepthNet depthnet{nullptr};
   torch::nn::Sequential downsample{nullptr};

@@ -129,9 +129,12 @@ TEST(LssGeometry, ForwardReadsOnlyItsGeometrysInputs) {
   EXPECT_FALSE(torch::equal(a, v2->forward(feats, junk_v2, 48, 80).bev));
   const auto b = mf->forward(feats, cams, 48, 80).bev;
   EXPECT_TRUE(torch::equal(b, mf->forward(feats, junk_v2, 48, 80).bev));
-  // The tensor overload is the model-frame geometry, bit for bit.
-  EXPECT_TRUE(torch::equal(b, mf->forward(feats, cams.intrinsics, cams.cam2model, cams.img_aug, 48,
-                                          80).bev));
+  // The model-frame geometry needs only its three inputs, bit for bit.
+  LssCameraInputs model_only;
+  model_only.intrinsics = cams.intrinsics;
+  model_only.cam2model = cams.cam2model;
+  model_only.img_aug = cams.img_aug;
+  EXPECT_TRUE(torch::equal(b, mf->forward(feats, model_only, 48, 80).bev));
   // The two geometries differ on this moving rig.
   EXPECT_FALSE(torch::equal(a, b));
   // maptrv2 without its inputs is refused by name.

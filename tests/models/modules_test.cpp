@@ -214,8 +214,11 @@ TEST(Lss, FrustumThroughTheCameraAndPooling) {
   pts = lss_frustum_points(K, f.cam2model, torch::tensor({10.0f}), 3, 5, 33, 49);
   EXPECT_TRUE(torch::allclose(pts[0][0][0][1][2], torch::tensor({0.0f, 10.0f, 1.5f}), 1e-4, 1e-4));
   Lss lss(LssOptions(16, 8, 4, {-15, -30, 15, 30}).dbound({1.0, 9.0, 2.0}).aspp_mid(8));
-  auto out = lss->forward(torch::randn({1, 2, 16, 4, 6}), f.intrinsics, f.cam2model, f.img_aug, 32,
-                          48);
+  LssCameraInputs cams;
+  cams.intrinsics = f.intrinsics;
+  cams.cam2model = f.cam2model;
+  cams.img_aug = f.img_aug;
+  auto out = lss->forward(torch::randn({1, 2, 16, 4, 6}), cams, 32, 48);
   ASSERT_EQ(out.bev.sizes(), (Sizes{1, 16, 8, 4}));
   ASSERT_EQ(out.depth.sizes(), (Sizes{1, 2, 4, 4, 6}));
   EXPECT_TRUE(torch::allclose(out.depth.sum(2), torch::ones({1, 2, 4, 6}), 1e-5, 1e-5));
