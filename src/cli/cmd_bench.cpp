@@ -23,16 +23,10 @@
 #include "models/synthetic_frame.h"
 #include "ops/kernel_bench.h"
 #include "train/experiment_config.h"
+#include "train/inference.h"
 
 namespace dtcl::cli {
 namespace {
-
-data::FrameBatch to_device(data::FrameBatch f, const c10::Device& d) {
-  for (auto* t : {&f.images, &f.model2img, &f.intrinsics, &f.cam2model, &f.img_aug, &f.can_bus}) {
-    *t = t->to(d);
-  }
-  return f;
-}
 
 struct Timing {
   double mean_ms = 0, median_ms = 0, min_ms = 0;
@@ -220,7 +214,7 @@ int run_bench(const Args& args) {
   const int64_t cams = data::num_cameras(cfg.data);
   // The padded network input of the reference pipeline: 0.5 × 1600 × 900 → 480 × 800.
   const int64_t img_h = 480, img_w = 800, batch = p.get_int("--batch");
-  auto frame = to_device(models::make_synthetic_frame(batch, cams, img_h, img_w), device);
+  auto frame = train::frame_to(models::make_synthetic_frame(batch, cams, img_h, img_w), device);
   torch::NoGradGuard ng;
   std::cout << runtime_summary() << "\n";
   const Timing t = time_calls(warmup, iters, [&] { return model->forward(frame, {}).points; });

@@ -19,6 +19,8 @@ std::vector<at::Tensor> move_all(const std::vector<at::Tensor>& v, const c10::De
   return out;
 }
 
+}  // namespace
+
 data::FrameBatch frame_to(const data::FrameBatch& f, const c10::Device& d) {
   data::FrameBatch o;
   o.images = move(f.images, d);
@@ -38,8 +40,6 @@ data::FrameBatch frame_to(const data::FrameBatch& f, const c10::Device& d) {
   o.tokens = f.tokens;
   return o;
 }
-
-}  // namespace
 
 data::Batch batch_to(const data::Batch& b, const c10::Device& device) {
   data::Batch o;

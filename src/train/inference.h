@@ -26,6 +26,9 @@
 
 namespace dtcl::train {
 
+/// Moves every tensor of one frame (targets included) to `device`.
+data::FrameBatch frame_to(const data::FrameBatch& f, const c10::Device& device);
+
 /// Moves every tensor of the batch (targets included) to `device`.
 data::Batch batch_to(const data::Batch& b, const c10::Device& device);
 
