@@ -21,12 +21,16 @@ std::vector<int64_t> epoch_permutation(int64_t n, int64_t seed, int64_t epoch) {
 
 }  // namespace
 
+void ShardLayout::check() const {
+  DTCL_CHECK(iters_per_epoch() >= 1, ErrorKind::kConfig, "data.batch_size",
+             "the training split has ", num_samples, " samples, fewer than one effective batch of ",
+             samples_per_step(), " (world size ", world_size, " x batch ", batch_size,
+             " x accumulate ", accumulate, ")");
+}
+
 std::vector<int64_t> ShardLayout::indices(int64_t iter, int micro, int rank) const {
+  check();
   const int64_t ipe = iters_per_epoch();
-  DTCL_CHECK(ipe >= 1, ErrorKind::kConfig, "data.batch_size", "the training split has ",
-             num_samples, " samples, fewer than one effective batch of ", samples_per_step(),
-             " (world size ", world_size, " x batch ", batch_size, " x accumulate ", accumulate,
-             ")");
   DTCL_CHECK(micro >= 0 && micro < accumulate && rank >= 0 && rank < world_size,
              ErrorKind::kRuntime, "train", "shard of forward ", micro, " on rank ", rank,
              " asked of a layout with ", accumulate, " forwards and ", world_size, " ranks");

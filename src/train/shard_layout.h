@@ -28,6 +28,9 @@ struct ShardLayout {
   }
   /// Whole optimiser steps per epoch (the rest of the permutation is unused).
   int64_t iters_per_epoch() const { return num_samples / samples_per_step(); }
+  /// Throws dtcl::Error(kConfig, "data.batch_size") when the split holds
+  /// fewer samples than one optimiser step consumes.
+  void check() const;
   /// Sample indices of forward `micro` (0 ≤ micro < accumulate) of optimiser
   /// step `iter` on `rank`.
   std::vector<int64_t> indices(int64_t iter, int micro, int rank) const;

@@ -27,6 +27,21 @@ void log_stop(StopReason reason, int64_t iter, int64_t total, const std::string&
   }
 }
 
+/// What the step logger of a run from `start_iter` needs.
+StepLoggerOptions logger_options(const TrainerOptions& opts, bool is_main, int64_t start_iter,
+                                 int64_t total, int64_t iters_per_epoch, double lr) {
+  StepLoggerOptions lo;
+  lo.is_main = is_main;
+  lo.work_dir = opts.work_dir;
+  lo.write_files = opts.write_logs;
+  lo.log_interval = opts.cfg.log_interval;
+  lo.start_iter = start_iter;
+  lo.total_iters = total;
+  lo.iters_per_epoch = iters_per_epoch;
+  lo.base_lr = lr;
+  return lo;
+}
+
 }  // namespace
 
 Trainer::Trainer(TrainerOptions opts, TrainTask& task, Distributed& dist)
@@ -56,30 +71,13 @@ void Trainer::log_setup(const ShardLayout& layout, double lr, int64_t total,
   }
 }
 
-StepLoggerOptions Trainer::logger_options(int64_t start_iter, int64_t total,
-                                          int64_t iters_per_epoch, double lr) const {
-  StepLoggerOptions lo;
-  lo.is_main = dist_.is_main();
-  lo.work_dir = opts_.work_dir;
-  lo.write_files = opts_.write_logs;
-  lo.log_interval = opts_.cfg.log_interval;
-  lo.start_iter = start_iter;
-  lo.total_iters = total;
-  lo.iters_per_epoch = iters_per_epoch;
-  lo.base_lr = lr;
-  return lo;
-}
-
 TrainResult Trainer::run() {
   const TrainConfig& cfg = opts_.cfg;
   const bool is_main = dist_.is_main();
   const ShardLayout layout{task_.num_train_samples(), opts_.seed, opts_.batch_size,
                            cfg.accumulate, dist_.world_size()};
+  layout.check();
   const int64_t ipe = layout.iters_per_epoch();
-  DTCL_CHECK(ipe >= 1, ErrorKind::kConfig, "data.batch_size", "the training split has ",
-             layout.num_samples, " samples, fewer than one effective batch of ",
-             layout.samples_per_step(), " (world size ", layout.world_size, " x batch ",
-             layout.batch_size, " x accumulate ", layout.accumulate, ")");
   const LrSchedule schedule(cfg.schedule, ipe, cfg.epochs);
   const int64_t total = schedule.total_iters();
   const double lr = base_lr(layout);
@@ -105,7 +103,7 @@ TrainResult Trainer::run() {
   result.start_iter = iter;
   dist_.broadcast_parameters(model);
 
-  StepLogger logger(logger_options(iter, total, ipe, lr), schedule);
+  StepLogger logger(logger_options(opts_, is_main, iter, total, ipe, lr), schedule);
   if (is_main) log_setup(layout, lr, total, groups);
 
   StopSignals::install();

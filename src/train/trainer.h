@@ -25,7 +25,6 @@
 #include "train/optimizer.h"
 #include "train/resume.h"
 #include "train/shard_layout.h"
-#include "train/step_logger.h"
 #include "train/train_config.h"
 #include "train/train_task.h"
 
@@ -71,9 +70,6 @@ class Trainer {
   /// The "effective batch ... iterations" and parameter-group lines.
   void log_setup(const ShardLayout& layout, double lr, int64_t total,
                  const std::vector<ParamGroup>& groups) const;
-  /// What the step logger of a run from `start_iter` needs.
-  StepLoggerOptions logger_options(int64_t start_iter, int64_t total, int64_t iters_per_epoch,
-                                   double lr) const;
 
   TrainerOptions opts_;
   TrainTask& task_;
