@@ -1,12 +1,12 @@
 #include "core/threads.h"
 
-#include "core/parallel_for.h"
-
 #include <ATen/Parallel.h>
 
 #include <fstream>
 #include <sstream>
 #include <thread>
+
+#include "core/parallel_for.h"
 
 namespace dtcl {
 

@@ -1,16 +1,12 @@
 #include "eval/chamfer_ap.h"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <exception>
 #include <limits>
-#include <mutex>
 #include <numeric>
 #include <sstream>
-#include <thread>
 
 #include "core/error.h"
 #include "core/parallel_for.h"
