@@ -29,10 +29,10 @@ void BM_LoaderThroughput(benchmark::State& state) {
   cfg.version = "v1.0-mini";
   cfg.splits_file = root + "/splits.json";
   cfg.history_frames = static_cast<int>(state.range(0));
+  cfg.num_workers = 2;  // decoding threads of a batch
   auto ds = std::make_shared<dtcl::data::nusc::NuScenesDataset>(cfg, "train");
   dtcl::data::LoaderOptions o = dtcl::data::LoaderOptions::from_config(cfg, true);
   o.batch_size = 1;
-  o.num_workers = 2;
   dtcl::data::DataLoader loader(ds, cfg, o);
   int64_t samples = 0, epoch = 0;
   dtcl::data::Batch b;

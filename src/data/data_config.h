@@ -84,7 +84,7 @@ struct DataConfig {
     v("num_points", num_points, "points per GT instance");
     v("history_frames", history_frames, "previous key frames per sample");
     v("batch_size", batch_size, "samples per batch per process");
-    v("num_workers", num_workers, "loader threads");
+    v("num_workers", num_workers, "threads decoding a batch's images and LiDAR sweeps (0 = 1)");
     v("av2", av2, "Argoverse 2 specifics");
     v("cameras", cameras, "camera channels in view order (empty = dataset default)");
     v("image_scale", image_scale, "resize factor of camera images");

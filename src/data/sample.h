@@ -36,6 +36,14 @@ struct CameraInfo {
   Eigen::Matrix4d model2img = Eigen::Matrix4d::Identity();
 };
 
+/// The file format of a key frame's LiDAR sweep, set by the dataset reader
+/// that found the file (data/lidar_sweep.h reads either).
+enum class LidarFormat {
+  kNone,        ///< no sweep (raw camera-only inputs)
+  kNuscPcdBin,  ///< nuScenes `.pcd.bin`: float32 x y z intensity ring, LIDAR_TOP frame
+  kAv2Feather,  ///< Argoverse 2 sweep `.feather`: float16 x y z (+ intensity), ego frame
+};
+
 /// One key frame.
 struct FrameInfo {
   std::string token;         ///< sample token (nuScenes) / "<log>_<timestamp>" (AV2)
@@ -46,6 +54,7 @@ struct FrameInfo {
   Pose3 model2ego;           ///< nuScenes: lidar2ego; AV2: identity
   Pose3 ego2global;          ///< ego pose at the key frame (lidar) timestamp
   std::string lidar_path;    ///< LiDAR sweep of the key frame ("" if none)
+  LidarFormat lidar_format = LidarFormat::kNone;  ///< the format of lidar_path
   std::vector<CameraInfo> cameras;  ///< in the configured camera order
   /// MapTR's absolute can_bus of this frame (data/can_bus.h) when its CAN
   /// signals are known: from the nuScenes CAN-bus expansion (data.can_bus),

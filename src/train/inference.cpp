@@ -3,7 +3,7 @@
 #include "core/error.h"
 #include "core/hash.h"
 #include "core/stopwatch.h"
-#include "data/loader/data_loader.h"
+#include "data/loader/collate.h"
 #include "eval/map_json.h"
 #include "train/method_rules.h"
 

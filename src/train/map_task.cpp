@@ -3,11 +3,11 @@
 #include "core/error.h"
 #include "core/io/atomic_file.h"
 #include "core/log.h"
-#include "data/loader/data_loader.h"
+#include "data/loader/collate.h"
+#include "data/loader/load_batch.h"
 #include "models/pretrained.h"
 #include "train/inference.h"
 #include "train/method_rules.h"
-#include "train/skip_bad_samples.h"
 
 namespace dtcl::train {
 
@@ -46,8 +46,12 @@ data::Batch MapTask::build_batch(const BatchRequest& request) const {
   // each epoch draws new jitter, and a resumed run draws the same as the
   // run it continues. A sample whose files fail mid-run stops the run, or
   // with data.skip_bad_samples is replaced by the next one that loads.
-  return collate_or_skip(*train_ds_, request.indices, cfg_.data, /*training=*/true,
-                         data::epoch_seed(static_cast<uint64_t>(cfg_.seed), request.epoch));
+  data::LoadOptions lo;
+  lo.training = true;
+  lo.epoch_seed = data::epoch_seed(static_cast<uint64_t>(cfg_.seed), request.epoch);
+  lo.skip_action = data::SkipAction::kReplace;
+  const std::vector<size_t> indices(request.indices.begin(), request.indices.end());
+  return data::load_batch(*train_ds_, indices, cfg_.data, lo).batch;
 }
 
 void MapTask::load(const BatchRequest& request) {

@@ -13,7 +13,7 @@
 #include "data/av2/av2_log_writer.h"
 #include "data/dataset.h"
 #include "data/gt_export.h"
-#include "data/loader/data_loader.h"
+#include "data/loader/collate.h"
 #include "test_paths.h"
 
 namespace dtcl::data::av2 {

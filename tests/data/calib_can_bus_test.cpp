@@ -11,7 +11,7 @@
 
 #include "core/error.h"
 #include "data/calib/calib_json.h"
-#include "data/loader/data_loader.h"
+#include "data/loader/collate.h"
 #include "test_paths.h"
 
 namespace dtcl::data {

@@ -9,7 +9,10 @@
 #include <set>
 
 #include "core/error.h"
+#include "data/lidar_sweep.h"
+#include "data/loader/collate.h"
 #include "data/loader/data_loader.h"
+#include "data/loader/load_batch.h"
 #include "data/nuscenes/nuscenes_dataset.h"
 #include "nuscenes_world_test_util.h"
 #include "test_paths.h"
@@ -33,10 +36,9 @@ struct World {
   }
 };
 
-LoaderOptions plain(int workers) {
+LoaderOptions plain() {
   LoaderOptions o;
   o.batch_size = 2;
-  o.num_workers = workers;
   o.shuffle = false;
   o.training = false;
   return o;
@@ -45,7 +47,8 @@ LoaderOptions plain(int workers) {
 TEST(LoaderBatch, ShapesMatricesDepthAndTargets) {
   World w(3);
   w.cfg.depth = true;
-  DataLoader loader(w.dataset(), w.cfg, plain(0));
+  w.cfg.num_workers = 0;
+  DataLoader loader(w.dataset(), w.cfg, plain());
   EXPECT_EQ(loader.batches_per_epoch(), 2);
   Batch b;
   ASSERT_TRUE(loader.next(b));
@@ -129,7 +132,8 @@ TEST(LoaderBatch, OptionalTargetsAreOffWhenNotConfigured) {
   World w(2);
   w.cfg.rasters = false;
   w.cfg.history_frames = 0;
-  DataLoader loader(w.dataset(), w.cfg, plain(1));
+  w.cfg.num_workers = 1;
+  DataLoader loader(w.dataset(), w.cfg, plain());
   Batch b;
   ASSERT_TRUE(loader.next(b));
   EXPECT_FALSE(b.current.depth.defined());
@@ -148,8 +152,9 @@ TEST(LoaderBatch, SeededShuffleShardingAndThreadIndependence) {
   World w(8);
   w.cfg.rasters = false;
   w.cfg.history_frames = 0;
+  w.cfg.num_workers = 2;
   auto ds = w.dataset();
-  LoaderOptions o = plain(2);
+  LoaderOptions o = plain();
   o.shuffle = true;
   o.seed = 11;
   DataLoader a(ds, w.cfg, o), b(ds, w.cfg, o);
@@ -170,18 +175,19 @@ TEST(LoaderBatch, SeededShuffleShardingAndThreadIndependence) {
   std::set<std::string> all(t0.begin(), t0.end());
   all.insert(t1.begin(), t1.end());
   EXPECT_EQ(all.size(), 8u);
-  // Photometric augmentation gives the same pixels with 0 or 2 threads.
-  LoaderOptions aug = plain(0);
+  // Photometric augmentation gives the same pixels with 0 or 2 decoding
+  // threads (data.num_workers).
+  LoaderOptions aug = plain();
   aug.training = true;
   aug.seed = 5;
-  LoaderOptions aug2 = aug;
-  aug2.num_workers = 2;
-  DataLoader x(ds, w.cfg, aug), y(ds, w.cfg, aug2);
+  DataConfig serial = w.cfg;
+  serial.num_workers = 0;
+  DataLoader x(ds, serial, aug), y(ds, w.cfg, aug);
   Batch bx, by;
   ASSERT_TRUE(x.next(bx));
   ASSERT_TRUE(y.next(by));
   EXPECT_TRUE(at::equal(bx.current.images, by.current.images));
-  DataLoader z(ds, w.cfg, plain(0));
+  DataLoader z(ds, w.cfg, plain());
   Batch bz;
   ASSERT_TRUE(z.next(bz));
   EXPECT_FALSE(at::equal(bx.current.images, bz.current.images));
@@ -191,21 +197,71 @@ TEST(LoaderBatch, MissingImageFailsOrIsSkipped) {
   World w(3);
   w.cfg.rasters = false;
   std::filesystem::remove(w.root + "/samples/CAM_BACK/CAM_BACK0001.jpg");
-  DataLoader strict(w.dataset(), w.cfg, plain(2));
+  DataLoader strict(w.dataset(), w.cfg, plain());
   Batch b;
   DTCL_EXPECT_THROW_WITH(strict.next(b),
-                         w.root + "/samples/CAM_BACK/CAM_BACK0001.jpg: image file not found");
+                         w.root + "/samples/CAM_BACK/CAM_BACK0001.jpg: image file not found (set "
+                                  "data.skip_bad_samples: true to skip such samples)");
   w.cfg.skip_bad_samples = true;
   auto ds = w.dataset();  // skips sample 1 when building the split
   EXPECT_EQ(ds->size(), 2u);
   // Sample 2 survives the split check but its history frame is sample 1,
   // whose image is missing: the loader drops it too and counts it.
-  DataLoader lenient(ds, w.cfg, plain(2));
+  DataLoader lenient(ds, w.cfg, plain());
   EXPECT_EQ(tokens_of(lenient), (std::vector<std::string>{"sample0000"}));
   EXPECT_EQ(lenient.skipped(), 1);
   w.cfg.history_frames = 0;
-  DataLoader no_hist(w.dataset(), w.cfg, plain(2));
+  DataLoader no_hist(w.dataset(), w.cfg, plain());
   EXPECT_EQ(tokens_of(no_hist), (std::vector<std::string>{"sample0000", "sample0002"}));
+}
+
+// Training's policy (replace) and the standalone loader's (drop) come from
+// one function; without data.skip_bad_samples the error names the file and
+// the key.
+TEST(LoaderBatch, LoadBatchReplacesOrDropsABadSample) {
+  World w(3);
+  w.cfg.rasters = false;
+  std::filesystem::remove(w.root + "/samples/CAM_BACK/CAM_BACK0001.jpg");
+  w.cfg.skip_bad_samples = true;
+  const auto ds = w.dataset();  // samples 0 and 2; 2's history frame is the damaged 1
+  ASSERT_EQ(ds->size(), 2u);
+  LoadOptions lo;
+  lo.training = false;
+  const LoadedBatch replaced = load_batch(*ds, {1, 0}, w.cfg, lo);
+  EXPECT_EQ(replaced.batch.current.tokens, (std::vector<std::string>{"sample0000", "sample0000"}));
+  EXPECT_EQ(replaced.skipped, 1);
+  lo.skip_action = SkipAction::kDrop;
+  const LoadedBatch dropped = load_batch(*ds, {1, 0}, w.cfg, lo);
+  EXPECT_EQ(dropped.batch.current.tokens, (std::vector<std::string>{"sample0000"}));
+  EXPECT_EQ(dropped.skipped, 1);
+  const LoadedBatch none = load_batch(*ds, {1}, w.cfg, lo);
+  EXPECT_EQ(none.batch.batch_size(), 0);
+  EXPECT_EQ(none.skipped, 1);
+  DataConfig strict = w.cfg;
+  strict.skip_bad_samples = false;
+  DTCL_EXPECT_THROW_WITH(load_batch(*ds, {0, 1}, strict, lo),
+                         w.root + "/samples/CAM_BACK/CAM_BACK0001.jpg: image file not found (set "
+                                  "data.skip_bad_samples: true to skip such samples)");
+}
+
+// The sweep is read in the format the reader recorded, not guessed from the
+// file name; a frame without one is an error naming it.
+TEST(LoaderBatch, LidarSweepFollowsTheRecordedFormat) {
+  World w(1);
+  const auto ds = w.dataset();
+  Sample s = ds->sample(0);
+  EXPECT_EQ(s.current.lidar_format, LidarFormat::kNuscPcdBin);
+  EXPECT_FALSE(read_lidar_sweep(s.current).empty());
+  s.current.lidar_format = LidarFormat::kAv2Feather;  // a .pcd.bin is not a feather file
+  EXPECT_THROW(read_lidar_sweep(s.current), Error);
+  s.current.lidar_format = LidarFormat::kNone;
+  const std::string no_sweep =
+      "sample0000: the frame has no LiDAR sweep, which data.depth needs (set data.depth: false, "
+      "or use a dataset with LIDAR_TOP / lidar sweeps)";
+  DTCL_EXPECT_THROW_WITH(read_lidar_sweep(s.current), no_sweep);
+  DataConfig depth = w.cfg;
+  depth.depth = true;
+  DTCL_EXPECT_THROW_WITH(collate({s}, {0}, depth, /*training=*/false, 0), no_sweep);
 }
 
 }  // namespace

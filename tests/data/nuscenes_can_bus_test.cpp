@@ -15,7 +15,7 @@
 #include <filesystem>
 
 #include "core/error.h"
-#include "data/loader/data_loader.h"
+#include "data/loader/collate.h"
 #include "data/nuscenes/can_bus_expansion.h"
 #include "data/nuscenes/nuscenes_dataset.h"
 #include "nuscenes_world_test_util.h"

@@ -17,7 +17,7 @@
 #include "data/av2/av2_dataset.h"
 #include "data/av2/av2_log.h"
 #include "data/av2/av2_map.h"
-#include "data/loader/data_loader.h"
+#include "data/loader/collate.h"
 #include "data/synth/av2_output.h"
 #include "data/synth/camera_rig.h"
 #include "data/synth/road_network.h"

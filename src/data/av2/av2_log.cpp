@@ -202,6 +202,7 @@ FrameInfo Av2Log::frame_info(const Av2Frame& frame, int frame_index) const {
   f.location = city_;
   f.ego2global = poses_.at(frame.lidar_ns);
   f.lidar_path = lidar_path(frame.lidar_ns);
+  f.lidar_format = LidarFormat::kAv2Feather;
   const Pose3 global2model = f.ego2global.inverse();  // model frame = ego frame
   for (size_t c = 0; c < opt_.cameras.size(); ++c) {
     const std::string& name = opt_.cameras[c];

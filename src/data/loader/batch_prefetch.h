@@ -45,10 +45,13 @@ class BatchPrefetch {
     return build_(key);
   }
 
- private:
+  /// Waits for the build in flight, if any (its batch is kept for get());
+  /// call it before changing what the build function reads.
   void wait() {
     if (pending_.valid()) pending_.wait();
   }
+
+ private:
 
   Build build_;
   std::future<Batch> pending_;

@@ -7,9 +7,10 @@
 #include <cstring>
 
 #include "core/error.h"
+#include "core/parallel_for.h"
 #include "core/random.h"
-#include "data/av2/av2_log.h"
 #include "data/can_bus.h"
+#include "data/lidar_sweep.h"
 #include "data/map/instance_targets.h"
 #include "data/map/raster_targets.h"
 #include "data/pipeline/image_pipeline.h"
@@ -18,22 +19,6 @@
 namespace dtcl::data {
 namespace {
 
-
-// The key frame's LiDAR returns in the model frame: nuScenes `.pcd.bin`
-// (LIDAR_TOP = model frame) or an Argoverse 2 `.feather` sweep (float16
-// x y z in the ego frame = model frame).
-std::vector<pipeline::LidarPoint> lidar_points(const std::string& path) {
-  const std::string ext = ".feather";
-  if (path.size() < ext.size() || path.compare(path.size() - ext.size(), ext.size(), ext) != 0)
-    return pipeline::read_pcd_bin(path);
-  const av2::LidarSweep s = av2::read_sweep(path);
-  std::vector<pipeline::LidarPoint> pts(s.xyz.size() / 3);
-  for (size_t i = 0; i < pts.size(); ++i) {
-    const float intensity = i < s.intensity.size() ? static_cast<float>(s.intensity[i]) : 0.0f;
-    pts[i] = {s.xyz[3 * i], s.xyz[3 * i + 1], s.xyz[3 * i + 2], intensity, 0.0f};
-  }
-  return pts;
-}
 
 void put4(float* dst, const Eigen::Matrix4d& m) {
   for (int r = 0; r < 4; ++r)
@@ -169,48 +154,56 @@ FrameBatch frame_batch(const FrameRequest& req, const DataConfig& cfg, bool trai
   fb.model2ego = at::empty({B, 4, 4}, at::kFloat);
   fb.can_bus = at::empty({B, 18}, at::kFloat);
   if (with_depth) fb.depth = at::zeros({B, N, H, W}, at::kFloat);
-  float* img = fb.images.data_ptr<float>();
-  const size_t plane = static_cast<size_t>(H) * static_cast<size_t>(W);
-  std::vector<float> tmp;
   for (int64_t b = 0; b < B; ++b) {
     const FrameInfo& f = *frames[static_cast<size_t>(b)];
     fb.tokens.push_back(f.token);
     can_bus(f, prevs[static_cast<size_t>(b)], fb.can_bus.data_ptr<float>() + b * 18);
     put4(fb.model2ego.data_ptr<float>() + b * 16, f.model2ego.matrix());
-    std::mt19937_64 rng(mix_seed(seeds[static_cast<size_t>(b)], 0xC0FFEE));
-    std::vector<pipeline::LidarPoint> pts;
-    if (with_depth) pts = lidar_points(f.lidar_path);
-    for (int64_t n = 0; n < N; ++n) {
-      const CameraInfo& c = f.cameras[static_cast<size_t>(n)];
-      const pipeline::ImageGeometry& g = geo[static_cast<size_t>(b)][static_cast<size_t>(n)];
-      float* dst = img + static_cast<size_t>(b * N + n) * 3 * plane;
-      if (g.padded_h == H && g.padded_w == W) {
-        pipeline::load_image(c.image_path, opt, &rng, dst, g);
-      } else {
-        tmp.assign(static_cast<size_t>(3 * g.padded_h * g.padded_w), 0.0f);
-        pipeline::load_image(c.image_path, opt, &rng, tmp.data(), g);
-        for (int ch = 0; ch < 3; ++ch)
-          for (int y = 0; y < g.padded_h; ++y)
-            std::memcpy(dst + ch * plane + static_cast<size_t>(y) * W,
-                        tmp.data() + (static_cast<size_t>(ch) * g.padded_h + y) * g.padded_w,
-                        sizeof(float) * static_cast<size_t>(g.padded_w));
-      }
-      const int64_t bn = b * N + n;
-      const Eigen::Matrix4d P = g.img_aug * c.model2img;
-      put4(fb.model2img.data_ptr<float>() + bn * 16, P);
-      put4(fb.cam2model.data_ptr<float>() + bn * 16, c.cam2model.matrix());
-      put4(fb.img_aug.data_ptr<float>() + bn * 16, g.img_aug);
-      put4(fb.cam2ego.data_ptr<float>() + bn * 16, c.cam2ego.matrix());
-      float* kraw = fb.cam_intrinsics.data_ptr<float>() + bn * 9;
-      for (int i = 0; i < 9; ++i) kraw[i] = static_cast<float>(c.intrinsics(i / 3, i % 3));
-      const Eigen::Matrix3d K = g.img_aug.topLeftCorner<3, 3>() * c.intrinsics;
-      float* kp = fb.intrinsics.data_ptr<float>() + bn * 9;
-      for (int i = 0; i < 9; ++i) kp[i] = static_cast<float>(K(i / 3, i % 3));
-      if (with_depth)
-        pipeline::depth_map(pts, P, H, W, cfg.depth_min, cfg.depth_max,
-                            fb.depth.data_ptr<float>() + bn * static_cast<int64_t>(plane));
-    }
   }
+  // The decoding work runs on data.num_workers threads: one job per
+  // sample's LiDAR sweep, then one per (sample, camera) image. Each image's
+  // augmentation draws from its own seeded generator, so the pixels do not
+  // depend on the thread count.
+  const int threads = std::max(1, cfg.num_workers);
+  std::vector<std::vector<pipeline::LidarPoint>> sweeps(with_depth ? static_cast<size_t>(B) : 0);
+  parallel_for(sweeps.size(), threads,
+               [&](size_t b) { sweeps[b] = read_lidar_sweep(*frames[b]); });
+  float* img = fb.images.data_ptr<float>();
+  const size_t plane = static_cast<size_t>(H) * static_cast<size_t>(W);
+  parallel_for_with_state(
+      static_cast<size_t>(B * N), threads, [] { return std::vector<float>(); },
+      [&](std::vector<float>& tmp, size_t job) {
+        const size_t b = job / static_cast<size_t>(N), n = job % static_cast<size_t>(N);
+        const CameraInfo& c = frames[b]->cameras[n];
+        const pipeline::ImageGeometry& g = geo[b][n];
+        std::mt19937_64 rng(mix_seed(seeds[b], 0xC0FFEE + n));
+        float* dst = img + job * 3 * plane;
+        if (g.padded_h == H && g.padded_w == W) {
+          pipeline::load_image(c.image_path, opt, &rng, dst, g);
+        } else {
+          tmp.assign(static_cast<size_t>(3 * g.padded_h * g.padded_w), 0.0f);
+          pipeline::load_image(c.image_path, opt, &rng, tmp.data(), g);
+          for (int ch = 0; ch < 3; ++ch)
+            for (int y = 0; y < g.padded_h; ++y)
+              std::memcpy(dst + ch * plane + static_cast<size_t>(y) * W,
+                          tmp.data() + (static_cast<size_t>(ch) * g.padded_h + y) * g.padded_w,
+                          sizeof(float) * static_cast<size_t>(g.padded_w));
+        }
+        const int64_t bn = static_cast<int64_t>(job);
+        const Eigen::Matrix4d P = g.img_aug * c.model2img;
+        put4(fb.model2img.data_ptr<float>() + bn * 16, P);
+        put4(fb.cam2model.data_ptr<float>() + bn * 16, c.cam2model.matrix());
+        put4(fb.img_aug.data_ptr<float>() + bn * 16, g.img_aug);
+        put4(fb.cam2ego.data_ptr<float>() + bn * 16, c.cam2ego.matrix());
+        float* kraw = fb.cam_intrinsics.data_ptr<float>() + bn * 9;
+        for (int i = 0; i < 9; ++i) kraw[i] = static_cast<float>(c.intrinsics(i / 3, i % 3));
+        const Eigen::Matrix3d K = g.img_aug.topLeftCorner<3, 3>() * c.intrinsics;
+        float* kp = fb.intrinsics.data_ptr<float>() + bn * 9;
+        for (int i = 0; i < 9; ++i) kp[i] = static_cast<float>(K(i / 3, i % 3));
+        if (with_depth)
+          pipeline::depth_map(sweeps[b], P, H, W, cfg.depth_min, cfg.depth_max,
+                              fb.depth.data_ptr<float>() + bn * static_cast<int64_t>(plane));
+      });
   vector_targets(gts, seeds, cfg, fb.targets);
   if (with_rasters) raster_targets(gts, cfg, fb.targets);
   return fb;

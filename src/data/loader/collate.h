@@ -9,9 +9,12 @@
 //   history[k] (the first data.history_frames of each sample's history): the
 //     same sensor tensors and vector GT (no rasters, no depth);
 //     history2current (SE(3), 4×4) and its SE(2) part (3×3).
+// Threads: images and LiDAR sweeps are decoded on data.num_workers threads
+// (one job per sample sweep and per (sample, camera) image).
 // Determinism: the photometric augmentation and the subsampling of
-// > max_orderings shifts are seeded by (seed, epoch, sample index), so a
-// batch is the same whoever builds it and whenever.
+// > max_orderings shifts are seeded by (seed, epoch, sample index; the
+// augmentation also by camera), so a batch is the same whoever builds it,
+// whenever, on any number of threads.
 //
 //   Batch b = collate(samples, ids, cfg.data, /*training=*/true, epoch_seed(cfg.seed, epoch));
 #pragma once

@@ -1,8 +1,10 @@
-// The multi-threaded data loader: Dataset samples → data::Batch tensors
-// through data::collate (data/loader/collate.h; data/batch.h documents every
-// field's dtype, shape and frame). Training builds its batches through
-// train::MapTask (the trainer's sampling and BatchPrefetch); this loader is
-// the standalone form (benchmarks, tests, tools).
+// The standalone data loader: a split's samples in seeded, sharded order →
+// data::Batch tensors (data/batch.h documents every field's dtype, shape
+// and frame). Training builds its batches through train::MapTask on the
+// indices the trainer chooses; both build a batch with data::load_batch
+// (bad samples, data/loader/load_batch.h) one batch ahead through
+// data::BatchPrefetch, and decode its images on data.num_workers threads
+// (data/loader/collate.h). This loader serves benchmarks, tests and tools.
 //
 //   auto ds = std::shared_ptr<const data::Dataset>(data::make_dataset(cfg.data, "train"));
 //   data::LoaderOptions lo = data::LoaderOptions::from_config(cfg.data, /*training=*/true);
@@ -19,35 +21,26 @@
 // run is reproducible whatever the thread count. Sharding follows torch's
 // DistributedSampler: the shuffled index list is padded by wrapping to a
 // multiple of world_size and rank r takes positions r, r + world_size, ...
-// Errors: a worker's dtcl::Error is rethrown by next(); with
+// Errors: a dtcl::Error of a batch build is rethrown by next(); with
 // data.skip_bad_samples the sample is dropped from its batch instead and
 // counted (skipped()).
 #pragma once
 
-#include <ATen/Tensor.h>
-
 #include <atomic>
-#include <condition_variable>
 #include <cstdint>
-#include <exception>
-#include <map>
 #include <memory>
-#include <mutex>
-#include <random>
-#include <thread>
+#include <utility>
 #include <vector>
 
 #include "data/batch.h"
 #include "data/data_config.h"
 #include "data/dataset.h"
-#include "data/loader/collate.h"
+#include "data/loader/batch_prefetch.h"
 
 namespace dtcl::data {
 
 struct LoaderOptions {
   int batch_size = 1;
-  int num_workers = 2;       ///< 0 = build batches on the calling thread
-  int prefetch_batches = 4;  ///< batches built ahead of the consumer
   bool shuffle = true;
   bool drop_last = false;
   uint64_t seed = 0;
@@ -56,54 +49,44 @@ struct LoaderOptions {
   bool training = true;      ///< photometric augmentation (if data.photometric_aug)
   bool skip_empty_gt = false;  ///< MapTR's filter_empty_gt (training)
 
-  /// batch_size / num_workers from the config; shuffle and skip_empty_gt
-  /// follow `training`.
+  /// batch_size from the config; shuffle and skip_empty_gt follow
+  /// `training`. The decoding threads are the config's data.num_workers.
   static LoaderOptions from_config(const DataConfig& cfg, bool training);
 };
 
 class DataLoader {
  public:
   DataLoader(std::shared_ptr<const Dataset> dataset, const DataConfig& cfg, LoaderOptions opt);
-  ~DataLoader();
   DataLoader(const DataLoader&) = delete;
   DataLoader& operator=(const DataLoader&) = delete;
 
   /// Starts (or restarts) an epoch: reshuffles with (seed, epoch) and
-  /// launches the workers.
+  /// starts building its first batch.
   void start_epoch(int64_t epoch);
   /// The next batch of this rank's shard; false when the epoch is done.
   bool next(Batch& out);
   /// Batches per epoch on this rank.
-  int64_t batches_per_epoch() const;
+  int64_t batches_per_epoch() const { return num_batches_; }
   /// Dataset indices of this rank's shard for `epoch`, in batch order.
   std::vector<size_t> shard_indices(int64_t epoch) const;
   /// Samples dropped (skip_bad_samples / skip_empty_gt) so far.
   int64_t skipped() const { return skipped_.load(); }
 
  private:
-  struct Result {
-    bool done = false;
-    Batch batch;
-    std::exception_ptr error;
-  };
-  void stop();
-  void worker();
-  Result build(int64_t batch_index);
+  using Key = std::pair<int64_t, int64_t>;  ///< (epoch, batch index)
+  Batch build(const Key& key);
 
   std::shared_ptr<const Dataset> ds_;
   DataConfig cfg_;
   LoaderOptions opt_;
+  int64_t epoch_ = 0;
   std::vector<size_t> order_;
   uint64_t epoch_seed_ = 0;
   int64_t num_batches_ = 0;
   int64_t next_out_ = 0;
-  std::atomic<int64_t> next_task_{0};
   std::atomic<int64_t> skipped_{0};
-  std::atomic<bool> stopping_{false};
-  std::mutex mu_;
-  std::condition_variable cv_ready_, cv_space_;
-  std::map<int64_t, Result> ready_;
-  std::vector<std::thread> workers_;
+  /// Declared last: a build in flight ends before the members it reads go.
+  BatchPrefetch<Key> ahead_;
 };
 
 }  // namespace dtcl::data

@@ -162,6 +162,7 @@ FrameInfo NuScenesDataset::frame(uint32_t s, int frame_index) const {
   f.model2ego = db.calibrated_sensors()[lsd.calibrated_sensor].sensor2ego;
   f.ego2global = db.ego_poses()[lsd.ego_pose].ego2global;
   f.lidar_path = db.path_of(lidar);
+  f.lidar_format = LidarFormat::kNuscPcdBin;
   const Pose3 global2model = (f.ego2global * f.model2ego).inverse();
   DTCL_CHECK(!cfg_.cameras.empty(), ErrorKind::kConfig, "data.cameras", "no cameras configured");
   for (const std::string& cam : cfg_.cameras) {
