@@ -107,7 +107,44 @@ void raster_targets(const std::vector<const std::vector<MapInstance>*>& gts, con
   }
 }
 
-// Sensor tensors and vector GT of one time step for B samples.
+// One (sample, camera) job of frame_batch: camera `bn` (= b·N + n) of the
+// batch — its image decoded into fb.images[b][n] (zero padding to the
+// batch's H × W), its matrices, and its depth map when `sweep` is given.
+// `seed` seeds its photometric jitter; `tmp` is the thread's scratch.
+void camera_inputs(const CameraInfo& c, const pipeline::ImageGeometry& g,
+                   const pipeline::ImageOptions& opt, uint64_t seed,
+                   const std::vector<pipeline::LidarPoint>* sweep, const DataConfig& cfg,
+                   int64_t bn, std::vector<float>& tmp, FrameBatch& fb) {
+  const int H = static_cast<int>(fb.images.size(3)), W = static_cast<int>(fb.images.size(4));
+  const size_t plane = static_cast<size_t>(H) * static_cast<size_t>(W);
+  std::mt19937_64 rng(seed);
+  float* dst = fb.images.data_ptr<float>() + static_cast<size_t>(bn) * 3 * plane;
+  if (g.padded_h == H && g.padded_w == W) {
+    pipeline::load_image(c.image_path, opt, &rng, dst, g);
+  } else {
+    tmp.assign(static_cast<size_t>(3 * g.padded_h * g.padded_w), 0.0f);
+    pipeline::load_image(c.image_path, opt, &rng, tmp.data(), g);
+    for (int ch = 0; ch < 3; ++ch)
+      for (int y = 0; y < g.padded_h; ++y)
+        std::memcpy(dst + ch * plane + static_cast<size_t>(y) * W,
+                    tmp.data() + (static_cast<size_t>(ch) * g.padded_h + y) * g.padded_w,
+                    sizeof(float) * static_cast<size_t>(g.padded_w));
+  }
+  const Eigen::Matrix4d P = g.img_aug * c.model2img;
+  put4(fb.model2img.data_ptr<float>() + bn * 16, P);
+  put4(fb.cam2model.data_ptr<float>() + bn * 16, c.cam2model.matrix());
+  put4(fb.img_aug.data_ptr<float>() + bn * 16, g.img_aug);
+  put4(fb.cam2ego.data_ptr<float>() + bn * 16, c.cam2ego.matrix());
+  float* kraw = fb.cam_intrinsics.data_ptr<float>() + bn * 9;
+  for (int i = 0; i < 9; ++i) kraw[i] = static_cast<float>(c.intrinsics(i / 3, i % 3));
+  const Eigen::Matrix3d K = g.img_aug.topLeftCorner<3, 3>() * c.intrinsics;
+  float* kp = fb.intrinsics.data_ptr<float>() + bn * 9;
+  for (int i = 0; i < 9; ++i) kp[i] = static_cast<float>(K(i / 3, i % 3));
+  if (sweep)
+    pipeline::depth_map(*sweep, P, H, W, cfg.depth_min, cfg.depth_max,
+                        fb.depth.data_ptr<float>() + bn * static_cast<int64_t>(plane));
+}
+
 /// One time step of B samples: each sample's frame, the frame before it
 /// (null for the oldest; for the can_bus deltas), its vector GT and its
 /// seed, and which optional targets to build.
@@ -168,41 +205,12 @@ FrameBatch frame_batch(const FrameRequest& req, const DataConfig& cfg, bool trai
   std::vector<std::vector<pipeline::LidarPoint>> sweeps(with_depth ? static_cast<size_t>(B) : 0);
   parallel_for(sweeps.size(), threads,
                [&](size_t b) { sweeps[b] = read_lidar_sweep(*frames[b]); });
-  float* img = fb.images.data_ptr<float>();
-  const size_t plane = static_cast<size_t>(H) * static_cast<size_t>(W);
   parallel_for_with_state(
       static_cast<size_t>(B * N), threads, [] { return std::vector<float>(); },
       [&](std::vector<float>& tmp, size_t job) {
         const size_t b = job / static_cast<size_t>(N), n = job % static_cast<size_t>(N);
-        const CameraInfo& c = frames[b]->cameras[n];
-        const pipeline::ImageGeometry& g = geo[b][n];
-        std::mt19937_64 rng(mix_seed(seeds[b], 0xC0FFEE + n));
-        float* dst = img + job * 3 * plane;
-        if (g.padded_h == H && g.padded_w == W) {
-          pipeline::load_image(c.image_path, opt, &rng, dst, g);
-        } else {
-          tmp.assign(static_cast<size_t>(3 * g.padded_h * g.padded_w), 0.0f);
-          pipeline::load_image(c.image_path, opt, &rng, tmp.data(), g);
-          for (int ch = 0; ch < 3; ++ch)
-            for (int y = 0; y < g.padded_h; ++y)
-              std::memcpy(dst + ch * plane + static_cast<size_t>(y) * W,
-                          tmp.data() + (static_cast<size_t>(ch) * g.padded_h + y) * g.padded_w,
-                          sizeof(float) * static_cast<size_t>(g.padded_w));
-        }
-        const int64_t bn = static_cast<int64_t>(job);
-        const Eigen::Matrix4d P = g.img_aug * c.model2img;
-        put4(fb.model2img.data_ptr<float>() + bn * 16, P);
-        put4(fb.cam2model.data_ptr<float>() + bn * 16, c.cam2model.matrix());
-        put4(fb.img_aug.data_ptr<float>() + bn * 16, g.img_aug);
-        put4(fb.cam2ego.data_ptr<float>() + bn * 16, c.cam2ego.matrix());
-        float* kraw = fb.cam_intrinsics.data_ptr<float>() + bn * 9;
-        for (int i = 0; i < 9; ++i) kraw[i] = static_cast<float>(c.intrinsics(i / 3, i % 3));
-        const Eigen::Matrix3d K = g.img_aug.topLeftCorner<3, 3>() * c.intrinsics;
-        float* kp = fb.intrinsics.data_ptr<float>() + bn * 9;
-        for (int i = 0; i < 9; ++i) kp[i] = static_cast<float>(K(i / 3, i % 3));
-        if (with_depth)
-          pipeline::depth_map(sweeps[b], P, H, W, cfg.depth_min, cfg.depth_max,
-                              fb.depth.data_ptr<float>() + bn * static_cast<int64_t>(plane));
+        camera_inputs(frames[b]->cameras[n], geo[b][n], opt, mix_seed(seeds[b], 0xC0FFEE + n),
+                      with_depth ? &sweeps[b] : nullptr, cfg, static_cast<int64_t>(job), tmp, fb);
       });
   vector_targets(gts, seeds, cfg, fb.targets);
   if (with_rasters) raster_targets(gts, cfg, fb.targets);
