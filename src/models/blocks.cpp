@@ -28,8 +28,8 @@ torch::Tensor sine_point_encoding(const torch::Tensor& pts, int64_t num_feats) {
 }
 
 FfnImpl::FfnImpl(const FfnOptions& o) {
-  fc1 = register_module("fc1", nn::Linear(o.dims(), o.hidden()));
-  fc2 = register_module("fc2", nn::Linear(o.hidden(), o.dims()));
+  fc1 = register_module("fc1", Linear(o.dims(), o.hidden()));
+  fc2 = register_module("fc2", Linear(o.hidden(), o.dims()));
   drop = register_module("drop", nn::Dropout(o.dropout()));
 }
 
@@ -41,7 +41,7 @@ MlpImpl::MlpImpl(const MlpOptions& o) {
   TORCH_CHECK(o.dims().size() >= 2, "Mlp: expected at least 2 widths");
   seq = register_module("seq", nn::Sequential());
   for (size_t i = 0; i + 1 < o.dims().size(); ++i) {
-    nn::Linear lin(o.dims()[i], o.dims()[i + 1]);
+    Linear lin(o.dims()[i], o.dims()[i + 1]);
     seq->push_back(lin);
     const bool hidden = i + 2 < o.dims().size();
     if (hidden && o.layer_norm()) seq->push_back(nn::LayerNorm(nn::LayerNormOptions({o.dims()[i + 1]})));

@@ -10,6 +10,8 @@
 
 #include <vector>
 
+#include "models/linear.h"
+
 namespace dtcl::models {
 
 /// log(x / (1 - x)) with x clamped to [0, 1] and both sides to ≥ eps
@@ -33,7 +35,7 @@ class FfnImpl : public torch::nn::Module {
  public:
   explicit FfnImpl(const FfnOptions& options);
   torch::Tensor forward(const torch::Tensor& x);
-  torch::nn::Linear fc1{nullptr}, fc2{nullptr};
+  Linear fc1{nullptr}, fc2{nullptr};
   torch::nn::Dropout drop{nullptr};
 };
 TORCH_MODULE(Ffn);
@@ -55,7 +57,7 @@ class MlpImpl : public torch::nn::Module {
   torch::Tensor forward(torch::Tensor x);
   torch::nn::Sequential seq{nullptr};
   /// The last Linear (for bias init).
-  torch::nn::Linear last{nullptr};
+  Linear last{nullptr};
 };
 TORCH_MODULE(Mlp);
 

@@ -1,6 +1,9 @@
 #include "models/decoder_layer.h"
 
+#include <cmath>
 #include <limits>
+
+#include "ops/linear.h"
 
 namespace dtcl::models {
 
@@ -36,23 +39,37 @@ MapDecoderLayerImpl::MapDecoderLayerImpl(const MapDecoderLayerOptions& o) : opti
   drop = register_module("drop", nn::Dropout(o.dropout()));
 }
 
-torch::Tensor additive_attention_mask(const torch::Tensor& blocked, torch::ScalarType dtype) {
-  if (!blocked.defined()) return {};
-  TORCH_CHECK(blocked.scalar_type() == torch::kBool, "additive_attention_mask: expected a bool mask");
-  return torch::zeros(blocked.sizes(), torch::TensorOptions().dtype(dtype).device(blocked.device()))
-      .masked_fill_(blocked, -std::numeric_limits<double>::infinity());
+torch::Tensor multi_head_attention(const nn::MultiheadAttentionImpl& attn, const torch::Tensor& qk,
+                                   const torch::Tensor& value, const torch::Tensor& blocked,
+                                   bool training) {
+  const int64_t S = qk.size(0), N = qk.size(1), C = qk.size(2);
+  const int64_t H = attn.options.num_heads(), Dh = C / H;
+  TORCH_CHECK(value.sizes() == qk.sizes(), "multi_head_attention: expected value ", qk.sizes(),
+              ", got ", value.sizes());
+  const torch::Tensor& w = attn.in_proj_weight;
+  const torch::Tensor& b = attn.in_proj_bias;
+  // Query and key share their input: one [2C] projection (the rows of
+  // in_proj_weight in torch's q, k, v order).
+  const auto qk_proj = ops::linear(qk, w.narrow(0, 0, 2 * C), b.narrow(0, 0, 2 * C));
+  const auto v = ops::linear(value, w.narrow(0, 2 * C, C), b.narrow(0, 2 * C, C));
+  const auto heads = [&](const torch::Tensor& t) {
+    return t.contiguous().view({S, N * H, Dh}).transpose(0, 1);  // [N·H, S, Dh]
+  };
+  const auto q = heads(qk_proj.narrow(2, 0, C) * (1.0 / std::sqrt(static_cast<double>(Dh))));
+  const auto k = heads(qk_proj.narrow(2, C, C));
+  auto logits = torch::bmm(q, k.transpose(1, 2));  // [N·H, S, S]
+  if (blocked.defined())
+    logits.masked_fill_(blocked.unsqueeze(0), -std::numeric_limits<float>::infinity());
+  auto weights = torch::softmax(logits, -1);
+  weights = torch::dropout(weights, attn.options.dropout(), training);
+  const auto out = torch::bmm(weights, heads(v)).transpose(0, 1).contiguous().view({S, N, C});
+  return ops::linear(out, attn.out_proj->weight, attn.out_proj->bias);
 }
 
 torch::Tensor MapDecoderLayerImpl::attend(nn::MultiheadAttention& attn, const torch::Tensor& x,
                                           const torch::Tensor& pos, const torch::Tensor& mask) {
   auto qk = pos.defined() ? x + pos : x;
-  // The C++ frontend's multi_head_attention_forward adds attn_mask to the
-  // logits whatever its dtype (a bool `true` adds +1 rather than blocking), so
-  // the blocked entries are passed as -inf.
-  auto out = std::get<0>(attn->forward(qk, qk, x, /*key_padding_mask=*/{},
-                                       /*need_weights=*/false,
-                                       additive_attention_mask(mask, x.scalar_type())));
-  return x + drop(out);
+  return x + drop(multi_head_attention(*attn, qk, x, mask, is_training()));
 }
 
 torch::Tensor MapDecoderLayerImpl::forward(const torch::Tensor& query,

@@ -40,9 +40,15 @@ struct QueryGroups {
 /// where instance index = token / rep. Undefined when there is one group.
 torch::Tensor hybrid_attention_mask(const QueryGroups& g, int64_t rep, const torch::Device& d);
 
-/// Bool mask (true = blocked) → additive float mask of `dtype` (0 / -inf), the
-/// form torch::nn::MultiheadAttention's attn_mask needs. Undefined stays undefined.
-torch::Tensor additive_attention_mask(const torch::Tensor& blocked, torch::ScalarType dtype);
+/// torch::nn::MultiheadAttention's forward (sequence-first, no key padding,
+/// no weights returned) with its parameters, where query and key are the
+/// same tensor `qk` ([S, N, C]) and `value` is [S, N, C]: the projections
+/// through ops::linear, `blocked` (bool [S, S], true = masked; may be
+/// undefined) set to -inf before the softmax, attention dropout when
+/// `training`. → [S, N, C].
+torch::Tensor multi_head_attention(const torch::nn::MultiheadAttentionImpl& attn,
+                                   const torch::Tensor& qk, const torch::Tensor& value,
+                                   const torch::Tensor& blocked, bool training);
 
 class MapDecoderLayerImpl : public torch::nn::Module {
  public:

@@ -17,16 +17,16 @@ torch::Tensor deform_offset_bias_init(int64_t heads, int64_t groups, int64_t poi
   return (grid * scale).flatten();
 }
 
-void init_deform_attention(const nn::Linear& sampling_offsets, const nn::Linear& attention_weights,
+void init_deform_attention(const Linear& sampling_offsets, const Linear& attention_weights,
                            int64_t heads, int64_t groups, int64_t points,
-                           std::initializer_list<const nn::Linear*> projections) {
+                           std::initializer_list<const Linear*> projections) {
   if (sampling_offsets) {
     nn::init::zeros_(sampling_offsets->weight);
     sampling_offsets->bias.copy_(deform_offset_bias_init(heads, groups, points));
     nn::init::zeros_(attention_weights->weight);
     nn::init::zeros_(attention_weights->bias);
   }
-  for (const nn::Linear* lin : projections) {
+  for (const Linear* lin : projections) {
     if (!*lin) continue;
     nn::init::xavier_uniform_((*lin)->weight);
     nn::init::zeros_((*lin)->bias);
@@ -44,11 +44,11 @@ MsDeformAttentionImpl::MsDeformAttentionImpl(const MsDeformAttentionOptions& o) 
   TORCH_CHECK(o.embed_dims() % o.num_heads() == 0, "MsDeformAttention: embed_dims ",
               o.embed_dims(), " not divisible by num_heads ", o.num_heads());
   const int64_t hlp = o.num_heads() * o.num_levels() * o.num_points();
-  sampling_offsets = register_module("sampling_offsets", nn::Linear(o.embed_dims(), hlp * 2));
-  attention_weights = register_module("attention_weights", nn::Linear(o.embed_dims(), hlp));
-  value_proj = register_module("value_proj", nn::Linear(o.embed_dims(), o.embed_dims()));
+  sampling_offsets = register_module("sampling_offsets", Linear(o.embed_dims(), hlp * 2));
+  attention_weights = register_module("attention_weights", Linear(o.embed_dims(), hlp));
+  value_proj = register_module("value_proj", Linear(o.embed_dims(), o.embed_dims()));
   if (o.output_proj()) {
-    out_proj = register_module("output_proj", nn::Linear(o.embed_dims(), o.embed_dims()));
+    out_proj = register_module("output_proj", Linear(o.embed_dims(), o.embed_dims()));
   }
   drop = register_module("drop", nn::Dropout(o.dropout()));
   reset_parameters();
@@ -103,10 +103,10 @@ torch::Tensor MsDeformAttentionImpl::forward(const torch::Tensor& query,
 TemporalSelfAttentionImpl::TemporalSelfAttentionImpl(const TemporalSelfAttentionOptions& o)
     : options_(o) {
   const int64_t C = o.embed_dims(), hp = o.num_heads() * 2 * o.num_points();
-  sampling_offsets = register_module("sampling_offsets", nn::Linear(2 * C, hp * 2));
-  attention_weights = register_module("attention_weights", nn::Linear(2 * C, hp));
-  value_proj = register_module("value_proj", nn::Linear(C, C));
-  out_proj = register_module("output_proj", nn::Linear(C, C));
+  sampling_offsets = register_module("sampling_offsets", Linear(2 * C, hp * 2));
+  attention_weights = register_module("attention_weights", Linear(2 * C, hp));
+  value_proj = register_module("value_proj", Linear(C, C));
+  out_proj = register_module("output_proj", Linear(C, C));
   drop = register_module("drop", nn::Dropout(o.dropout()));
   reset_parameters();
 }

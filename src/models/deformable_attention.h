@@ -12,6 +12,7 @@
 
 #include <torch/torch.h>
 
+#include "models/linear.h"
 #include "ops/kernel_impl.h"
 
 namespace dtcl::models {
@@ -29,10 +30,10 @@ torch::Tensor deform_offset_bias_init(int64_t heads, int64_t groups, int64_t poi
 ///   - each of `projections` in turn (empty ones skipped): xavier-uniform
 ///     weight, zero bias.
 /// Call under torch::NoGradGuard (reset_parameters does).
-void init_deform_attention(const torch::nn::Linear& sampling_offsets,
-                           const torch::nn::Linear& attention_weights, int64_t heads,
+void init_deform_attention(const Linear& sampling_offsets,
+                           const Linear& attention_weights, int64_t heads,
                            int64_t groups, int64_t points,
-                           std::initializer_list<const torch::nn::Linear*> projections);
+                           std::initializer_list<const Linear*> projections);
 
 struct MsDeformAttentionOptions {
   explicit MsDeformAttentionOptions(int64_t embed_dims) : embed_dims_(embed_dims) {}
@@ -63,7 +64,7 @@ class MsDeformAttentionImpl : public torch::nn::Module {
                         const torch::Tensor& spatial_shapes,
                         const torch::Tensor& level_start_index);
 
-  torch::nn::Linear sampling_offsets{nullptr}, attention_weights{nullptr},
+  Linear sampling_offsets{nullptr}, attention_weights{nullptr},
       value_proj{nullptr}, out_proj{nullptr};
   torch::nn::Dropout drop{nullptr};
 
@@ -94,7 +95,7 @@ class TemporalSelfAttentionImpl : public torch::nn::Module {
   torch::Tensor forward(const torch::Tensor& query, const torch::Tensor& query_pos,
                         const torch::Tensor& prev_bev, int64_t bev_h, int64_t bev_w);
 
-  torch::nn::Linear sampling_offsets{nullptr}, attention_weights{nullptr},
+  Linear sampling_offsets{nullptr}, attention_weights{nullptr},
       value_proj{nullptr}, out_proj{nullptr};
   torch::nn::Dropout drop{nullptr};
 

@@ -81,7 +81,7 @@ DTCLMapperImpl::DTCLMapperImpl(const DTCLMapperOptions& options) : options_(opti
   } else {
     instance_embedding = register_module("instance_embedding", nn::Embedding(I, 2 * C));
     pts_embedding = register_module("pts_embedding", nn::Embedding(P, 2 * C));
-    reference_points = register_module("reference_points", nn::Linear(C, 2));
+    reference_points = register_module("reference_points", Linear(C, 2));
     torch::NoGradGuard ng;
     nn::init::xavier_uniform_(reference_points->weight);
     nn::init::zeros_(reference_points->bias);

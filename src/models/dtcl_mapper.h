@@ -20,6 +20,7 @@
 #include "data/model_data_spec.h"
 #include "models/bev_former_encoder.h"
 #include "models/fpn.h"
+#include "models/linear.h"
 #include "models/lss.h"
 #include "models/map_decoder.h"
 #include "models/map_predictions.h"
@@ -72,7 +73,7 @@ class DTCLMapperImpl : public torch::nn::Module {
   /// MapTR queries (VPPSM off): instance and point embeddings of 2C, and the
   /// reference-point Linear.
   torch::nn::Embedding instance_embedding{nullptr}, pts_embedding{nullptr};
-  torch::nn::Linear reference_points{nullptr};
+  Linear reference_points{nullptr};
   /// VPPSM content queries, one per point query (o2o then o2m).
   torch::nn::Embedding query_embedding{nullptr};
   MapDecoder decoder{nullptr};

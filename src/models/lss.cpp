@@ -40,7 +40,7 @@ nn::Sequential se_gate(int64_t c) {
                         nn::Conv2d(nn::Conv2dOptions(c, c, 1)), nn::Sigmoid());
 }
 nn::Sequential cam_mlp(int64_t mid) {
-  return nn::Sequential(nn::Linear(22, mid), nn::ReLU(), nn::Linear(mid, mid));
+  return nn::Sequential(Linear(22, mid), nn::ReLU(), Linear(mid, mid));
 }
 }  // namespace
 

@@ -1,5 +1,7 @@
 #include "models/spatial_cross_attention.h"
 
+#include <algorithm>
+
 #include "core/geometry/range_tensor.h"
 
 #include "models/deformable_attention.h"
@@ -9,6 +11,51 @@
 namespace dtcl::models {
 
 namespace nn = torch::nn;
+
+namespace {
+
+/// The queries each camera sees, as MapTR's SpatialCrossAttention rebatches
+/// them: per (sample, camera) the indices of the queries with hit set, in
+/// order, padded to the longest list S (at least 1).
+struct CameraQueries {
+  torch::Tensor index;       ///< int64 [B, N, S]: query index of each slot (padding: any)
+  torch::Tensor flat_query;  ///< int64 [B, N, S]: b·Q + index (rows of a [B·Q, ...] tensor)
+  torch::Tensor valid;       ///< float [B, N, S]: 1 for a real slot, 0 for padding
+};
+
+CameraQueries camera_queries(const torch::Tensor& hit /*bool [B, N, Q]*/) {
+  const int64_t B = hit.size(0), N = hit.size(1), Q = hit.size(2);
+  const auto counts = hit.sum(-1);  // int64 [B, N]
+  const int64_t S = std::max<int64_t>(Q > 0 ? counts.max().item<int64_t>() : 0, 1);
+  // A stable sort of "not hit" lists each camera's hit queries first, in order.
+  const auto order = std::get<1>(
+      torch::sort(hit.logical_not().to(torch::kInt), /*stable=*/true, /*dim=*/-1, false));
+  CameraQueries cq;
+  cq.index = Q >= S ? order.narrow(-1, 0, S) : torch::zeros({B, N, S}, counts.options());
+  cq.flat_query = cq.index + (torch::arange(B, counts.options()) * Q).view({B, 1, 1});
+  cq.valid = (torch::arange(S, counts.options()).view({1, 1, S}) < counts.unsqueeze(-1))
+                 .to(torch::kFloat);
+  return cq;
+}
+
+/// Per-slot rows of `t`: t [B, Q, ...] (per_camera false: the same for every
+/// camera) or [B, N, Q, ...] (per_camera true) → [B, N, S, ...].
+torch::Tensor gather_queries(const torch::Tensor& t, const CameraQueries& cq, bool per_camera) {
+  const int64_t B = cq.index.size(0), N = cq.index.size(1), S = cq.index.size(2);
+  const int64_t Q = t.size(per_camera ? 2 : 1);
+  auto rows = per_camera ? cq.index + (torch::arange(B * N, cq.index.options()) * Q).view({B, N, 1})
+                         : cq.flat_query;
+  std::vector<int64_t> shape{B, N, S};
+  const auto rest = t.sizes().slice(per_camera ? 3 : 2);
+  shape.insert(shape.end(), rest.begin(), rest.end());
+  return t.reshape({-1}).numel() == 0
+             ? torch::zeros(shape, t.options())
+             : t.reshape({per_camera ? B * N * Q : B * Q, -1})
+                   .index_select(0, rows.flatten())
+                   .reshape(shape);
+}
+
+}  // namespace
 
 torch::Tensor pillar_anchors(int64_t bev_h, int64_t bev_w, int64_t num_z,
                              const std::vector<double>& pc, const std::vector<double>& zr,
@@ -57,17 +104,17 @@ SpatialCrossAttentionImpl::SpatialCrossAttentionImpl(const SpatialCrossAttention
     TORCH_CHECK(C % Z == 0, "SpatialCrossAttention: embed_dims ", C,
                 " not divisible by the anchors (GKT heads) ", Z);
     attention_weights = register_module(
-        "attention_weights", nn::Linear(C, Z * L * o.kernel_h() * o.kernel_w()));
+        "attention_weights", Linear(C, Z * L * o.kernel_h() * o.kernel_w()));
   } else {
     TORCH_CHECK(C % o.num_heads() == 0 && o.num_points() % Z == 0,
                 "SpatialCrossAttention: bad deformable heads / points ", o.num_heads(), " / ",
                 o.num_points());
     const int64_t hlp = o.num_heads() * L * o.num_points();
-    sampling_offsets = register_module("sampling_offsets", nn::Linear(C, hlp * 2));
-    attention_weights = register_module("attention_weights", nn::Linear(C, hlp));
+    sampling_offsets = register_module("sampling_offsets", Linear(C, hlp * 2));
+    attention_weights = register_module("attention_weights", Linear(C, hlp));
   }
-  value_proj = register_module("value_proj", nn::Linear(C, C));
-  out_proj = register_module("output_proj", nn::Linear(C, C));
+  value_proj = register_module("value_proj", Linear(C, C));
+  out_proj = register_module("output_proj", Linear(C, C));
   drop = register_module("drop", nn::Dropout(o.dropout()));
   reset_parameters();
 }
@@ -98,33 +145,42 @@ torch::Tensor SpatialCrossAttentionImpl::forward(const torch::Tensor& query,
   TORCH_CHECK(value.dim() == 3 && value.size(0) == B * N && value.size(2) == C,
               "SpatialCrossAttention: expected value [", B * N, ", S, ", C, "], got ",
               value.sizes());
-  auto ref = proj.uv.reshape({B * N, Q, Z, 2});
+  // MapTR's rebatching: each camera attends only with the queries whose
+  // pillar it sees, padded to the longest such list (the padded slots carry
+  // zero weight and add nothing back).
+  const CameraQueries cq = camera_queries(proj.hit);
+  const int64_t S = cq.index.size(2);
   torch::Tensor out;
   if (o.kind() == SamplingKind::kGkt) {
     const int64_t K = o.kernel_h() * o.kernel_w();
     auto v = value_proj(value).reshape({B * N, value.size(1), Z, C / Z});
-    auto w = torch::softmax(attention_weights(query).reshape({B, 1, Q, Z, L, K}), -1)
-                 .expand({B, N, Q, Z, L, K})
-                 .reshape({B * N, Q, Z, L, K});
-    out = ops::gkt_sample(v, spatial_shapes, level_start_index, ref, w,
+    auto w = torch::softmax(attention_weights(query).reshape({B, Q, Z, L, K}), -1);
+    w = gather_queries(w, cq, /*per_camera=*/false) * cq.valid.to(w.scalar_type()).view({B, N, S, 1, 1, 1});
+    auto ref = gather_queries(proj.uv, cq, /*per_camera=*/true);
+    out = ops::gkt_sample(v, spatial_shapes, level_start_index, ref.reshape({B * N, S, Z, 2}),
+                          w.reshape({B * N, S, Z, L, K}),
                           ops::GktKernelSize{o.kernel_h(), o.kernel_w()}, o.impl());
   } else {
     const int64_t H = o.num_heads(), P = o.num_points();
-    auto offsets = sampling_offsets(query).reshape({B, 1, Q, H, L, Z, P / Z, 2});
-    auto w = torch::softmax(attention_weights(query).reshape({B, 1, Q, H, L * P}), -1)
-                 .expand({B, N, Q, H, L * P})
-                 .reshape({B * N, Q, H, L, P});
+    auto offsets = gather_queries(sampling_offsets(query).reshape({B, Q, H, L, Z, P / Z, 2}), cq,
+                                  /*per_camera=*/false);
+    auto w = torch::softmax(attention_weights(query).reshape({B, Q, H, L * P}), -1);
+    w = gather_queries(w, cq, /*per_camera=*/false) * cq.valid.to(w.scalar_type()).view({B, N, S, 1, 1});
     auto wh = torch::stack({spatial_shapes.select(1, 1), spatial_shapes.select(1, 0)}, -1)
                   .to(query.options())
                   .reshape({1, 1, 1, 1, L, 1, 1, 2});
-    auto loc = proj.uv.reshape({B, N, Q, 1, 1, Z, 1, 2}) + offsets / wh;
-    loc = loc.reshape({B * N, Q, H, L, P, 2});
+    auto uv = gather_queries(proj.uv, cq, /*per_camera=*/true);
+    auto loc = uv.reshape({B, N, S, 1, 1, Z, 1, 2}) + offsets / wh;
     auto v = value_proj(value).reshape({B * N, value.size(1), H, C / H});
-    out = ops::ms_deform_attn(v, spatial_shapes, level_start_index, loc, w, o.impl());
+    out = ops::ms_deform_attn(v, spatial_shapes, level_start_index,
+                              loc.reshape({B * N, S, H, L, P, 2}), w.reshape({B * N, S, H, L, P}),
+                              o.impl());
   }
-  auto hit = proj.hit.to(out.scalar_type()).unsqueeze(-1);         // [B, N, Q, 1]
-  auto summed = (out.reshape({B, N, Q, C}) * hit).sum(1);              // [B, Q, C]
-  auto count = hit.sum(1).clamp_min(1.0);
+  // Each slot's output back to its query, summed over the cameras.
+  auto summed = torch::zeros({B * Q, C}, out.options())
+                    .index_add(0, cq.flat_query.flatten(), out.reshape({B * N * S, C}))
+                    .reshape({B, Q, C});
+  auto count = proj.hit.to(out.scalar_type()).sum(1).unsqueeze(-1).clamp_min(1.0);  // [B, Q, 1]
   return query + drop(out_proj(summed / count));
 }
 

@@ -16,6 +16,7 @@
 
 #include <vector>
 
+#include "models/linear.h"
 #include "ops/kernel_impl.h"
 
 namespace dtcl::models {
@@ -70,7 +71,7 @@ class SpatialCrossAttentionImpl : public torch::nn::Module {
                         const torch::Tensor& spatial_shapes,
                         const torch::Tensor& level_start_index, const PillarProjection& proj);
 
-  torch::nn::Linear attention_weights{nullptr}, sampling_offsets{nullptr}, value_proj{nullptr},
+  Linear attention_weights{nullptr}, sampling_offsets{nullptr}, value_proj{nullptr},
       out_proj{nullptr};
   torch::nn::Dropout drop{nullptr};
 

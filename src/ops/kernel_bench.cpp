@@ -10,6 +10,7 @@
 #include "core/stopwatch.h"
 #include "ops/bev_pool.h"
 #include "ops/gkt_sample.h"
+#include "ops/linear.h"
 #include "ops/ms_deform_attn.h"
 #include "ops/polyline_raster.h"
 #include "ops/soft_union.h"
@@ -116,6 +117,17 @@ std::function<at::Tensor(KernelImpl)> soft_union_workload() {
   };
 }
 
+std::function<at::Tensor(KernelImpl)> linear_workload(int64_t M, int64_t K, int64_t O) {
+  const at::Tensor x = leaf(at::randn({M, K}));
+  const at::Tensor w = leaf(at::randn({O, K}) * 0.05);
+  const at::Tensor b = leaf(at::randn({O}));
+  const at::Tensor r = at::randn({M, O});
+  return [=](KernelImpl impl) {
+    for (const auto& t : {x, w, b}) t.mutable_grad().reset();
+    return forward_backward(linear(x, w, b, impl), r);
+  };
+}
+
 double time_ms(const KernelWorkload& k, KernelImpl impl, int iters, at::Tensor* out) {
   *out = k.run(impl);  // warm-up
   const Stopwatch timer;
@@ -127,7 +139,8 @@ double time_ms(const KernelWorkload& k, KernelImpl impl, int iters, at::Tensor* 
 
 std::vector<std::string> kernel_benchmark_names() {
   return {"ms_deform_attn_decoder", "ms_deform_attn_tsa", "gkt_sample_encoder",
-          "bev_pool_lss", "bev_pool_points", "polyline_raster_mcl", "soft_union_mcl"};
+          "bev_pool_lss", "bev_pool_points", "polyline_raster_mcl", "soft_union_mcl",
+          "linear_bev", "linear_decoder"};
 }
 
 KernelWorkload::KernelWorkload(const std::string& name) : name_(name) {
@@ -153,6 +166,12 @@ KernelWorkload::KernelWorkload(const std::string& name) : name_(name) {
   } else if (name == "soft_union_mcl") {
     shape_ = "N=50 canvas 400x200, 10% lit, 0.5% exactly 1";
     run_ = soft_union_workload();
+  } else if (name == "linear_bev") {
+    shape_ = "x [20000, 256] (200x100 BEV queries) -> 256";
+    run_ = linear_workload(20000, 256, 256);
+  } else if (name == "linear_decoder") {
+    shape_ = "x [1000, 256] (50 instances x 20 points) -> 512";
+    run_ = linear_workload(1000, 256, 512);
   } else {
     TORCH_CHECK(false, "KernelWorkload: unknown kernel ", name);
   }

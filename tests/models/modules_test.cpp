@@ -4,6 +4,7 @@
 #include <torch/torch.h>
 
 #include <cmath>
+#include <limits>
 
 #include "model_test_util.h"
 #include "models/bev_former_encoder.h"
@@ -15,6 +16,9 @@
 #include "models/spatial_cross_attention.h"
 #include "models/temporal_fusion.h"
 #include "models/vppsm.h"
+#include "ops/gkt_sample.h"
+#include "ops/linear.h"
+#include "ops/ms_deform_attn.h"
 
 namespace dtcl::models {
 namespace {
@@ -110,6 +114,52 @@ TEST(SpatialCrossAttention, DeformableMissingCamerasKeepTheResidual) {
   check_sca(SamplingKind::kDeformable);
 }
 
+// Each camera attends only with the queries it sees (MapTR's rebatching):
+// the output equals the dense formula that samples every query in every
+// camera and masks the misses, for random hit patterns of two samples.
+void check_sca_matches_dense(SamplingKind kind) {
+  torch::manual_seed(7);
+  const int64_t B = 2, N = 3, C = 16, Z = 2, Q = 12, H = 4, P = 4;
+  auto f = test_util::make_frame(B, N, 32, 48);
+  SpatialCrossAttention sca(SpatialCrossAttentionOptions(C, Z).kind(kind).num_heads(H)
+                                .num_points(P).dropout(0.0));
+  auto anchors = pillar_anchors(4, 3, Z, {-15, -30, 15, 30}, {-2, 2}, torch::TensorOptions());
+  auto proj = project_pillars(anchors, f.model2img, 32, 48);
+  proj.uv = torch::rand({B, N, Q, Z, 2});
+  proj.hit = torch::rand({B, N, Q}) > 0.5;
+  proj.hit[1].fill_(false);  // the second sample sees nothing: its output is its input
+  const auto shapes = torch::tensor({4, 6}, torch::kLong).view({1, 2});
+  const auto starts = torch::zeros({1}, torch::kLong);
+  auto q = torch::randn({B, Q, C});
+  auto value = torch::randn({B * N, 4 * 6, C});
+  auto out = sca(q, value, shapes, starts, proj);
+  torch::Tensor dense;
+  if (kind == SamplingKind::kGkt) {
+    auto v = sca->value_proj(value).reshape({B * N, 24, Z, C / Z});
+    auto w = torch::softmax(sca->attention_weights(q).reshape({B, 1, Q, Z, 1, 15}), -1)
+                 .expand({B, N, Q, Z, 1, 15}).reshape({B * N, Q, Z, 1, 15});
+    dense = ops::gkt_sample(v, shapes, starts, proj.uv.reshape({B * N, Q, Z, 2}), w, {3, 5});
+  } else {
+    auto off = sca->sampling_offsets(q).reshape({B, 1, Q, H, 1, Z, P / Z, 2});
+    auto w = torch::softmax(sca->attention_weights(q).reshape({B, 1, Q, H, P}), -1)
+                 .expand({B, N, Q, H, P}).reshape({B * N, Q, H, 1, P});
+    auto loc = proj.uv.reshape({B, N, Q, 1, 1, Z, 1, 2}) +
+               off / torch::tensor({6.0f, 4.0f}).reshape({1, 1, 1, 1, 1, 1, 1, 2});
+    auto v = sca->value_proj(value).reshape({B * N, 24, H, C / H});
+    dense = ops::ms_deform_attn(v, shapes, starts, loc.reshape({B * N, Q, H, 1, P, 2}), w);
+  }
+  auto hit = proj.hit.to(torch::kFloat).unsqueeze(-1);
+  auto summed = (dense.reshape({B, N, Q, C}) * hit).sum(1);
+  auto ref = q + sca->out_proj(summed / hit.sum(1).clamp_min(1.0));
+  EXPECT_LT((out - ref).abs().max().item<float>(), 1e-5);
+  EXPECT_TRUE(torch::equal(out[1], q[1]));
+}
+
+TEST(SpatialCrossAttention, GktRebatchedEqualsDense) { check_sca_matches_dense(SamplingKind::kGkt); }
+TEST(SpatialCrossAttention, DeformableRebatchedEqualsDense) {
+  check_sca_matches_dense(SamplingKind::kDeformable);
+}
+
 TEST(BevFormerEncoder, TinyShapes) {
   auto f = test_util::make_frame(2, 2, 32, 48);
   BevFormerEncoder enc(BevFormerEncoderOptions(16, 6, 4, {-15, -30, 15, 30})
@@ -126,12 +176,36 @@ TEST(Decoder, HybridMaskIsBlockDiagonal) {
   EXPECT_TRUE(m[0][4].item<bool>());   // instance 0 vs 2
   EXPECT_FALSE(m[9][4].item<bool>());  // instance 4 vs 2: both one-to-many
   EXPECT_FALSE(hybrid_attention_mask(QueryGroups{3, 3}, 2, torch::kCPU).defined());
-  // torch::nn::MultiheadAttention adds attn_mask to the logits: blocked → -inf, open → 0.
-  auto add = additive_attention_mask(m, torch::kFloat);
-  ASSERT_EQ(add.scalar_type(), torch::kFloat);
-  EXPECT_EQ(add[0][3].item<float>(), 0.0f);
-  EXPECT_TRUE(std::isinf(add[0][4].item<float>()) && add[0][4].item<float>() < 0);
-  EXPECT_FALSE(additive_attention_mask(torch::Tensor(), torch::kFloat).defined());
+}
+
+// The decoder's attention is torch::nn::MultiheadAttention's forward with
+// its parameters (query = key), the blocked entries masked: same values and
+// gradients as torch's, with rows enough for ops::linear's oneDNN path.
+TEST(Decoder, MultiHeadAttentionMatchesTorch) {
+  torch::manual_seed(4);
+  const int64_t S = 64, N = 8, C = 64;
+  torch::nn::MultiheadAttention attn(torch::nn::MultiheadAttentionOptions(C, 8));
+  const auto qk = torch::randn({S, N, C}), v = torch::randn({S, N, C});
+  ASSERT_GE(S * N * C * 2 * C, ops::kLinearFastMinMacs);
+  auto blocked = hybrid_attention_mask(QueryGroups{20, 64}, 1, torch::kCPU);
+  ASSERT_TRUE(blocked.defined());
+  for (const auto& mask : {torch::Tensor(), blocked}) {
+    // torch adds attn_mask to the logits: blocked -> -inf, open -> 0.
+    torch::Tensor add;
+    if (mask.defined())
+      add = torch::zeros({S, S}).masked_fill_(mask, -std::numeric_limits<float>::infinity());
+    attn->zero_grad();
+    auto ref = std::get<0>(attn->forward(qk, qk, v, {}, false, add));
+    ref.square().sum().backward();
+    const auto ref_grad = attn->in_proj_weight.grad().clone();
+    attn->zero_grad();
+    auto out = multi_head_attention(*attn, qk, v, mask, /*training=*/false);
+    out.square().sum().backward();
+    EXPECT_LT((out - ref).abs().max().item<float>(), 1e-5) << mask.defined();
+    EXPECT_LT((attn->in_proj_weight.grad() - ref_grad).abs().max().item<float>(),
+              1e-4 * ref_grad.abs().max().item<float>())
+        << mask.defined();
+  }
 }
 
 void check_hybrid_independence(bool decoupled) {
