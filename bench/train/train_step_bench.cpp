@@ -1,5 +1,6 @@
 // Training-step benchmark: seconds per iteration of a config's full
-// DTCLMapper step (batch loading, history forward without gradient, current
+// DTCLMapper step (the wait for the batch, built in the background as in
+// training, history forward without gradient, current
 // forward, Criterion, backward, AdamW), split into phases, with the
 // data-wait share and the peak resident memory.
 //
@@ -99,6 +100,11 @@ int run(int argc, char** argv) {
   const int64_t n = task.num_train_samples();
   const int64_t B = cfg.data.batch_size;
 
+  const auto request = [&](int it) {
+    std::vector<int64_t> idx;
+    for (int64_t b = 0; b < B; ++b) idx.push_back((it * B + b) % n);
+    return dtcl::train::BatchRequest{idx, 0};
+  };
   Phases sum;
   std::unique_ptr<torch::autograd::profiler::RecordProfile> prof;
   std::unique_ptr<dtcl::OpProfile> ops;
@@ -108,10 +114,11 @@ int run(int argc, char** argv) {
     }
     if (it == warmup && op_shapes > 0) ops = std::make_unique<dtcl::OpProfile>();
     Phases ph;
-    std::vector<int64_t> idx;
-    for (int64_t b = 0; b < B; ++b) idx.push_back((it * B + b) % n);
     dtcl::Stopwatch t;
-    task.load({idx, 0});
+    task.load(request(it));
+    // As the trainer's step runner: the next batch is built in the
+    // background while this step computes, so `load` is the wait for it.
+    task.prefetch(request(it + 1));
     ph.load = t.lap();
     std::vector<dtcl::models::MapPredictions> hist;
     const auto pred = dtcl::train::forward_with_history(

@@ -6,6 +6,12 @@ namespace dtcl::models {
 
 namespace nn = torch::nn;
 
+torch::Tensor softmax_last(const torch::Tensor& x) {
+  const int64_t d = x.dim() > 0 ? x.size(-1) : 0;
+  if (d == 0 || d > 32 || x.numel() == 0) return torch::softmax(x, -1);
+  return torch::softmax(x.reshape({-1, d}).t().contiguous(), 0).t().reshape(x.sizes());
+}
+
 torch::Tensor inverse_sigmoid(const torch::Tensor& x, double eps) {
   auto c = x.clamp(0.0, 1.0);
   return torch::log(c.clamp_min(eps) / (1.0 - c).clamp_min(eps));

@@ -1,5 +1,5 @@
 // Small building blocks shared by the encoder, decoder, VPPSM and heads:
-// FFN, MLP, inverse sigmoid, the sinusoidal point encoding, learned BEV
+// FFN, MLP, inverse sigmoid, a short-row softmax, the sinusoidal point encoding, learned BEV
 // positional encoding, a conv-BN-ReLU helper and the xavier init pass.
 //
 //   auto ffn = Ffn(FfnOptions(256, 512).dropout(0.1));
@@ -17,6 +17,13 @@ namespace dtcl::models {
 /// log(x / (1 - x)) with x clamped to [0, 1] and both sides to ≥ eps
 /// (mmdet's inverse_sigmoid, model.md §4.1).
 torch::Tensor inverse_sigmoid(const torch::Tensor& x, double eps = 1e-5);
+
+/// softmax over the last dimension. A short last dimension (≤ 32: the
+/// attention weights over a few sampling points) is moved to the front
+/// first, where ATen's kernel vectorises across the rows instead of within
+/// one short row: 5× faster at [.., 4] on this CPU, equal to float32
+/// rounding (docs/kernels.md). Longer ones go straight to torch::softmax.
+torch::Tensor softmax_last(const torch::Tensor& x);
 
 /// Interleaved sin/cos encoding of normalised 2-D points (model.md §5.4):
 /// pts float [..., 2] (u, v) → [..., 2·num_feats] = concat(enc(v), enc(u)),

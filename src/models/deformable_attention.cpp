@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "models/blocks.h"
 #include "ops/ms_deform_attn.h"
 
 namespace dtcl::models {
@@ -86,7 +87,7 @@ torch::Tensor MsDeformAttentionImpl::forward(const torch::Tensor& query,
   auto q = query_pos.defined() ? query + query_pos : query;
   auto v = value_proj(value).view({B, value.size(1), H, C / H});
   auto offsets = sampling_offsets(q).view({B, Q, H, L, R, P / R, 2});
-  auto weights = torch::softmax(attention_weights(q).view({B, Q, H, L * P}), -1)
+  auto weights = softmax_last(attention_weights(q).view({B, Q, H, L * P}))
                      .view({B, Q, H, L, P});
   // Offsets are in pixels of each level: divide by (W_l, H_l).
   auto wh = torch::stack({spatial_shapes.select(1, 1), spatial_shapes.select(1, 0)}, -1)
@@ -136,7 +137,7 @@ torch::Tensor TemporalSelfAttentionImpl::forward(const torch::Tensor& query,
   auto value = torch::stack({prev, query}, 1).view({B * 2, Q, C});
   auto qcat = torch::cat({prev, q}, -1);  // [B, Q, 2C]
   auto offsets = sampling_offsets(qcat).view({B, Q, H, 2, 1, P, 2});
-  auto weights = torch::softmax(attention_weights(qcat).view({B, Q, H, 2, P}), -1);
+  auto weights = softmax_last(attention_weights(qcat).view({B, Q, H, 2, P}));
   auto ref = bev_cell_centres(bev_h, bev_w, q.options()).view({1, Q, 1, 1, 1, 1, 2});
   auto wh = torch::tensor({static_cast<double>(bev_w), static_cast<double>(bev_h)}, q.options());
   auto loc = ref + offsets / wh;

@@ -4,6 +4,7 @@
 
 #include "core/geometry/range_tensor.h"
 
+#include "models/blocks.h"
 #include "models/deformable_attention.h"
 #include "ops/gkt_sample.h"
 #include "ops/ms_deform_attn.h"
@@ -154,7 +155,7 @@ torch::Tensor SpatialCrossAttentionImpl::forward(const torch::Tensor& query,
   if (o.kind() == SamplingKind::kGkt) {
     const int64_t K = o.kernel_h() * o.kernel_w();
     auto v = value_proj(value).reshape({B * N, value.size(1), Z, C / Z});
-    auto w = torch::softmax(attention_weights(query).reshape({B, Q, Z, L, K}), -1);
+    auto w = softmax_last(attention_weights(query).reshape({B, Q, Z, L, K}));
     w = gather_queries(w, cq, /*per_camera=*/false) * cq.valid.to(w.scalar_type()).view({B, N, S, 1, 1, 1});
     auto ref = gather_queries(proj.uv, cq, /*per_camera=*/true);
     out = ops::gkt_sample(v, spatial_shapes, level_start_index, ref.reshape({B * N, S, Z, 2}),
@@ -164,7 +165,7 @@ torch::Tensor SpatialCrossAttentionImpl::forward(const torch::Tensor& query,
     const int64_t H = o.num_heads(), P = o.num_points();
     auto offsets = gather_queries(sampling_offsets(query).reshape({B, Q, H, L, Z, P / Z, 2}), cq,
                                   /*per_camera=*/false);
-    auto w = torch::softmax(attention_weights(query).reshape({B, Q, H, L * P}), -1);
+    auto w = softmax_last(attention_weights(query).reshape({B, Q, H, L * P}));
     w = gather_queries(w, cq, /*per_camera=*/false) * cq.valid.to(w.scalar_type()).view({B, N, S, 1, 1});
     auto wh = torch::stack({spatial_shapes.select(1, 1), spatial_shapes.select(1, 0)}, -1)
                   .to(query.options())

@@ -41,6 +41,25 @@ TEST(Blocks, InverseSigmoidAndSineEncoding) {
   EXPECT_NEAR(e[0][4].item<double>(), 1.0, 1e-12);
 }
 
+// The short-row softmax is torch::softmax: values and gradients for the
+// attention-weight shapes (rows of 4, 15), a long row, a vector and no rows.
+TEST(Blocks, SoftmaxLastEqualsTorchSoftmax) {
+  torch::manual_seed(5);
+  for (const std::vector<int64_t>& shape :
+       std::vector<std::vector<int64_t>>{{3, 50, 8, 2, 4}, {2, 70, 4, 1, 15}, {5, 40}, {7}, {0, 4}}) {
+    auto x = (torch::randn(shape) * 3).requires_grad_();
+    auto y = softmax_last(x);
+    auto r = torch::softmax(x, -1);
+    ASSERT_EQ(y.sizes(), r.sizes());
+    if (x.numel() == 0) continue;
+    EXPECT_LT((y - r).abs().max().item<float>(), 1e-6) << x.sizes();
+    const auto g = torch::randn(shape);
+    const auto gy = torch::autograd::grad({y}, {x}, {g})[0];
+    const auto gr = torch::autograd::grad({r}, {x}, {g})[0];
+    EXPECT_LT((gy - gr).abs().max().item<float>(), 1e-5) << x.sizes();
+  }
+}
+
 TEST(DeformableAttention, OffsetBiasCircle) {
   auto b = deform_offset_bias_init(4, 1, 2).view({4, 1, 2, 2});
   // Head 0 along +x, head 1 along +y (angle π/2), point p scaled by p + 1.
