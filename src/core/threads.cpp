@@ -12,6 +12,8 @@ namespace dtcl {
 
 int core_count() { return worker_threads(0); }
 
+bool has_spare_core() { return core_count() > at::get_num_threads(); }
+
 int configure_threads(int n) {
   n = worker_threads(n);
   at::set_num_threads(n);

@@ -21,6 +21,16 @@ std::string loaded_blas();
 /// "tcmalloc_minimal", "jemalloc", ... or "glibc malloc".
 std::string loaded_allocator();
 
+/// Whether a core is left over beside libtorch's intra-op threads for
+/// background work (cores > at::get_num_threads()). Where none is, a
+/// background thread takes a core from one of the model's OpenMP threads
+/// and every parallel region then waits at its barrier: on the 2-core
+/// machine the tiny model's step went from 0.177 s (batch built in line)
+/// to 0.196–0.218 s (built beside it at normal priority) and 0.230 s
+/// (SCHED_IDLE, which also stalls the model when it is preempted holding a
+/// lock).
+bool has_spare_core();
+
 /// Number of logical cores available to the process.
 int core_count();
 

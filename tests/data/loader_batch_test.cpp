@@ -5,12 +5,14 @@
 
 #include <ATen/ATen.h>
 
+#include <atomic>
 #include <filesystem>
 #include <set>
 
 #include "core/error.h"
 #include "data/lidar_sweep.h"
 #include "data/loader/collate.h"
+#include "data/loader/batch_prefetch.h"
 #include "data/loader/data_loader.h"
 #include "data/loader/load_batch.h"
 #include "data/nuscenes/nuscenes_dataset.h"
@@ -262,6 +264,32 @@ TEST(LoaderBatch, LidarSweepFollowsTheRecordedFormat) {
   DataConfig depth = w.cfg;
   depth.depth = true;
   DTCL_EXPECT_THROW_WITH(collate({s}, {0}, depth, /*training=*/false, 0), no_sweep);
+}
+
+// Both modes of BatchPrefetch give the batch of the key asked for: the
+// prefetched one when it matches (built once), else one built in line; a
+// failed background build is rethrown by get().
+TEST(LoaderBatch, BatchPrefetchInBackgroundOrInLine) {
+  for (const bool background : {true, false}) {
+    std::atomic<int> builds{0};
+    BatchPrefetch<int> ahead(
+        [&](const int& k) {
+          ++builds;
+          DTCL_CHECK(k >= 0, ErrorKind::kData, "batch " + std::to_string(k), "negative key");
+          Batch b;
+          b.current.tokens = {std::to_string(k)};
+          return b;
+        },
+        background);
+    ahead.prefetch(1);
+    EXPECT_EQ(ahead.get(1).current.tokens, std::vector<std::string>{"1"}) << background;
+    EXPECT_EQ(builds.load(), 1) << background;
+    ahead.prefetch(2);
+    EXPECT_EQ(ahead.get(3).current.tokens, std::vector<std::string>{"3"}) << background;
+    EXPECT_EQ(builds.load(), background ? 3 : 2) << background;  // 2 was built in vain
+    ahead.prefetch(-1);
+    DTCL_EXPECT_THROW_WITH(ahead.get(-1), "batch -1: negative key");
+  }
 }
 
 }  // namespace

@@ -1,7 +1,10 @@
 // The one way batches are built ahead of their use: while the model trains
 // on one batch, the next is built on a background thread (collation itself
 // loads the batch's samples on data.num_workers threads, data/loader/
-// collate.h). Training (train::MapTask) and data::DataLoader both use it.
+// collate.h) — where a core is spare beside the model's threads
+// (core/threads.h has_spare_core): on a machine without one, a background
+// build stalls the model's parallel regions for longer than building the
+// batch in line takes, so there get() builds it in line. Training (train::MapTask) and data::DataLoader both use it.
 //
 //   BatchPrefetch<Request> ahead([&](const Request& r) { return build(r); });
 //   ahead.prefetch(next);           // starts building `next` in the background
@@ -12,6 +15,7 @@
 #include <future>
 #include <utility>
 
+#include "core/threads.h"
 #include "data/batch.h"
 
 namespace dtcl::data {
@@ -20,17 +24,22 @@ template <typename Key>
 class BatchPrefetch {
  public:
   using Build = std::function<Batch(const Key&)>;
-  explicit BatchPrefetch(Build build) : build_(std::move(build)) {}
+  /// `background`: build prefetched batches on a background thread (by
+  /// default where a core is spare, core/threads.h); false: prefetch() does
+  /// nothing and get() builds every batch in line.
+  explicit BatchPrefetch(Build build, bool background = has_spare_core())
+      : build_(std::move(build)), background_(background) {}
   /// Waits for a build in flight (it may read objects its owner destroys next).
   ~BatchPrefetch() { wait(); }
   BatchPrefetch(const BatchPrefetch&) = delete;
   BatchPrefetch& operator=(const BatchPrefetch&) = delete;
 
   /// Starts building `key`'s batch after the build in flight, if any, ends
-  /// (one background build at a time).
+  /// (one background build at a time); nothing without a background thread.
   void prefetch(const Key& key) {
     wait();
     pending_key_ = key;
+    if (!background_) return;  // get() builds it in line
     pending_ = std::async(std::launch::async, [this, key] { return build_(key); });
   }
 
@@ -54,6 +63,7 @@ class BatchPrefetch {
  private:
 
   Build build_;
+  bool background_;
   std::future<Batch> pending_;
   Key pending_key_{};
 };
