@@ -49,7 +49,7 @@ torch::Tensor gather_queries(const torch::Tensor& t, const CameraQueries& cq, bo
   std::vector<int64_t> shape{B, N, S};
   const auto rest = t.sizes().slice(per_camera ? 3 : 2);
   shape.insert(shape.end(), rest.begin(), rest.end());
-  return t.reshape({-1}).numel() == 0
+  return t.numel() == 0
              ? torch::zeros(shape, t.options())
              : t.reshape({per_camera ? B * N * Q : B * Q, -1})
                    .index_select(0, rows.flatten())

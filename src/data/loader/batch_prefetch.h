@@ -4,7 +4,8 @@
 // collate.h) — where a core is spare beside the model's threads
 // (core/threads.h has_spare_core): on a machine without one, a background
 // build stalls the model's parallel regions for longer than building the
-// batch in line takes, so there get() builds it in line. Training (train::MapTask) and data::DataLoader both use it.
+// batch in line takes, so there get() builds it in line. Training
+// (train::MapTask) and data::DataLoader both use it.
 //
 //   BatchPrefetch<Request> ahead([&](const Request& r) { return build(r); });
 //   ahead.prefetch(next);           // starts building `next` in the background
@@ -38,8 +39,8 @@ class BatchPrefetch {
   /// (one background build at a time); nothing without a background thread.
   void prefetch(const Key& key) {
     wait();
-    pending_key_ = key;
     if (!background_) return;  // get() builds it in line
+    pending_key_ = key;
     pending_ = std::async(std::launch::async, [this, key] { return build_(key); });
   }
 
@@ -61,7 +62,6 @@ class BatchPrefetch {
   }
 
  private:
-
   Build build_;
   bool background_;
   std::future<Batch> pending_;
