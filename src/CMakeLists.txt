@@ -18,6 +18,12 @@ dtcl_add_layer(dtcl_core DIR core PCH none
        ZLIB::ZLIB dtcl_allocator)
 dtcl_add_layer(dtcl_ops DIR ops PCH aten
   DEPS dtcl_core)
+# The AdamW kernel must round as libtorch's optimiser does: no FMA the source
+# does not write (src/ops/adamw_update_cpu.cpp); without errno from sqrt the
+# loop vectorises. The flags differ from the precompiled header's, so that
+# file compiles without it.
+set_source_files_properties(ops/adamw_update_cpu.cpp PROPERTIES
+  COMPILE_OPTIONS "-ffp-contract=off;-fno-math-errno" SKIP_PRECOMPILE_HEADERS ON)
 dtcl_add_layer(dtcl_eval DIR eval PCH none
   DEPS dtcl_core PkgConfig::GEOS simdjson::simdjson)
 dtcl_add_layer(dtcl_data DIR data PCH none

@@ -1,6 +1,7 @@
 #include "train/optimizer.h"
 
 #include "core/error.h"
+#include "train/fused_adamw.h"
 
 namespace dtcl::train {
 namespace {
@@ -91,7 +92,7 @@ std::unique_ptr<torch::optim::AdamW> build_adamw(const std::vector<ParamGroup>& 
   }
   torch::optim::AdamWOptions defaults(groups.front().base_lr);
   defaults.betas({cfg.betas[0], cfg.betas[1]}).eps(cfg.eps).weight_decay(cfg.weight_decay);
-  return std::make_unique<torch::optim::AdamW>(std::move(og), defaults);
+  return std::make_unique<FusedAdamW>(std::move(og), defaults);
 }
 
 void set_group_lrs(torch::optim::Optimizer& opt, const std::vector<ParamGroup>& groups,

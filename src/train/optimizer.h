@@ -37,7 +37,8 @@ bool is_no_decay(const std::string& name, int64_t dim, const OptimizerConfig& cf
 std::vector<ParamGroup> make_param_groups(torch::nn::Module& model, const OptimizerConfig& cfg,
                                           double base_lr);
 
-/// AdamW over `groups` with each group's lr and weight decay.
+/// AdamW over `groups` with each group's lr and weight decay (a FusedAdamW:
+/// libtorch's AdamW, its update one pass per parameter).
 std::unique_ptr<torch::optim::AdamW> build_adamw(const std::vector<ParamGroup>& groups,
                                                  const OptimizerConfig& cfg);
 
