@@ -8,10 +8,13 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cstring>
 #include <thread>
+#include <utility>
+#include <vector>
 
 #include "core/error.h"
 #include "core/log.h"
@@ -117,26 +120,40 @@ int supervise(const std::vector<pid_t>& pids) {
       signal_alive(pids, alive, SIGTERM);
       forwarded = true;
     }
+    // Every worker that has exited since the last look, reaped together:
+    // within one 50 ms look their order is unknown, and a worker whose peer
+    // was killed often dies of SIGPIPE (writing to the dead socket) before
+    // the launcher looks. Such a death is a consequence, so the report
+    // names another failure of the same look first.
+    std::vector<std::pair<int, int>> exited;  // (rank, exit code)
+    pid_t done = 0;
     int status = 0;
-    const pid_t done = ::waitpid(-1, &status, WNOHANG);
-    if (done > 0) {
+    while ((done = ::waitpid(-1, &status, WNOHANG)) > 0) {
       for (int r = 0; r < nproc; ++r) {
         if (pids[r] != done || !alive[r]) continue;
         alive[r] = false;
         --remaining;
-        const int code = exit_code_of(status);
-        // After a forwarded SIGTERM a worker saves and exits with 143 (or
-        // 130 if the terminal's SIGINT reached it first): not a failure.
-        const bool stopped = forwarded && (code == 128 + SIGTERM || code == 128 + SIGINT);
-        if (code != 0 && !stopped && first_failure == 0) {
-          first_failure = code;
-          log::error("worker ", r, " exited with code ", code, "; stopping the other workers");
-          signal_alive(pids, alive, SIGTERM);
-          failure_time = std::chrono::steady_clock::now();
-        }
+        exited.emplace_back(r, exit_code_of(status));
       }
-      continue;
     }
+    std::stable_sort(exited.begin(), exited.end(), [](const auto& a, const auto& b) {
+      return (a.second == 128 + SIGPIPE) < (b.second == 128 + SIGPIPE);
+    });
+    for (const auto& [r, code] : exited) {
+      // After a forwarded SIGTERM a worker saves and exits with 143 (or
+      // 130 if the terminal's SIGINT reached it first): not a failure.
+      const bool stopped = forwarded && (code == 128 + SIGTERM || code == 128 + SIGINT);
+      if (code != 0 && !stopped && first_failure == 0) {
+        first_failure = code;
+        log::error("worker ", r, " exited with code ", code, "; stopping the other workers");
+        signal_alive(pids, alive, SIGTERM);
+        failure_time = std::chrono::steady_clock::now();
+      } else if (code == 128 + SIGPIPE && first_failure != 0) {
+        log::warn("worker ", r, " exited with code ", code,
+                  " (SIGPIPE: a peer it was sending to had gone)");
+      }
+    }
+    if (!exited.empty()) continue;
     if (done < 0 && errno == ECHILD) break;
     // Workers that ignore SIGTERM for 30 s after a failure are killed.
     if (std::chrono::steady_clock::now() - failure_time > std::chrono::seconds(30)) {
