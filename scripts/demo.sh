@@ -17,14 +17,14 @@ if [ $# -gt 0 ] && [[ "$1" =~ ^[0-9]+([.][0-9]+)?$ ]]; then
   set -- --minutes "$@"
 fi
 
-if [ -x "$BUILD_DIR/bin/dtcl" ]; then build_note="seconds when up to date"; else build_note="~15 min on 2 cores the first time"; fi
+if [ -x "$BUILD_DIR/bin/dtcl" ]; then build_note="seconds when up to date"; else build_note="~13 min on 2 cores the first time"; fi
 if [ -f data/synth_demo/config.yaml ]; then data_note="reuses data/synth_demo"; else data_note="~15 s"; fi
 cat <<EOF
 demo: what this does and roughly how long it takes (2 idle CPU cores):
-demo:   1. install missing Debian packages (scripts/deps.sh)     ~3 min on a bare machine, nothing otherwise
+demo:   1. install missing Debian packages (scripts/deps.sh)     ~2 min on a bare machine, nothing otherwise
 demo:   2. build the dtcl binary in $BUILD_DIR/ (scripts/build.sh)  $build_note
 demo:   3. synthesise the 16-scene world into data/synth_demo     $data_note
-demo:   4. train configs/dtcl_tiny_synth.yaml's fixed schedule     ~19 min for 4875 steps (projected time printed at the start)
+demo:   4. train configs/dtcl_tiny_synth.yaml's fixed schedule     ~15 min for 4875 steps (projected time printed at the start)
 demo:   5. evaluate, draw pictures, a merged scene map and a video into work_dirs/demo/
 EOF
 
