@@ -18,13 +18,9 @@
 namespace dtcl::ops::detail {
 namespace {
 
-struct Floats {
-  float decay, beta1, one_minus_beta1, beta2, one_minus_beta2, sqrt_bias2, eps, neg_step;
-};
-
 // The element formula; `inline` so each loop below compiles it for its target.
 inline __attribute__((always_inline)) void update_element(float& p, float g, float& m, float& v,
-                                                          const Floats& s) {
+                                                          const AdamWScalars& s) {
   const float decayed = p * s.decay;
   const float m1 = std::fma(g, s.one_minus_beta1, m * s.beta1);
   const float v1 = std::fma(s.one_minus_beta2 * g, g, v * s.beta2);
@@ -39,8 +35,8 @@ __attribute__((target("avx2,fma"))) void update_range_avx2(float* __restrict__ p
                                                            const float* __restrict__ g,
                                                            float* __restrict__ m,
                                                            float* __restrict__ v, int64_t n,
-                                                           const Floats& s) {
-  const Floats c = s;
+                                                           const AdamWScalars& s) {
+  const AdamWScalars c = s;
   for (int64_t i = 0; i < n; ++i) update_element(p[i], g[i], m[i], v[i], c);
 }
 
@@ -52,8 +48,8 @@ bool cpu_has_avx2_fma() {
 
 void update_range_baseline(float* __restrict__ p, const float* __restrict__ g,
                            float* __restrict__ m, float* __restrict__ v, int64_t n,
-                           const Floats& s) {
-  const Floats c = s;
+                           const AdamWScalars& s) {
+  const AdamWScalars c = s;
   for (int64_t i = 0; i < n; ++i) update_element(p[i], g[i], m[i], v[i], c);
 }
 
@@ -61,11 +57,6 @@ void update_range_baseline(float* __restrict__ p, const float* __restrict__ g,
 
 void adamw_update_fast(const at::Tensor& param, const at::Tensor& grad, const at::Tensor& exp_avg,
                        const at::Tensor& exp_avg_sq, const AdamWScalars& s) {
-  // ATen converts each double scalar to the tensor's float before the kernel.
-  const Floats f{static_cast<float>(s.decay),           static_cast<float>(s.beta1),
-                 static_cast<float>(s.one_minus_beta1), static_cast<float>(s.beta2),
-                 static_cast<float>(s.one_minus_beta2), static_cast<float>(s.sqrt_bias2),
-                 static_cast<float>(s.eps),             static_cast<float>(s.neg_step_size)};
   // Raw pointers write the parameter's storage directly; no autograd record.
   float* p = param.data_ptr<float>();
   const float* g = grad.data_ptr<float>();
@@ -75,11 +66,11 @@ void adamw_update_fast(const at::Tensor& param, const at::Tensor& grad, const at
   at::parallel_for(0, n, int64_t{1} << 15, [&](int64_t begin, int64_t end) {
 #if defined(__x86_64__)
     if (cpu_has_avx2_fma()) {
-      update_range_avx2(p + begin, g + begin, m + begin, v + begin, end - begin, f);
+      update_range_avx2(p + begin, g + begin, m + begin, v + begin, end - begin, s);
       return;
     }
 #endif
-    update_range_baseline(p + begin, g + begin, m + begin, v + begin, end - begin, f);
+    update_range_baseline(p + begin, g + begin, m + begin, v + begin, end - begin, s);
   });
 }
 

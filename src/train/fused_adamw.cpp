@@ -1,7 +1,6 @@
 #include "train/fused_adamw.h"
 
 #include <c10/util/string_utils.h>
-#include <torch/optim/serialize.h>
 
 #include <memory>
 #include <string>

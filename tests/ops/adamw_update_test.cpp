@@ -8,19 +8,16 @@
 #include <ATen/ATen.h>
 
 #include <cmath>
-#include <cstring>
 #include <string>
+
+#include "bitwise_equal.h"
 
 namespace {
 
 using dtcl::ops::adamw_update;
 using dtcl::ops::AdamWStep;
 using dtcl::ops::KernelImpl;
-
-bool bitwise_equal(const at::Tensor& a, const at::Tensor& b) {
-  return a.sizes() == b.sizes() &&
-         std::memcmp(a.contiguous().data_ptr(), b.contiguous().data_ptr(), a.nbytes()) == 0;
-}
+using dtcl::test::bitwise_equal;
 
 TEST(AdamWUpdate, HandDerivedFirstStep) {
   // Step 1 from zero moments: m = (1 − β1)·g, v = (1 − β2)·g², and the bias

@@ -7,9 +7,10 @@
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
-#include <cstring>
 #include <sstream>
 #include <vector>
+
+#include "bitwise_equal.h"
 
 namespace dtcl::train {
 namespace {
@@ -17,11 +18,7 @@ namespace {
 using torch::optim::AdamW;
 using torch::optim::AdamWOptions;
 using torch::optim::OptimizerParamGroup;
-
-bool bitwise_equal(const torch::Tensor& a, const torch::Tensor& b) {
-  return a.sizes() == b.sizes() && a.scalar_type() == b.scalar_type() &&
-         std::memcmp(a.contiguous().data_ptr(), b.contiguous().data_ptr(), a.nbytes()) == 0;
-}
+using dtcl::test::bitwise_equal;
 
 /// Four leaf parameters: a matrix, a long vector (parallel split), a
 /// transposed (non-contiguous) one and one that never gets a gradient.

@@ -64,10 +64,12 @@ at::Tensor soft_union_fast(const at::Tensor& occ);
 
 namespace dtcl::ops::detail {
 
-/// The double scalars of one AdamW step (adamw_update.h): the weight-decay
-/// factor 1 − lr·wd, β1, 1 − β1, β2, 1 − β2, √(1 − β2^t), ε and −lr / (1 − β1^t).
+/// The scalars of one AdamW step (adamw_update.h), each already rounded to
+/// float as ATen rounds a double scalar before its float kernel: the
+/// weight-decay factor 1 − lr·wd, β1, 1 − β1, β2, 1 − β2, √(1 − β2^t), ε and
+/// −lr / (1 − β1^t).
 struct AdamWScalars {
-  double decay, beta1, one_minus_beta1, beta2, one_minus_beta2, sqrt_bias2, eps, neg_step_size;
+  float decay, beta1, one_minus_beta1, beta2, one_minus_beta2, sqrt_bias2, eps, neg_step;
 };
 
 /// Contiguous float32 CPU tensors of one shape, updated in place.
