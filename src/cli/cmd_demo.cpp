@@ -13,11 +13,13 @@
 
 #include "cli/args.h"
 #include "cli/commands.h"
+#include "cli/prepare_splits.h"
 #include "core/device.h"
 #include "core/error.h"
 #include "core/io/atomic_file.h"
 #include "core/progress.h"
 #include "core/stopwatch.h"
+#include "data/nuscenes/nuscenes_dataset.h"
 #include "data/synth/synth_dataset.h"
 #include "eval/map_json.h"
 #include "train/inference.h"
@@ -69,6 +71,18 @@ struct Scored {
 // config.yaml.
 void ensure_dataset(const std::string& dir, int scenes) {
   if (fs::exists(dir + "/config.yaml")) {
+    // A world synthesised earlier with another scene count (an older
+    // demo's default, or another --scenes) would silently give another
+    // number: it is used only when asked for by its size.
+    const std::string splits = dir + "/splits.json";
+    if (fs::exists(splits)) {
+      const auto n = data::nusc::split_scenes(splits, "train", "").size() +
+                     data::nusc::split_scenes(splits, "val", "").size();
+      DTCL_CHECK(static_cast<int>(n) == scenes, ErrorKind::kUsage, dir,
+                 "holds a world of ", n, " scenes, the demo asks for ", scenes,
+                 " (--scenes): pass --scenes ", n, " to train on it, or another --data "
+                 "directory (or remove this one) to synthesise ", scenes, " scenes");
+    }
     std::cout << "demo: using the dataset in " << dir << std::endl;
     return;
   }
@@ -242,7 +256,7 @@ int run_demo(const Args& args) {
   p.option("--minutes", "M",
            "safety stop: end training after M minutes even before the end of the schedule "
            "(default: the config's train.time_budget_minutes)");
-  p.option("--scenes", "N", "scenes to synthesise when the dataset is absent", "16");
+  p.option("--scenes", "N", "scenes of the world (synthesised when --data holds none)", "128");
   p.option("--pictures", "N", "validation samples drawn (prediction beside GT)", "6");
   p.common_config_options();
   if (!p.parse(args)) return 0;
@@ -263,6 +277,11 @@ int run_demo(const Args& args) {
   ensure_dataset(paths.data, p.get_int("--scenes"));
   const auto rc = train::load_experiment(paths.data + "/config.yaml", sets);
   const auto& cfg = rc.config;
+  // The GT of both splits, extracted once into the prepare cache that
+  // training and evaluation read (a cache of another configuration of this
+  // world is derived data and is rebuilt).
+  prepare_splits(cfg.data, {cfg.data.train_split, cfg.data.val_split},
+                 PrepareMode::kReplaceOutdated);
   const c10::Device device = parse_device(cfg.train.device);
   const auto val = data::make_dataset(cfg.data, cfg.data.val_split);
   DTCL_CHECK(val->size() > 0, ErrorKind::kData, paths.data, "the val split '", cfg.data.val_split,

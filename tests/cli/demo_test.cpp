@@ -35,10 +35,14 @@ size_t count_ending(const std::string& dir, const std::string& suffix) {
 
 TEST(DemoCli, TrainsEvaluatesAndDraws) {
   const std::string work = dtcl::test::make_temp_dir("cli_demo");
-  const auto r = run_dtcl("demo --data " + demo_world() + " --work-dir " + work +
+  const auto r = run_dtcl("demo --scenes 2 --data " + demo_world() + " --work-dir " + work +
                           " --minutes 10 --pictures 1 --set train.max_iters=3 --set train.eval_interval=100");
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_TRUE(has(r.output, "demo: using the dataset in " + demo_world())) << r.output;
+  // Both splits' GT comes from the prepare cache the demo builds (or finds).
+  EXPECT_TRUE(has(r.output, "train: ")) << r.output;
+  EXPECT_TRUE(has(r.output, demo_world() + "/.dtcl_cache/nuscenes-train")) << r.output;
+  EXPECT_TRUE(has(r.output, demo_world() + "/.dtcl_cache/nuscenes-val")) << r.output;
   EXPECT_TRUE(has(r.output, "demo: untrained mAP ")) << r.output;
   // The summary: steps of the schedule, per-class AP before -> after, and
   // where the pictures, the merged scene map and the video are.
@@ -69,7 +73,7 @@ TEST(DemoCli, TrainsEvaluatesAndDraws) {
 
   // A second demo in the same work directory resumes instead of starting
   // over: max_iters counts this run's steps, so 3 + 2 = 5.
-  const auto again = run_dtcl("demo --data " + demo_world() + " --work-dir " + work +
+  const auto again = run_dtcl("demo --scenes 2 --data " + demo_world() + " --work-dir " + work +
                               " --minutes 10 --pictures 0 --set train.max_iters=2 --set train.eval_interval=100");
   ASSERT_EQ(again.code, 0) << again.output;
   EXPECT_TRUE(has(again.output, "resumed from " + work + "/checkpoints/iter_000000003.ckpt at iteration 3"))
@@ -95,7 +99,7 @@ TEST(DemoCli, TheSameRunGivesBitwiseTheSameNumbers) {
   std::vector<std::string> works;
   for (int run = 0; run < 2; ++run) {
     works.push_back(dtcl::test::make_temp_dir("cli_demo_repro"));
-    const auto r = run_dtcl("demo --data " + demo_world() + " --work-dir " + works.back() +
+    const auto r = run_dtcl("demo --scenes 2 --data " + demo_world() + " --work-dir " + works.back() +
                             " --pictures 0 --set train.max_iters=3 --set train.log_interval=1"
                             " --set train.eval_interval=100");
     ASSERT_EQ(r.code, 0) << r.output;
@@ -115,9 +119,20 @@ TEST(DemoCli, TheSameRunGivesBitwiseTheSameNumbers) {
 
 TEST(DemoCli, ANonPositiveBudgetIsAUsageError) {
   // --minutes must be positive: a usage error naming the option.
-  const auto r = run_dtcl("demo --data " + demo_world() + " --minutes 0");
+  const auto r = run_dtcl("demo --scenes 2 --data " + demo_world() + " --minutes 0");
   EXPECT_EQ(r.code, 2) << r.output;
   EXPECT_TRUE(has(r.output, "--minutes: must be > 0, got 0")) << r.output;
+}
+
+TEST(DemoCli, AWorldOfAnotherSizeIsNamedNotUsed) {
+  // The 2-scene world asked for as a 3-scene one: a usage error naming the
+  // directory, both counts and the option that uses it as it is.
+  const auto r = run_dtcl("demo --scenes 3 --data " + demo_world() + " --minutes 1");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_TRUE(has(r.output, demo_world() + ": holds a world of 2 scenes, the demo asks for 3 "
+                            "(--scenes): pass --scenes 2 to train on it"))
+      << r.output;
+  EXPECT_FALSE(has(r.output, "demo: untrained mAP")) << r.output;
 }
 
 }  // namespace

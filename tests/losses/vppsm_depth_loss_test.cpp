@@ -55,6 +55,72 @@ TEST(DiscriminativeLoss, OnePixelInstanceHasFiniteGradient) {
   EXPECT_TRUE(at::isfinite(e.grad()).all().item<bool>());
 }
 
+// The loss written instance by instance, as the formula in vppsm_loss.h
+// reads: the reference the batched implementation is compared with.
+DiscriminativeTerms per_instance_reference(const at::Tensor& emb,
+                                           const std::vector<at::Tensor>& masks, double dv,
+                                           double dd) {
+  auto var = emb.sum() * 0.0, dist = emb.sum() * 0.0;
+  for (int64_t b = 0; b < emb.size(0); ++b) {
+    const auto e = emb[b].flatten(1);
+    const auto m = masks[static_cast<size_t>(b)].to(at::kBool).flatten(1);
+    std::vector<at::Tensor> centres;
+    auto var_b = emb.sum() * 0.0;
+    for (int64_t k = 0; k < m.size(0); ++k) {
+      if (m[k].sum().item<int64_t>() == 0) continue;
+      const auto pix = e.index({at::indexing::Slice(), m[k]});
+      const auto mu = pix.mean(1, true);
+      const auto d = ((pix - mu).pow(2).sum(0) + 1e-12).sqrt();
+      var_b = var_b + (d - dv).clamp_min(0).pow(2).mean();
+      centres.push_back(mu.squeeze(1));
+    }
+    const auto kk = static_cast<int64_t>(centres.size());
+    if (kk == 0) continue;
+    var = var + var_b / static_cast<double>(kk);
+    if (kk < 2) continue;
+    const auto mu = at::stack(centres);
+    for (int64_t i = 0; i < kk; ++i) {
+      for (int64_t j = 0; j < kk; ++j) {
+        if (i == j) continue;
+        const auto pd = ((mu[i] - mu[j]).pow(2).sum() + 1e-12).sqrt();
+        dist = dist + (dd - pd).clamp_min(0).pow(2) / static_cast<double>(kk * (kk - 1));
+      }
+    }
+  }
+  return {var / static_cast<double>(emb.size(0)), dist / static_cast<double>(emb.size(0))};
+}
+
+TEST(DiscriminativeLoss, BatchedEqualsThePerInstanceFormula) {
+  // Two samples of 16-channel maps over 9 x 7 pixels; sample 0 has
+  // overlapping masks, an empty channel and a one-pixel instance, sample 1
+  // a single instance (no push term). Values and gradients must agree.
+  at::manual_seed(3);
+  const auto base = at::randn({2, 16, 9, 7});
+  auto m0 = at::rand({6, 9, 7}).lt(0.3).to(at::kByte);
+  m0[0].zero_();
+  m0[3].zero_();
+  m0[4].zero_();
+  m0[4][2][5] = 1;
+  auto m1 = at::zeros({3, 9, 7}, at::kByte);
+  m1[1].slice(0, 2, 5).fill_(1);
+  const std::vector<at::Tensor> masks{m0, m1};
+  for (const double dd : {3.0, 30.0}) {  // centres apart / all pairs pushed
+    const auto e1 = base.clone().requires_grad_();
+    const auto e2 = base.clone().requires_grad_();
+    const auto got = discriminative_loss(e1, masks, 0.5, dd);
+    const auto want = per_instance_reference(e2, masks, 0.5, dd);
+    EXPECT_NEAR(got.var.item<double>(), want.var.item<double>(), 1e-5) << dd;
+    EXPECT_NEAR(got.dist.item<double>(), want.dist.item<double>(), 1e-4) << dd;
+    EXPECT_GT(got.var.item<double>(), 0.0);
+    (got.var + 0.1 * got.dist).backward();
+    (want.var + 0.1 * want.dist).backward();
+    EXPECT_TRUE(at::allclose(e1.grad(), e2.grad(), 1e-4, 1e-6)) << dd;
+    EXPECT_GT(e1.grad().abs().sum().item<double>(), 0.0);
+  }
+  const auto d30 = discriminative_loss(base, masks, 0.5, 30.0);
+  EXPECT_GT(d30.dist.item<double>(), 0.0);
+}
+
 TEST(SemanticCe, PlainMeanOverKeptPixels) {
   const auto logits = at::zeros({1, 2, 1, 2});
   const auto lab = at::tensor({int64_t{0}, int64_t{1}}).reshape({1, 1, 2});

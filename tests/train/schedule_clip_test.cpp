@@ -141,6 +141,31 @@ TEST(GradClip, MissingGradientsAreIgnored) {
   EXPECT_DOUBLE_EQ(grad_global_norm({a}), 0.0);
 }
 
+TEST(GradClip, GlobalNormMatchesADoubleNormOfEveryLayout) {
+  // Contiguous float gradients of odd sizes (the four-way sum's tail), a
+  // transposed one and a double one (the general path), a non-finite one.
+  torch::manual_seed(5);
+  std::vector<torch::Tensor> ps;
+  double want_sq = 0;
+  for (const int64_t n : {1, 3, 4, 7, 1001}) {
+    auto p = torch::zeros({n}, torch::requires_grad());
+    p.mutable_grad() = torch::randn({n}) * 3.0;
+    ps.push_back(p);
+  }
+  auto t = torch::zeros({5, 3}, torch::requires_grad());
+  t.mutable_grad() = torch::randn({3, 5}).t();
+  ps.push_back(t);
+  auto d = torch::zeros({4}, torch::dtype(torch::kFloat64).requires_grad(true));
+  d.mutable_grad() = torch::randn({4}, torch::kFloat64);
+  ps.push_back(d);
+  for (const auto& p : ps) want_sq += p.grad().to(torch::kFloat64).pow(2).sum().item<double>();
+  const double got = grad_global_norm(ps);
+  EXPECT_NEAR(got, std::sqrt(want_sq), 1e-12 * std::sqrt(want_sq));
+  EXPECT_GT(got, 1.0);
+  ps[1].mutable_grad()[2] = std::numeric_limits<float>::infinity();
+  EXPECT_FALSE(std::isfinite(grad_global_norm(ps)));
+}
+
 TEST(NonFiniteGuard, SkipsAndStopsAfterPatience) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const double inf = std::numeric_limits<double>::infinity();
