@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The end-to-end demo: installs what is missing and builds dtcl exactly as
 # scripts/test.sh does (scripts/build.sh, the same build directory), then runs
-# `dtcl demo`: synthesises the built-in dataset if absent, trains the tiny
-# config's fixed schedule, evaluates and draws (docs/demo.md).
+# `dtcl demo`: synthesises the built-in dataset if absent and prepares its GT
+# cache, trains the tiny config's fixed schedule, evaluates and draws
+# (docs/demo.md).
 #
 #   scripts/demo.sh [dtcl demo options...]     e.g. scripts/demo.sh --minutes 60
 #
@@ -18,13 +19,13 @@ if [ $# -gt 0 ] && [[ "$1" =~ ^[0-9]+([.][0-9]+)?$ ]]; then
 fi
 
 if [ -x "$BUILD_DIR/bin/dtcl" ]; then build_note="seconds when up to date"; else build_note="~13 min on 2 cores the first time"; fi
-if [ -f data/synth_demo/config.yaml ]; then data_note="reuses data/synth_demo"; else data_note="~15 s"; fi
+if [ -f data/synth_demo/config.yaml ]; then data_note="reuses data/synth_demo"; else data_note="~40 s"; fi
 cat <<EOF
 demo: what this does and roughly how long it takes (2 idle CPU cores):
 demo:   1. install missing Debian packages (scripts/deps.sh)     ~2 min on a bare machine, nothing otherwise
 demo:   2. build the dtcl binary in $BUILD_DIR/ (scripts/build.sh)  $build_note
-demo:   3. synthesise the 16-scene world into data/synth_demo     $data_note
-demo:   4. train configs/dtcl_tiny_synth.yaml's fixed schedule     ~15 min for 4875 steps (projected time printed at the start)
+demo:   3. synthesise the 128-scene world into data/synth_demo    $data_note, then its GT cache (seconds)
+demo:   4. train configs/dtcl_tiny_synth.yaml's fixed schedule     ~20 min for 6180 steps (projected time printed at the start)
 demo:   5. evaluate, draw pictures, a merged scene map and a video into work_dirs/demo/
 EOF
 
