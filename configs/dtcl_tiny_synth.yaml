@@ -47,13 +47,13 @@ model:
     trunk_width: 16
     head_channels: 32
 train:
-  # The demo's schedule: 12 epochs of the 128-scene demo world (1030 train
-  # samples, 515 steps each, 6180 steps), ~20 min at ~0.18 s/step on 2 idle
-  # cores. The run is seeded and deterministic at a fixed thread count
+  # The demo's schedule: 15 epochs of the 128-scene demo world (1030 train
+  # samples, 515 steps each, 7725 steps), ~23-29 min at 0.18-0.22 s/step on
+  # 2 idle cores. The run is seeded and deterministic at a fixed thread count
   # (num_threads), so the schedule, not the machine's load, fixes the
   # score; time_budget_minutes is only a safety stop (`dtcl demo --minutes`)
   # that the demo reports when it fires.
-  epochs: 12
+  epochs: 15
   num_threads: 2
   accumulate: 1
   clip_grad_norm: 35.0

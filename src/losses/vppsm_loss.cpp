@@ -29,27 +29,24 @@ DiscriminativeTerms discriminative_loss(const at::Tensor& embeddings,
     TORCH_CHECK(mk.dim() == 3 && mk.size(1) == embeddings.size(2) && mk.size(2) == embeddings.size(3),
                 "discriminative_loss: expected masks [M + 1, ", embeddings.size(2), ", ",
                 embeddings.size(3), "], got ", mk.sizes());
-    // All instances of the sample at once, over the (instance, pixel)
-    // pairs of the non-empty masks (masks may overlap: a pixel counts for
-    // every instance it belongs to): centres by a segment sum, each pair's
-    // hinge, and per-instance means by a second segment sum.
-    const auto e = embeddings[b].flatten(1).t();                         // [HW, D]
+    const auto e = embeddings[b].flatten(1);  // [D, HW]
     const auto m = mk.to(embeddings.device()).to(at::kBool).flatten(1);  // [M + 1, HW]
-    const auto counts = m.sum(1);
-    const auto kept = counts.gt(0).nonzero().squeeze(1);
-    const int64_t kk = kept.size(0);
+    const auto counts = m.sum(1).cpu();
+    std::vector<at::Tensor> centres;
+    at::Tensor var_b = embeddings.sum() * 0.0;
+    for (int64_t k = 0; k < m.size(0); ++k) {
+      if (counts[k].item<int64_t>() == 0) continue;
+      const auto pix = e.index({at::indexing::Slice(), m[k]});  // [D, n_k]
+      const auto mu = pix.mean(1, /*keepdim=*/true);
+      const auto d = safe_norm(pix - mu, 0);
+      var_b = var_b + (d - delta_v).clamp_min(0).pow(2).mean();
+      centres.push_back(mu.squeeze(1));
+    }
+    const auto kk = static_cast<int64_t>(centres.size());
     if (kk == 0) continue;
-    const auto pairs = m.index_select(0, kept).nonzero();  // [P, 2]: (instance, pixel)
-    const auto inst = pairs.select(1, 0).contiguous();
-    const auto pix = e.index_select(0, pairs.select(1, 1).contiguous());  // [P, D]
-    const auto n = counts.index_select(0, kept).to(e.scalar_type());  // [K]
-    const auto mu = at::zeros({kk, e.size(1)}, e.options()).index_add(0, inst, pix) /
-                    n.unsqueeze(1);  // [K, D]
-    const auto d = safe_norm(pix - mu.index_select(0, inst), 1);  // [P]
-    const auto hinge_v = (d - delta_v).clamp_min(0).pow(2);
-    const auto per_inst = at::zeros({kk}, e.options()).index_add(0, inst, hinge_v) / n;
-    var = var + per_inst.sum() / static_cast<double>(kk);
+    var = var + var_b / static_cast<double>(kk);
     if (kk < 2) continue;
+    const auto mu = at::stack(centres);                                 // [K, D]
     const auto pd = safe_norm(mu.unsqueeze(0) - mu.unsqueeze(1), -1);   // [K, K]
     const auto off_diag = 1 - at::eye(kk, pd.options());
     const auto hinge = (delta_d - pd).clamp_min(0).pow(2) * off_diag;

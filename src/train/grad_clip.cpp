@@ -7,39 +7,13 @@
 
 namespace dtcl::train {
 
-namespace {
-
-// Σ x² of a float buffer in double: one pass, four independent sums so the
-// adds pipeline (and vectorise); the order differs from ATen's reduction
-// only in the last bits of a double.
-double sum_squares(const float* x, int64_t n) {
-  double s0 = 0, s1 = 0, s2 = 0, s3 = 0;
-  int64_t i = 0;
-  for (; i + 4 <= n; i += 4) {
-    const double a = x[i], b = x[i + 1], c = x[i + 2], d = x[i + 3];
-    s0 += a * a;
-    s1 += b * b;
-    s2 += c * c;
-    s3 += d * d;
-  }
-  for (; i < n; ++i) s0 += static_cast<double>(x[i]) * x[i];
-  return (s0 + s1) + (s2 + s3);
-}
-
-}  // namespace
-
 double grad_global_norm(const std::vector<torch::Tensor>& params) {
-  // The model has hundreds of small gradients: a pass over each one's
-  // floats instead of a cast, a norm and a host read per tensor.
   double sq = 0;
   for (const auto& p : params) {
     const auto& g = p.grad();
     if (!g.defined()) continue;
-    if (g.device().is_cpu() && g.scalar_type() == torch::kFloat && g.is_contiguous()) {
-      sq += sum_squares(g.data_ptr<float>(), g.numel());
-    } else {
-      sq += g.detach().to(torch::kFloat64).pow(2).sum().item<double>();
-    }
+    const double n = g.detach().to(torch::kFloat64).norm().item<double>();
+    sq += n * n;
   }
   return std::sqrt(sq);
 }
