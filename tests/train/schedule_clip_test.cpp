@@ -142,8 +142,8 @@ TEST(GradClip, MissingGradientsAreIgnored) {
 }
 
 TEST(GradClip, GlobalNormMatchesADoubleNormOfEveryLayout) {
-  // Contiguous float gradients of odd sizes (the four-way sum's tail), a
-  // transposed one and a double one (the general path), a non-finite one.
+  // Float gradients of several sizes, a transposed one, a double one: the
+  // norm over all of them as one double sum; then one non-finite value.
   torch::manual_seed(5);
   std::vector<torch::Tensor> ps;
   double want_sq = 0;
