@@ -11,6 +11,9 @@ if(DTCL_WITH_CUDA)
   add_compile_definitions(DTCL_WITH_CUDA=1)
 endif()
 find_package(Threads REQUIRED)
+# libtorch's own OpenMP runtime (libgomp): the kernels' at::parallel_for needs
+# it at compile time (DtclTargets.cmake, dtcl_openmp).
+find_package(OpenMP REQUIRED COMPONENTS CXX)
 # zlib: CRC-32 of checkpoint and state-dict zip entries (libtorch depends on it too).
 find_package(ZLIB REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio)

@@ -19,12 +19,27 @@ function(dtcl_target_flags target)
   endif()
 endfunction()
 
+# dtcl_openmp(target): compile with OpenMP and link its runtime. at::parallel_for
+# is a header template: it splits its range over ATen's OpenMP threads only in
+# a translation unit compiled with OpenMP, and without it runs the whole range
+# on the calling thread (every kernel in src/ops did, until this was set). The
+# runtime is libtorch's (libgomp), so the kernels share ATen's thread pool.
+function(dtcl_openmp target)
+  target_compile_options(${target} PRIVATE
+    $<TARGET_PROPERTY:OpenMP::OpenMP_CXX,INTERFACE_COMPILE_OPTIONS>)
+  target_link_libraries(${target} PUBLIC $<LINK_ONLY:OpenMP::OpenMP_CXX>)
+endfunction()
+
 # dtcl_use_pch(target aten|torch|none): reuse one of the two shared PCHs.
 # `aten` (<ATen/ATen.h>, ~3 s per TU) suits kernels and tensor maths; `torch`
 # (<torch/torch.h>, ~10 s per TU) suits nn modules. A PCH is force-included
 # in every TU of the target, so targets that are mostly torch-free use none
-# and include the narrow headers they need.
+# and include the narrow headers they need. The `aten` targets are the
+# kernels and their tests: they compile with OpenMP (dtcl_openmp), PCH or not.
 function(dtcl_use_pch target kind)
+  if(kind STREQUAL "aten")
+    dtcl_openmp(${target})
+  endif()
   if(DTCL_USE_PCH AND NOT kind STREQUAL "none")
     target_precompile_headers(${target} REUSE_FROM dtcl_${kind}_pch)
   endif()

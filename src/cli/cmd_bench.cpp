@@ -22,6 +22,7 @@
 #include "models/dtcl_mapper.h"
 #include "models/synthetic_frame.h"
 #include "ops/kernel_bench.h"
+#include "ops/kernel_impl.h"
 #include "train/experiment_config.h"
 #include "train/inference.h"
 
@@ -216,7 +217,7 @@ int run_bench(const Args& args) {
   const int64_t img_h = 480, img_w = 800, batch = p.get_int("--batch");
   auto frame = train::frame_to(models::make_synthetic_frame(batch, cams, img_h, img_w), device);
   torch::NoGradGuard ng;
-  std::cout << runtime_summary() << "\n";
+  std::cout << runtime_summary() << "; kernels: " << ops::kernel_threads() << " threads\n";
   const Timing t = time_calls(warmup, iters, [&] { return model->forward(frame, {}).points; });
   std::cout << std::fixed << std::setprecision(1) << cfg.name << ": device " << device.str()
             << ", threads " << at::get_num_threads() << ", batch " << batch << ", cameras "

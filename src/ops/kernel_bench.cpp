@@ -138,7 +138,8 @@ double time_ms(const KernelWorkload& k, KernelImpl impl, int iters, at::Tensor* 
 }  // namespace
 
 std::vector<std::string> kernel_benchmark_names() {
-  return {"ms_deform_attn_decoder", "ms_deform_attn_tsa", "gkt_sample_encoder",
+  return {"ms_deform_attn_decoder", "ms_deform_attn_tsa", "ms_deform_attn_tsa_tiny",
+          "gkt_sample_encoder",
           "bev_pool_lss", "bev_pool_points", "polyline_raster_mcl", "soft_union_mcl",
           "linear_bev", "linear_decoder"};
 }
@@ -151,6 +152,11 @@ KernelWorkload::KernelWorkload(const std::string& name) : name_(name) {
   } else if (name == "ms_deform_attn_tsa") {
     shape_ = "B=2 Q=20000 H=8 Dh=32 L=1 (200x100) P=4";
     run_ = msda_workload(2, 20000, 8, 32, 200, 100, 4);
+  } else if (name == "ms_deform_attn_tsa_tiny") {
+    // dtcl_tiny_synth's temporal self-attention: two samples, each with the
+    // current and the previous BEV stacked, Dh = 64 / 8.
+    shape_ = "B=4 Q=1250 H=8 Dh=8 L=1 (50x25) P=4";
+    run_ = msda_workload(4, 1250, 8, 8, 50, 25, 4);
   } else if (name == "gkt_sample_encoder") {
     shape_ = "B=6 cams Q=20000 H=4 Dh=64 L=1 (15x25) K=3x5";
     run_ = gkt_workload();

@@ -1,6 +1,12 @@
 #include "ops/kernel_impl.h"
 
+#include <ATen/Parallel.h>
 #include <c10/util/Exception.h>
+
+#include <algorithm>
+#include <mutex>
+#include <set>
+#include <thread>
 
 namespace dtcl::ops {
 
@@ -33,6 +39,17 @@ bool use_fast_kernel(KernelImpl impl, const at::Tensor& t, const char* op) {
       return false;
   }
   return false;
+}
+
+int kernel_threads() {
+  std::mutex mu;
+  std::set<std::thread::id> ids;
+  const int64_t n = 64 * std::max(1, at::get_num_threads());
+  at::parallel_for(0, n, 1, [&](int64_t, int64_t) {
+    const std::lock_guard<std::mutex> lock(mu);
+    ids.insert(std::this_thread::get_id());
+  });
+  return static_cast<int>(ids.size());
 }
 
 }  // namespace dtcl::ops

@@ -31,4 +31,10 @@ std::ostream& operator<<(std::ostream& os, KernelImpl impl);
 /// `op` names the op in the error message.
 bool use_fast_kernel(KernelImpl impl, const at::Tensor& t, const char* op);
 
+/// The threads the fast kernels' at::parallel_for spreads a large range over:
+/// at::get_num_threads() when this layer was compiled with OpenMP, 1 when it
+/// was not (the kernels would then run on the calling thread only). Printed
+/// in the start-up lines of `dtcl train` and `dtcl bench`.
+int kernel_threads();
+
 }  // namespace dtcl::ops

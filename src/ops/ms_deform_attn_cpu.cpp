@@ -131,14 +131,17 @@ void forward_kernel(const at::Tensor& value, const LevelLayout& lv, const at::Te
   scalar_t* op = out.data_ptr<scalar_t>();
   at::parallel_for(0, B * Q * H, 16, [&](int64_t begin, int64_t end) {
     QueryTaps<scalar_t> taps(lv, P, H * Dh);
+    // The valid corners of one item as (weight, value row), in the order
+    // (level, point, corner) that fixes the summation order.
+    std::vector<scalar_t> coef(static_cast<size_t>(4 * L * P));
+    std::vector<const scalar_t*> rows(coef.size());
     for (int64_t i = begin; i < end; ++i) {
       const int64_t h = i % H, b = i / (Q * H);
       const scalar_t* vb = v + b * S * H * Dh + h * Dh;
       const scalar_t* w = wp + i * L * P;
       taps.compute(lp + 2 * i * L * P, [&](int64_t k) { return w[k] == scalar_t(0); }, {vb}, Dh,
                    false);
-      scalar_t* o = op + i * Dh;
-      for (int64_t d = 0; d < Dh; ++d) o[d] = 0;
+      int64_t n = 0;
       for (int64_t l = 0; l < L; ++l) {
         const scalar_t* vl = vb + lv.start[l] * H * Dh;
         for (int64_t p = 0; p < P; ++p) {
@@ -147,10 +150,12 @@ void forward_kernel(const at::Tensor& value, const LevelLayout& lv, const at::Te
           const Bilinear<scalar_t>& bl = taps[k];
           for (int c = 0; c < 4; ++c) {
             if (!bl.valid[c]) continue;
-            axpy<scalar_t>(w[k] * bl.w[c], vl + bl.row[c] * H * Dh, o, Dh);
+            coef[n] = w[k] * bl.w[c];
+            rows[n++] = vl + bl.row[c] * H * Dh;
           }
         }
       }
+      weighted_rows<scalar_t>(coef.data(), rows.data(), n, op + i * Dh, Dh);
     }
   });
 }

@@ -10,6 +10,7 @@
 #include "core/log.h"
 #include "core/progress.h"
 #include "core/threads.h"
+#include "ops/kernel_impl.h"
 
 namespace dtcl::train {
 
@@ -37,7 +38,7 @@ TrainResult run_training(const ResolvedConfig& rc, const RunOptions& opts,
                                               : std::max(1, cores / dist.world_size());
     configure_threads(per);
   }
-  if (dist.is_main()) log::info(runtime_summary());
+  if (dist.is_main()) log::info(runtime_summary(), "; kernels: ", ops::kernel_threads(), " threads");
   torch::manual_seed(static_cast<uint64_t>(cfg.seed));
 
   std::unique_ptr<TrainTask> task = make_task(cfg, device, dist);

@@ -26,6 +26,30 @@ inline void axpy(T a, const T* __restrict__ x, T* __restrict__ y, int64_t n) {
   for (int64_t i = 0; i < n; ++i) y[i] += a * x[i];
 }
 
+/// out[d] = Σ_t a[t]·x[t][d] for d < n, the taps t summed in order from 0 —
+/// the same roundings as zeroing out and calling axpy(a[t], x[t], out, n)
+/// tap by tap, but the partial sums stay in registers (8 lanes at a time)
+/// instead of going through memory once per tap.
+template <typename T>
+inline void weighted_rows(const T* a, const T* const* x, int64_t taps, T* __restrict__ out,
+                          int64_t n) {
+  int64_t d = 0;
+  for (; d + 8 <= n; d += 8) {
+    T acc[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+    for (int64_t t = 0; t < taps; ++t) {
+      const T* __restrict__ xt = x[t] + d;
+      const T at = a[t];
+      for (int k = 0; k < 8; ++k) acc[k] += at * xt[k];
+    }
+    for (int k = 0; k < 8; ++k) out[d + k] = acc[k];
+  }
+  for (; d < n; ++d) {
+    T acc = 0;
+    for (int64_t t = 0; t < taps; ++t) acc += a[t] * x[t][d];
+    out[d] = acc;
+  }
+}
+
 /// Hints the cache lines of [p, p + bytes) into the cache ahead of a random
 /// access (for_write: the lines will be written).
 inline void prefetch_bytes(const void* p, int64_t bytes, bool for_write) {
