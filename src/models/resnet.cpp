@@ -9,14 +9,16 @@ nn::Conv2d conv(int64_t in, int64_t out, int64_t k, int64_t stride, int64_t pad)
   return nn::Conv2d(nn::Conv2dOptions(in, out, k).stride(stride).padding(pad).bias(false));
 }
 
-/// The stem's 3x3 / 2 max pooling. It gives the same bits in either memory
-/// layout (a max is exact, both of ATen's CPU kernels scan the window in one
-/// order and keep the first maximum, and the backward adds a cell's
-/// gradients in the same output order), but the channels-last kernels are
-/// faster on a CPU: without autograd at every size measured (6x64x240x400:
-/// 35 vs 121 ms), with it up to 32 channels (12x16x64x96 forward + backward,
-/// dtcl_tiny_synth's stem: 2.1 vs 3.7 ms; at 64 channels 17 vs 15 ms). The
-/// result keeps the input's layout.
+}  // namespace
+
+// The stem's pooling. It gives the same bits in either memory
+// layout (a max is exact, both of ATen's CPU kernels scan the window in one
+// order and keep the first maximum, and the backward adds a cell's
+// gradients in the same output order), but the channels-last kernels are
+// faster on a CPU: without autograd at every size measured (6x64x240x400:
+// 35 vs 121 ms), with it up to 32 channels (12x16x64x96 forward + backward,
+// dtcl_tiny_synth's stem: 2.1 vs 3.7 ms; at 64 channels 17 vs 15 ms). The
+// result keeps the input's layout.
 torch::Tensor stem_max_pool(const torch::Tensor& y) {
   const bool grad = torch::GradMode::is_enabled() && y.requires_grad();
   const bool channels_last_faster = !grad || y.size(1) <= 32;
@@ -26,8 +28,6 @@ torch::Tensor stem_max_pool(const torch::Tensor& y) {
   }
   return torch::max_pool2d(y.contiguous(torch::MemoryFormat::ChannelsLast), 3, 2, 1).contiguous();
 }
-
-}  // namespace
 
 ResNetBlockImpl::ResNetBlockImpl(int64_t in_ch, int64_t width, int64_t stride, bool bottleneck)
     : bottleneck_(bottleneck), out_channels_(bottleneck ? width * 4 : width) {

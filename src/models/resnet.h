@@ -17,6 +17,11 @@
 
 namespace dtcl::models {
 
+/// The stem's 3x3 stride-2 max pooling (padding 1): torch::max_pool2d, bit
+/// for bit in output and gradient, run in the memory layout whose CPU kernel
+/// is faster; the result keeps the input's layout.
+torch::Tensor stem_max_pool(const torch::Tensor& y);
+
 struct ResNetOptions {
   explicit ResNetOptions(int depth = 50) : depth_(depth) {}
   /// 18 | 34 (BasicBlock) or 50 (Bottleneck). Fixed after construction.

@@ -119,6 +119,41 @@ void check_parity(const std::string& name, int depth) {
                              "key");
 }
 
+// stem_max_pool picks the faster layout; it must be max_pool2d bit for bit,
+// ties included (the inputs are rounded to quarters), in the output, in the
+// input gradient, and keep the input's layout.
+TEST(ResNet, StemMaxPoolIsMaxPool2dBitForBitInEitherLayout) {
+  for (const int64_t channels : {16, 64}) {
+    for (const bool grad : {true, false}) {
+      for (const bool channels_last : {false, true}) {
+        torch::manual_seed(3);
+        auto x0 = torch::round(torch::randn({3, channels, 17, 22}) * 4) / 4;
+        if (channels_last) x0 = x0.contiguous(torch::MemoryFormat::ChannelsLast);
+        const auto r = torch::randn({3, channels, 9, 11});
+        auto a = x0.clone().set_requires_grad(grad);
+        auto b = x0.clone().set_requires_grad(grad);
+        const torch::AutoGradMode mode(grad);
+        const auto ya = stem_max_pool(a);
+        const auto yb = torch::max_pool2d(b, 3, 2, 1);
+        const std::string what = "channels " + std::to_string(channels) +
+                                 (grad ? ", autograd" : ", no autograd") +
+                                 (channels_last ? ", channels-last input" : ", NCHW input");
+        EXPECT_TRUE(torch::equal(ya, yb)) << what;
+        EXPECT_EQ(ya.is_contiguous(), x0.is_contiguous()) << what;
+        EXPECT_EQ(ya.is_contiguous(torch::MemoryFormat::ChannelsLast),
+                  x0.is_contiguous(torch::MemoryFormat::ChannelsLast) && !x0.is_contiguous())
+            << what;
+        if (grad) {
+          (ya * r).sum().backward();
+          (yb * r).sum().backward();
+          EXPECT_TRUE(torch::equal(a.grad(), b.grad())) << what;
+          EXPECT_GT(a.grad().abs().sum().item<double>(), 0.0) << what;
+        }
+      }
+    }
+  }
+}
+
 TEST(ResNet, Resnet18PytorchParity) { check_parity("resnet18", 18); }
 TEST(ResNet, Resnet50PytorchParity) { check_parity("resnet50", 50); }
 
