@@ -48,8 +48,8 @@ model:
     head_channels: 32
 train:
   # The demo's schedule: 15 epochs of the 128-scene demo world (1030 train
-  # samples, 515 steps each, 7725 steps), ~23-29 min at 0.18-0.22 s/step on
-  # 2 idle cores. The run is seeded and deterministic at a fixed thread count
+  # samples, 515 steps each, 7725 steps), ~17 min at ~0.13 s/step on 2
+  # idle cores. The run is seeded and deterministic at a fixed thread count
   # (num_threads), so the schedule, not the machine's load, fixes the
   # score; time_budget_minutes is only a safety stop (`dtcl demo --minutes`)
   # that the demo reports when it fires.

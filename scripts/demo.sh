@@ -25,7 +25,7 @@ demo: what this does and roughly how long it takes (2 idle CPU cores):
 demo:   1. install missing Debian packages (scripts/deps.sh)     ~2 min on a bare machine, nothing otherwise
 demo:   2. build the dtcl binary in $BUILD_DIR/ (scripts/build.sh)  $build_note
 demo:   3. synthesise the 128-scene world into data/synth_demo    $data_note, then its GT cache (seconds)
-demo:   4. train configs/dtcl_tiny_synth.yaml's fixed schedule     ~25 min for 7725 steps (projected time printed at the start)
+demo:   4. train configs/dtcl_tiny_synth.yaml's fixed schedule     ~17 min for 7725 steps (projected time printed at the start)
 demo:   5. evaluate, draw pictures, a merged scene map and a video into work_dirs/demo/
 EOF
 
