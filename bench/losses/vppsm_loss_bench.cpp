@@ -17,7 +17,8 @@ void BM_DiscriminativeLoss(benchmark::State& state) {
   const auto emb = at::randn({B, D, H, W}).set_requires_grad(true);
   std::vector<at::Tensor> masks;
   for (int64_t b = 0; b < B; ++b) {
-    // Instance k owns the cells of one random band; row M is the background.
+    // Every cell belongs to one of the M + 1 mask rows, drawn at random (the
+    // real masks leave row 0 empty; here all M + 1 rows hold cells).
     const auto owner = at::randint(0, M + 1, {H, W}, at::kLong);
     masks.push_back(owner.unsqueeze(0) == at::arange(M + 1, at::kLong).view({M + 1, 1, 1}));
   }
