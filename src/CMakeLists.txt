@@ -26,7 +26,7 @@ dtcl_add_layer(dtcl_ops DIR ops PCH aten
 set_source_files_properties(ops/adamw_update_cpu.cpp PROPERTIES
   COMPILE_OPTIONS "-ffp-contract=off;-fno-math-errno" SKIP_PRECOMPILE_HEADERS ON)
 dtcl_add_layer(dtcl_eval DIR eval PCH none
-  DEPS dtcl_core PkgConfig::GEOS simdjson::simdjson)
+  DEPS dtcl_core PkgConfig::GEOS simdjson::simdjson opencv_core opencv_imgproc)
 dtcl_add_layer(dtcl_data DIR data PCH none
   DEPS dtcl_core PkgConfig::GEOS PkgConfig::LZ4 PkgConfig::ZSTD simdjson::simdjson
        opencv_core opencv_imgproc opencv_imgcodecs)

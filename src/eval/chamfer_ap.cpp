@@ -207,28 +207,42 @@ void EvalOptions::validate() const {
              num_threads);
 }
 
-float average_precision_area(const std::vector<float>& recalls,
-                             const std::vector<float>& precisions) {
+namespace {
+
+template <typename T>
+T average_precision_area_t(const std::vector<T>& recalls, const std::vector<T>& precisions) {
   DTCL_CHECK(recalls.size() == precisions.size(), ErrorKind::kRuntime, "average_precision",
              "recalls and precisions differ in length: ", recalls.size(), " vs ",
              precisions.size());
   const size_t n = recalls.size() + 2;
-  std::vector<float> mrec(n), mpre(n);
-  mrec[0] = 0.0f;
-  mpre[0] = 0.0f;
+  std::vector<T> mrec(n), mpre(n);
+  mrec[0] = 0;
+  mpre[0] = 0;
   for (size_t i = 0; i < recalls.size(); ++i) {
     mrec[i + 1] = recalls[i];
     mpre[i + 1] = precisions[i];
   }
-  mrec[n - 1] = 1.0f;
-  mpre[n - 1] = 0.0f;
+  mrec[n - 1] = 1;
+  mpre[n - 1] = 0;
   for (size_t i = n - 1; i > 0; --i) mpre[i - 1] = std::max(mpre[i - 1], mpre[i]);
-  std::vector<float> terms;
+  std::vector<T> terms;
   terms.reserve(n);
   for (size_t i = 0; i + 1 < n; ++i) {
     if (mrec[i + 1] != mrec[i]) terms.push_back((mrec[i + 1] - mrec[i]) * mpre[i + 1]);
   }
   return numpy_sum(terms.data(), terms.size());
+}
+
+}  // namespace
+
+float average_precision_area(const std::vector<float>& recalls,
+                             const std::vector<float>& precisions) {
+  return average_precision_area_t(recalls, precisions);
+}
+
+double average_precision_area_f64(const std::vector<double>& recalls,
+                                  const std::vector<double>& precisions) {
+  return average_precision_area_t(recalls, precisions);
 }
 
 EvalResult evaluate(const std::vector<EvalSample>& samples, const EvalOptions& options) {

@@ -93,6 +93,10 @@ EvalResult evaluate(const std::vector<EvalSample>& samples, const EvalOptions& o
 /// (r[i+1] - r[i]) * p[i+1] where recall changes (numpy float32 sum).
 float average_precision_area(const std::vector<float>& recalls,
                              const std::vector<float>& precisions);
+/// The same in float64 (MapTracker's C-mAP keeps its TP / FP sums in
+/// float64; eval/consistency/cmap.h).
+double average_precision_area_f64(const std::vector<double>& recalls,
+                                  const std::vector<double>& precisions);
 
 /// The human-readable report: AP per class x threshold, AP per class, mAP,
 /// GT / prediction counts, time.

@@ -1,0 +1,125 @@
+#include "eval/consistency/instance_raster.h"
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace dtcl::eval {
+namespace {
+
+// Pixels around the instance's vertices that drawing (half the thickness
+// plus the round caps) and the small-mask dilation (kernel radius 3) can
+// reach; the crop is this much larger than the vertices' box, so cropping
+// never changes a pixel.
+int crop_margin(const RasterGrid& g) { return g.thickness + kSmallMaskKernel / 2 + 2; }
+
+// numpy's float → int32 cast (truncation toward zero), kept finite.
+int to_int32(double v) {
+  if (!(v == v)) return std::numeric_limits<int>::min();
+  const double lim = 1e9;  // far outside any canvas; avoids overflow
+  return static_cast<int>(std::max(-lim, std::min(lim, v)));
+}
+
+struct Crop {
+  int x0 = 0, y0 = 0, x1 = 0, y1 = 0;  // inclusive-exclusive
+  bool empty() const { return x1 <= x0 || y1 <= y0; }
+};
+
+Crop crop_of(const std::vector<cv::Point>& pts, const RasterGrid& g) {
+  int minx = std::numeric_limits<int>::max(), miny = minx;
+  int maxx = std::numeric_limits<int>::min(), maxy = maxx;
+  for (const cv::Point& p : pts) {
+    minx = std::min(minx, p.x);
+    maxx = std::max(maxx, p.x);
+    miny = std::min(miny, p.y);
+    maxy = std::max(maxy, p.y);
+  }
+  const int m = crop_margin(g);
+  Crop c;
+  c.x0 = std::max(0, minx - m);
+  c.y0 = std::max(0, miny - m);
+  c.x1 = std::min(g.width, maxx + m + 1);
+  c.y1 = std::min(g.height, maxy + m + 1);
+  return c;
+}
+
+// Shrinks the mask to the box of its set pixels, counts them, and applies
+// MapTracker's small-mask dilation.
+InstanceMask finish(cv::Mat& canvas, const Crop& c) {
+  int64_t area = cv::countNonZero(canvas);
+  if (area < kSmallMaskPixels) {
+    const cv::Mat kernel = cv::getStructuringElement(
+        cv::MORPH_ELLIPSE, cv::Size(kSmallMaskKernel, kSmallMaskKernel));
+    cv::Mat dilated;
+    cv::dilate(canvas, dilated, kernel);
+    canvas = dilated;
+    area = cv::countNonZero(canvas);
+  }
+  InstanceMask m;
+  m.area = area;
+  if (area == 0) return m;
+  const cv::Rect box = cv::boundingRect(canvas);
+  m.x0 = c.x0 + box.x;
+  m.y0 = c.y0 + box.y;
+  m.w = box.width;
+  m.h = box.height;
+  m.px.resize(static_cast<size_t>(m.w) * static_cast<size_t>(m.h));
+  for (int y = 0; y < m.h; ++y) {
+    const uint8_t* row = canvas.ptr<uint8_t>(box.y + y) + box.x;
+    std::copy(row, row + m.w, m.px.begin() + static_cast<ptrdiff_t>(y) * m.w);
+  }
+  return m;
+}
+
+}  // namespace
+
+InstanceMask draw_line_mask(const Polyline& pts, const RasterGrid& g) {
+  std::vector<cv::Point> ip;
+  ip.reserve(pts.size());
+  for (const Point2& p : pts) ip.emplace_back(to_int32(p.x), to_int32(p.y));
+  if (ip.empty()) return {};
+  const Crop c = crop_of(ip, g);
+  if (c.empty()) return {};
+  for (cv::Point& p : ip) p -= cv::Point(c.x0, c.y0);  // integer shift: same pixels
+  cv::Mat canvas = cv::Mat::zeros(c.y1 - c.y0, c.x1 - c.x0, CV_8U);
+  const std::vector<std::vector<cv::Point>> lines{ip};
+  cv::polylines(canvas, lines, /*isClosed=*/false, cv::Scalar(1), g.thickness, cv::LINE_8);
+  return finish(canvas, c);
+}
+
+InstanceMask draw_polygon_mask(const Polyline& pts, const RasterGrid& g) {
+  // PIL (9.x) truncates the float vertices to int before filling.
+  std::vector<cv::Point> ip;
+  ip.reserve(pts.size() + 1);
+  for (const Point2& p : pts) ip.emplace_back(to_int32(p.x), to_int32(p.y));
+  if (ip.empty()) return {};
+  const Crop c = crop_of(ip, g);
+  if (c.empty()) return {};
+  for (cv::Point& p : ip) p -= cv::Point(c.x0, c.y0);
+  cv::Mat canvas = cv::Mat::zeros(c.y1 - c.y0, c.x1 - c.x0, CV_8U);
+  const std::vector<std::vector<cv::Point>> rings{ip};
+  // Scanline fill including the boundary pixels, as PIL's fill (which
+  // covers the outline: MapTracker's outline and fill are both 1).
+  cv::fillPoly(canvas, rings, cv::Scalar(1), cv::LINE_8);
+  return finish(canvas, c);
+}
+
+double mask_iou(const InstanceMask& a, const InstanceMask& b) {
+  if (a.area == 0 || b.area == 0) return 0.0;
+  const int x0 = std::max(a.x0, b.x0), x1 = std::min(a.x0 + a.w, b.x0 + b.w);
+  const int y0 = std::max(a.y0, b.y0), y1 = std::min(a.y0 + a.h, b.y0 + b.h);
+  int64_t inter = 0;
+  for (int y = y0; y < y1; ++y) {
+    const uint8_t* ra = a.px.data() + static_cast<ptrdiff_t>(y - a.y0) * a.w - a.x0;
+    const uint8_t* rb = b.px.data() + static_cast<ptrdiff_t>(y - b.y0) * b.w - b.x0;
+    for (int x = x0; x < x1; ++x) inter += ra[x] & rb[x];
+  }
+  if (inter == 0) return 0.0;
+  const int64_t uni = a.area + b.area - inter;
+  return static_cast<double>(inter) / static_cast<double>(uni);
+}
+
+}  // namespace dtcl::eval
