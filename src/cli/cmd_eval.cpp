@@ -1,3 +1,4 @@
+#include <array>
 #include <iostream>
 
 #include "cli/args.h"
@@ -9,6 +10,8 @@
 #include "core/log.h"
 #include "eval/chamfer_ap.h"
 #include "eval/map_json.h"
+#include "eval/consistency/cmap.h"
+#include "eval/consistency/cmap_input.h"
 #include "eval/synthetic_input.h"
 #include "core/device.h"
 #include "core/stopwatch.h"
@@ -35,6 +38,40 @@ std::vector<double> parse_thresholds(const ArgParser& p) {
     out.push_back(v);
   }
   return out;
+}
+
+// The range of the evaluated coordinates (--range, default our nuScenes
+// model frame).
+std::array<double, 4> parse_range(const ArgParser& p) {
+  const std::vector<std::string> items = p.get_list("--range");
+  DTCL_CHECK(items.size() == 4, ErrorKind::kUsage, "--range",
+             "expected xmin,ymin,xmax,ymax in metres, got '", p.get("--range"), "'");
+  std::array<double, 4> r{};
+  for (size_t i = 0; i < 4; ++i) {
+    size_t pos = 0;
+    try {
+      r[i] = std::stod(items[i], &pos);
+    } catch (...) {
+      pos = 0;
+    }
+    DTCL_CHECK(pos == items[i].size() && pos > 0, ErrorKind::kUsage, "--range",
+               "expected xmin,ymin,xmax,ymax in metres, got '", p.get("--range"), "'");
+  }
+  return r;
+}
+
+// C-mAP options from the flags: the classes, MapTracker's constants, the
+// canvas laid out for `range` (turns `samples` to MapTracker's axes).
+eval::CmapOptions cmap_options(const ArgParser& p, const std::vector<std::string>& classes,
+                               const std::array<double, 4>& range,
+                               std::vector<eval::CmapSample>& samples) {
+  eval::CmapOptions o;
+  o.class_names = classes;
+  if (p.has("--threads")) o.num_threads = p.get_int("--threads");
+  if (p.has("--score-thr")) o.score_threshold = p.get_double("--score-thr");
+  o.grid = eval::cmap_layout(range, samples);
+  o.validate();
+  return o;
 }
 
 // Writes a deterministic nuScenes-val-like GT / results pair (the benchmark
@@ -89,6 +126,21 @@ int eval_checkpoint(const ArgParser& p) {
   std::cout << eval::format_table(r);
   std::cout << "split " << split << ": " << pred.tokens.size() << " samples, " << pred.fps()
             << " FPS (forward + decode, " << device.str() << ")\n";
+  nlohmann::json consistency;
+  if (p.has("--consistency")) {
+    std::vector<eval::CmapSample> cs(pred.tokens.size());
+    for (size_t i = 0; i < cs.size(); ++i) {
+      cs[i].token = pred.tokens[i];
+      cs[i].frame = pred.frames[i];
+      cs[i].gts = pred.gts[i];
+      cs[i].preds = pred.preds[i];
+    }
+    const std::vector<double>& pc = cfg.data.pc_range;
+    const eval::CmapOptions co = cmap_options(p, cfg.data.classes, {pc[0], pc[1], pc[2], pc[3]}, cs);
+    const eval::CmapResult cr = eval::evaluate_cmap(cs, co);
+    std::cout << eval::format_cmap_table(cr) << eval::format_map_beside_cmap(r, cr);
+    consistency = eval::cmap_to_json(cr, co);
+  }
   const std::string ds_hash = train::split_hash(ds->name(), pred.tokens);
   if (p.has("--write-results")) {
     train::write_results_json(p.get("--write-results"), pred, cfg, rc.hash, ds_hash, p.pos(1));
@@ -101,6 +153,7 @@ int eval_checkpoint(const ArgParser& p) {
     m["dataset_hash"] = ds_hash;
     m["split"] = split;
     m["fps"] = pred.fps();
+    if (!consistency.is_null()) m["consistency"] = consistency;
     io::write_file_atomic(p.get("--out"), m.dump(2) + "\n");
     log::info("metrics written to ", p.get("--out"));
   }
@@ -121,6 +174,14 @@ int run_eval(const Args& args) {
   p.option("--preset", "NAME", "threshold preset: maptr (0.5,1,1.5) or smn-100x50 (1,1.5,2)",
            "maptr");
   p.flag("--maptrv2", "use 100-point predictions as given (MapTRv2 behaviour)");
+  p.flag("--consistency",
+         "also compute MapTracker's consistency-aware mAP (C-mAP; the GT or results file must "
+         "carry each sample's scene_token and model2global pose)");
+  p.option("--range", "XMIN,YMIN,XMAX,YMAX",
+           "--consistency: range of the coordinates in metres (x right / y forward when longer "
+           "in y)", "-15,-30,15,30");
+  p.option("--score-thr", "S",
+           "--consistency: score threshold of the predictions linked into tracks (MapTracker: 0.4)");
   p.option("--synthetic", "N",
            "first write a deterministic nuScenes-like GT/results pair of N samples to "
            "--gt/--results (the benchmark input)");
@@ -153,13 +214,29 @@ int run_eval(const Args& args) {
   }
 
   const Stopwatch read_time;
-  const std::vector<eval::EvalSample> samples = read_results_input(p, /*gt_required=*/true);
+  std::vector<eval::EvalSample> samples;
+  std::vector<eval::CmapSample> cmap_samples;
+  if (p.has("--consistency")) {
+    ResultsFiles f = read_results_files(p);
+    samples = eval::pair_by_token(f.gt, f.results);
+    cmap_samples = eval::pair_for_cmap(std::move(f.gt), std::move(f.results), p.get("--gt"),
+                                       p.get("--results"));
+  } else {
+    samples = read_results_input(p, /*gt_required=*/true);
+  }
   const double read_s = read_time.seconds();
   const eval::EvalResult r = eval::evaluate(samples, opt);
   std::cout << eval::format_table(r);
   std::cout << "read " << read_s << " s, evaluate " << r.seconds << " s; "
             << r.counters.pairs_exact << " exact Chamfer pairs of " << r.counters.pairs << ", "
             << r.counters.gate_geos << " GEOS gate decisions\n";
+  nlohmann::json consistency;
+  if (p.has("--consistency")) {
+    const eval::CmapOptions co = cmap_options(p, opt.class_names, parse_range(p), cmap_samples);
+    const eval::CmapResult cr = eval::evaluate_cmap(cmap_samples, co);
+    std::cout << eval::format_cmap_table(cr) << eval::format_map_beside_cmap(r, cr);
+    consistency = eval::cmap_to_json(cr, co);
+  }
   if (r.counters.ignored_labels > 0) {
     log::warn(r.counters.ignored_labels, " vectors have a class outside --classes and were ignored");
   }
@@ -168,6 +245,7 @@ int run_eval(const Args& args) {
     m["results"] = p.get("--results");
     m["gt"] = p.get("--gt");
     m["read_seconds"] = read_s;
+    if (!consistency.is_null()) m["consistency"] = consistency;
     io::write_file_atomic(p.get("--out"), m.dump(2) + "\n");
     log::info("metrics written to ", p.get("--out"));
   }

@@ -23,13 +23,8 @@ std::vector<eval::EvalSample> read_results_input(const ArgParser& p, bool gt_req
              "a GT file is required; see dtcl ", p.command(), " --help");
   const std::vector<std::string> classes = results_classes(p);
   if (p.has("--gt")) {
-    // The two files are parsed at the same time unless --threads 1: on a
-    // nuScenes-val-sized input reading them is most of the wall time.
-    const bool parallel = !p.has("--threads") || p.get_int("--threads") != 1;
-    auto gt = std::async(parallel ? std::launch::async : std::launch::deferred,
-                         [&] { return eval::read_gt_file(p.get("--gt"), classes); });
-    eval::ResultsFile res = eval::read_results_file(p.get("--results"), classes);
-    return eval::pair_by_token(gt.get(), std::move(res));
+    ResultsFiles f = read_results_files(p);
+    return eval::pair_by_token(std::move(f.gt), std::move(f.results));
   }
   eval::ResultsFile res = eval::read_results_file(p.get("--results"), classes);
   std::vector<eval::EvalSample> out(res.tokens.size());
@@ -38,6 +33,21 @@ std::vector<eval::EvalSample> read_results_input(const ArgParser& p, bool gt_req
     out[i].preds = std::move(res.vectors[i]);
   }
   return out;
+}
+
+ResultsFiles read_results_files(const ArgParser& p) {
+  DTCL_CHECK(p.has("--results") && p.has("--gt"), ErrorKind::kUsage, "--results",
+             "--results FILE and --gt FILE are required; see dtcl ", p.command(), " --help");
+  const std::vector<std::string> classes = results_classes(p);
+  // The two files are parsed at the same time unless --threads 1: on a
+  // nuScenes-val-sized input reading them is most of the wall time.
+  const bool parallel = !p.has("--threads") || p.get_int("--threads") != 1;
+  auto gt = std::async(parallel ? std::launch::async : std::launch::deferred,
+                       [&] { return eval::read_gt_file(p.get("--gt"), classes); });
+  ResultsFiles f;
+  f.results = eval::read_results_file(p.get("--results"), classes);
+  f.gt = gt.get();
+  return f;
 }
 
 }  // namespace dtcl::cli

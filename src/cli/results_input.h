@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "eval/chamfer_ap.h"
+#include "eval/map_json.h"
 
 namespace dtcl::cli {
 
@@ -26,5 +27,13 @@ std::vector<std::string> results_classes(const ArgParser& p);
 /// with empty GT. --results is required, and --gt when `gt_required`
 /// (dtcl::Error(kUsage) naming the option).
 std::vector<eval::EvalSample> read_results_input(const ArgParser& p, bool gt_required);
+
+/// The --gt and --results files as read (both required), parsed at the same
+/// time unless --threads 1.
+struct ResultsFiles {
+  eval::GtFile gt;
+  eval::ResultsFile results;
+};
+ResultsFiles read_results_files(const ArgParser& p);
 
 }  // namespace dtcl::cli

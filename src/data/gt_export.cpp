@@ -12,6 +12,8 @@ std::vector<SampleGt> collect_gt(const Dataset& ds, int threads, Progress* progr
     Sample s = ds.sample(i);
     out[i].token = s.current.token;
     out[i].gt = std::move(s.gt);
+    out[i].scene = s.current.scene;
+    out[i].model2global = s.current.ego2global * s.current.model2ego;
     if (progress) progress->advance();
   });
   return out;
@@ -33,7 +35,14 @@ std::string gt_annotations_json(const std::vector<SampleGt>& gts,
                          {"cls_name", cls},
                          {"type", inst.label}});
     }
-    all.push_back({{"sample_token", s.token}, {"vectors", vectors}});
+    const Eigen::Matrix3d r = s.model2global.rotation.toRotationMatrix();
+    nlohmann::json rot = nlohmann::json::array();
+    for (int i = 0; i < 3; ++i) rot.push_back({r(i, 0), r(i, 1), r(i, 2)});
+    const Eigen::Vector3d& t = s.model2global.translation;
+    all.push_back({{"sample_token", s.token},
+                   {"scene_token", s.scene},
+                   {"model2global", {{"rotation", rot}, {"translation", {t.x(), t.y(), t.z()}}}},
+                   {"vectors", vectors}});
   }
   return nlohmann::json({{"GTs", all}}).dump();
 }

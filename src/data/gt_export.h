@@ -2,7 +2,9 @@
 // MapTR's annotation format (eval.md §1, `_format_gt`):
 //   {"GTs": [{"sample_token": "...", "vectors": [{"pts": [[x, y], ...],
 //     "pts_num": N, "cls_name": "divider", "type": 0}, ...]}, ...]}
-// with each instance's raw clipped vertices in the model frame (metres).
+// with each instance's raw clipped vertices in the model frame (metres),
+// plus each sample's "scene_token" and "model2global" pose ({"rotation":
+// 3 x 3 rows, "translation": 3}) for C-mAP (eval/map_json.h).
 // Works for any data::Dataset.
 //
 //   auto gts = collect_gt(*ds, /*threads=*/2, &bar);
@@ -13,6 +15,7 @@
 #include <vector>
 
 #include "core/geometry/polyline.h"
+#include "core/geometry/pose.h"
 #include "core/progress.h"
 #include "data/dataset.h"
 
@@ -21,6 +24,8 @@ namespace dtcl::data {
 struct SampleGt {
   std::string token;
   std::vector<MapInstance> gt;
+  std::string scene;  ///< FrameInfo::scene
+  Pose3 model2global;  ///< ego2global · model2ego
 };
 
 /// The vector GT of every sample of `ds`, in dataset order, computed by

@@ -108,6 +108,61 @@ struct Reader {
     return line;
   }
 
+  // The sample's scene and pose into `seq` (all-or-none per file: the
+  // first sample decides whether the file has them).
+  void sequence_of(object sample, const std::string& token, size_t index, SequenceInfo& seq) const {
+    std::string_view scene;
+    element pose;
+    const bool has_scene = sample["scene_token"].get_string().get(scene) == simdjson::SUCCESS;
+    const bool has_pose = sample["model2global"].get(pose) == simdjson::SUCCESS;
+    if (index == 0 && !has_scene && !has_pose) {
+      seq.missing = "sample " + token + " has no \"scene_token\"";
+    }
+    if (!seq.missing.empty()) {
+      if (has_scene || has_pose) fail("sample " + token + " has \"scene_token\" / \"model2global\" but the first sample has not; give them for every sample or none");
+      return;
+    }
+    if (!has_scene) fail("sample " + token + " has no string \"scene_token\"");
+    if (!has_pose) fail("sample " + token + " has no \"model2global\"");
+    SequenceFrame f;
+    f.scene = std::string(scene);
+    const std::string where = "sample " + token + " \"model2global\"";
+    object po = as_object(pose, "\"model2global\"");
+    element rot, tr;
+    if (po["rotation"].get(rot) != simdjson::SUCCESS || po["translation"].get(tr) != simdjson::SUCCESS) {
+      fail(where + " needs \"rotation\" (3 x 3) and \"translation\" (3)");
+    }
+    size_t r = 0;
+    for (element row : as_array(rot, where + ".rotation")) {
+      size_t c = 0;
+      for (element v : as_array(row, where + ".rotation[i]")) {
+        double x = 0.0;
+        if (r >= 3 || c >= 3 || v.get_double().get(x) != simdjson::SUCCESS) {
+          fail(where + ".rotation must be 3 rows of 3 numbers");
+        }
+        f.pose.rotation[3 * r + c] = x;
+        ++c;
+      }
+      if (c != 3) fail(where + ".rotation must be 3 rows of 3 numbers");
+      ++r;
+    }
+    if (r != 3) fail(where + ".rotation must be 3 rows of 3 numbers");
+    size_t k = 0;
+    for (element v : as_array(tr, where + ".translation")) {
+      double x = 0.0;
+      if (k >= 3 || v.get_double().get(x) != simdjson::SUCCESS) fail(where + ".translation must be 3 numbers");
+      f.pose.translation[k++] = x;
+    }
+    if (k != 3) fail(where + ".translation must be 3 numbers");
+    for (double x : f.pose.rotation) {
+      if (!std::isfinite(x)) fail(where + " has a non-finite value");
+    }
+    for (double x : f.pose.translation) {
+      if (!std::isfinite(x)) fail(where + " has a non-finite value");
+    }
+    seq.frames.push_back(std::move(f));
+  }
+
   template <typename Fn>
   void each_vector(element vectors, const std::string& token, Fn&& fn) const {
     size_t i = 0;
@@ -163,9 +218,33 @@ void append_string(std::string& out, const std::string& s) {
   out.append(nlohmann::json(s).dump());
 }
 
+// ", "scene_token": S, "model2global": {...}" of sample s, if the file has them.
+void append_sequence(std::string& out, const SequenceInfo& seq, size_t s) {
+  if (s >= seq.frames.size()) return;
+  const SequenceFrame& f = seq.frames[s];
+  out.append(", \"scene_token\": ");
+  append_string(out, f.scene);
+  out.append(", \"model2global\": {\"rotation\": [");
+  for (size_t r = 0; r < 3; ++r) {
+    if (r) out.append(", ");
+    out.push_back('[');
+    for (size_t c = 0; c < 3; ++c) {
+      if (c) out.append(", ");
+      append_double(out, f.pose.rotation[3 * r + c]);
+    }
+    out.push_back(']');
+  }
+  out.append("], \"translation\": [");
+  for (size_t k = 0; k < 3; ++k) {
+    if (k) out.append(", ");
+    append_double(out, f.pose.translation[k]);
+  }
+  out.append("]}");
+}
+
 void append_vector(std::string& out, const Polyline& pts, int label,
                    const std::vector<std::string>& class_names, const double* score,
-                   const std::string& token) {
+                   const std::string& token, const int64_t* track_id = nullptr) {
   DTCL_CHECK(label >= 0 && label < static_cast<int>(class_names.size()), ErrorKind::kData, token,
              "vector label ", label, " is not one of the ", class_names.size(), " classes");
   out.append("{\"pts\": [");
@@ -185,7 +264,13 @@ void append_vector(std::string& out, const Polyline& pts, int label,
     out.append(", \"confidence_level\": ");
     append_double(out, *score);
   }
+  if (track_id != nullptr) out.append(", \"track_id\": ").append(std::to_string(*track_id));
   out.push_back('}');
+}
+
+void check_sequence(const SequenceInfo& seq, size_t n, const std::string& path) {
+  DTCL_CHECK(seq.frames.empty() || seq.frames.size() == n, ErrorKind::kRuntime, path, "has ",
+             seq.frames.size(), " scene / pose entries for ", n, " samples");
 }
 
 }  // namespace
@@ -202,7 +287,8 @@ GtFile read_gt_file(const std::string& path, const std::vector<std::string>& cla
   size_t index = 0;
   for (element s : rd.as_array(gts, "\"GTs\"")) {
     object sample = rd.as_object(s, "a GT sample");
-    std::string token = rd.token_of(sample, index++);
+    std::string token = rd.token_of(sample, index);
+    rd.sequence_of(sample, token, index++, out.sequence);
     element vectors;
     if (sample["vectors"].get(vectors) != simdjson::SUCCESS) {
       rd.fail("sample " + token + " has no \"vectors\"");
@@ -214,6 +300,7 @@ GtFile read_gt_file(const std::string& path, const std::vector<std::string>& cla
     out.tokens.push_back(std::move(token));
     out.vectors.push_back(std::move(insts));
   }
+  if (out.tokens.empty()) out.sequence.missing = "the file has no samples";
   return out;
 }
 
@@ -233,9 +320,24 @@ ResultsFile read_results_file(const std::string& path,
   if (root["results"].get(results) != simdjson::SUCCESS) {
     rd.fail("no \"results\" key (not a MapTR results file)");
   }
+  // "track_id": the first vector of the file decides whether it has them.
+  int has_ids = -1;
   auto read_vectors = [&](element vectors, const std::string& token) {
     std::vector<ScoredInstance> preds;
+    std::vector<int64_t> ids;
     rd.each_vector(vectors, token, [&](object v, const VectorLoc& loc) {
+      element id_el;
+      const bool has = v["track_id"].get(id_el) == simdjson::SUCCESS;
+      if (has_ids < 0) has_ids = has ? 1 : 0;
+      if (has != (has_ids == 1)) {
+        rd.fail(loc.str(has ? " has a \"track_id\" but the file's first vector has not"
+                            : " has no \"track_id\" but the file's first vector has one"));
+      }
+      if (has) {
+        int64_t id = 0;
+        if (id_el.get_int64().get(id) != simdjson::SUCCESS) rd.fail(loc.str(".track_id is not an integer"));
+        ids.push_back(id);
+      }
       element score_el;
       if (v["confidence_level"].get(score_el) != simdjson::SUCCESS) {
         rd.fail(loc.str(" has no \"confidence_level\""));
@@ -248,6 +350,7 @@ ResultsFile read_results_file(const std::string& path,
     });
     out.tokens.push_back(token);
     out.vectors.push_back(std::move(preds));
+    out.track_ids.push_back(std::move(ids));
   };
   if (results.is_object()) {
     for (auto field : rd.as_object(results, "\"results\"")) {
@@ -258,6 +361,11 @@ ResultsFile read_results_file(const std::string& path,
         if (o["vectors"].get(vectors) != simdjson::SUCCESS) {
           rd.fail("sample " + token + " has no \"vectors\"");
         }
+        rd.sequence_of(o, token, out.tokens.size(), out.sequence);
+      } else if (out.tokens.empty()) {
+        out.sequence.missing = "sample " + token + " has no \"scene_token\"";
+      } else if (out.sequence.missing.empty()) {
+        rd.fail("sample " + token + " has no \"scene_token\" but the first sample has one");
       }
       read_vectors(vectors, token);
     }
@@ -265,7 +373,8 @@ ResultsFile read_results_file(const std::string& path,
     size_t index = 0;
     for (element s : rd.as_array(results, "\"results\"")) {
       object sample = rd.as_object(s, "a results sample");
-      const std::string token = rd.token_of(sample, index++);
+      const std::string token = rd.token_of(sample, index);
+      rd.sequence_of(sample, token, index++, out.sequence);
       element vectors;
       if (sample["vectors"].get(vectors) != simdjson::SUCCESS) {
         rd.fail("sample " + token + " has no \"vectors\"");
@@ -273,16 +382,20 @@ ResultsFile read_results_file(const std::string& path,
       read_vectors(vectors, token);
     }
   }
+  if (has_ids != 1) out.track_ids.clear();
+  if (out.tokens.empty()) out.sequence.missing = "the file has no samples";
   return out;
 }
 
 void write_gt_file(const std::string& path, const GtFile& gt,
                    const std::vector<std::string>& class_names) {
+  check_sequence(gt.sequence, gt.tokens.size(), path);
   std::string out = "{\"GTs\": [";
   for (size_t s = 0; s < gt.tokens.size(); ++s) {
     if (s) out.append(", ");
     out.append("{\"sample_token\": ");
     append_string(out, gt.tokens[s]);
+    append_sequence(out, gt.sequence, s);
     out.append(", \"vectors\": [");
     for (size_t k = 0; k < gt.vectors[s].size(); ++k) {
       if (k) out.append(", ");
@@ -297,6 +410,11 @@ void write_gt_file(const std::string& path, const GtFile& gt,
 
 void write_results_file(const std::string& path, const ResultsFile& results,
                         const std::vector<std::string>& class_names) {
+  check_sequence(results.sequence, results.tokens.size(), path);
+  const bool ids = !results.track_ids.empty();
+  DTCL_CHECK(!ids || results.track_ids.size() == results.tokens.size(), ErrorKind::kRuntime, path,
+             "has track identities for ", results.track_ids.size(), " of ", results.tokens.size(),
+             " samples");
   std::string out = "{\"meta\": ";
   out.append(results.meta.dump());
   out.append(", \"results\": [");
@@ -304,11 +422,16 @@ void write_results_file(const std::string& path, const ResultsFile& results,
     if (s) out.append(", ");
     out.append("{\"sample_token\": ");
     append_string(out, results.tokens[s]);
+    append_sequence(out, results.sequence, s);
     out.append(", \"vectors\": [");
+    DTCL_CHECK(!ids || results.track_ids[s].size() == results.vectors[s].size(), ErrorKind::kRuntime,
+               path, "sample ", results.tokens[s], " has ", results.track_ids[s].size(),
+               " track identities for ", results.vectors[s].size(), " vectors");
     for (size_t k = 0; k < results.vectors[s].size(); ++k) {
       if (k) out.append(", ");
       const ScoredInstance& p = results.vectors[s][k];
-      append_vector(out, p.points, p.label, class_names, &p.score, results.tokens[s]);
+      append_vector(out, p.points, p.label, class_names, &p.score, results.tokens[s],
+                    ids ? &results.track_ids[s][k] : nullptr);
     }
     out.append("]}");
   }

@@ -12,6 +12,15 @@
 // Our own results files add "config_hash", "dataset_cache_hash" and
 // "checkpoint" to meta. Coordinates: metres, model (LiDAR/ego) frame.
 //
+// For C-mAP (eval/consistency/cmap.h) a sample may also carry its scene and
+// the pose of its coordinate frame, and a prediction its track identity:
+//   {"sample_token": T, "scene_token": S,
+//    "model2global": {"rotation": [[r00, r01, r02], [..], [..]],
+//                     "translation": [x, y, z]},
+//    "vectors": [{..., "track_id": 12}, ...]}
+// Both keys are optional (MapTR's files have neither, and still score mAP);
+// they are all-or-none per file.
+//
 //   auto gt = dtcl::eval::read_gt_file("gt.json", classes);
 //   auto res = dtcl::eval::read_results_file("results.json", classes);
 //   auto samples = dtcl::eval::pair_by_token(std::move(gt), std::move(res));
@@ -24,18 +33,32 @@
 
 #include "core/geometry/polyline.h"
 #include "eval/chamfer_ap.h"
+#include "eval/consistency/frame_sequence.h"
 
 namespace dtcl::eval {
+
+/// The scene / pose side of a file: one SequenceFrame per token, or none
+/// (then `missing`, when read from a file, says which sample lacks which key).
+struct SequenceInfo {
+  std::vector<SequenceFrame> frames;
+  std::string missing;
+  bool present() const { return !frames.empty(); }
+};
 
 struct GtFile {
   std::vector<std::string> tokens;
   std::vector<std::vector<MapInstance>> vectors;  ///< per token
+  SequenceInfo sequence;
 };
 
 struct ResultsFile {
   nlohmann::json meta = nlohmann::json::object();
   std::vector<std::string> tokens;
   std::vector<std::vector<ScoredInstance>> vectors;  ///< per token
+  SequenceInfo sequence;
+  /// Per token, one track identity per vector; empty when the file has
+  /// none ("track_id" is all-or-none per file).
+  std::vector<std::vector<int64_t>> track_ids;
 };
 
 /// Reads a GT file. Vectors whose class is not among `class_names` get

@@ -131,6 +131,7 @@ void predict_samples(models::DTCLMapper& model, const std::vector<data::Sample>&
     out.tokens.push_back(samples[b].current.token);
     out.preds.push_back(std::move(maps[b]));
     out.gts.push_back(samples[b].gt);
+    out.frames.push_back(sequence_frame(samples[b].current));
   }
   if (was_training) model->train();
 }
@@ -186,7 +187,20 @@ void write_results_json(const std::string& path, const SplitPredictions& p,
   rf.meta = eval::make_results_meta(config_hash, dataset_hash, checkpoint);
   rf.tokens = p.tokens;
   rf.vectors = p.preds;
+  if (p.frames.size() == p.tokens.size()) rf.sequence.frames = p.frames;
   eval::write_results_file(path, rf, cfg.data.classes);
+}
+
+eval::SequenceFrame sequence_frame(const data::FrameInfo& f) {
+  const Pose3 m2g = f.ego2global * f.model2ego;
+  const Eigen::Matrix3d r = m2g.rotation.toRotationMatrix();
+  eval::SequenceFrame s;
+  s.scene = f.scene;
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) s.pose.rotation[static_cast<size_t>(3 * i + j)] = r(i, j);
+    s.pose.translation[static_cast<size_t>(i)] = m2g.translation(i);
+  }
+  return s;
 }
 
 std::string split_hash(const std::string& dataset_name, const std::vector<std::string>& tokens) {

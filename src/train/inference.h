@@ -20,6 +20,7 @@
 #include "data/batch.h"
 #include "data/dataset.h"
 #include "eval/chamfer_ap.h"
+#include "eval/consistency/frame_sequence.h"
 #include "models/dtcl_mapper.h"
 #include "train/checkpoint.h"
 #include "train/experiment_config.h"
@@ -47,6 +48,8 @@ struct SplitPredictions {
   std::vector<std::string> tokens;
   std::vector<std::vector<ScoredInstance>> preds;
   std::vector<std::vector<MapInstance>> gts;
+  /// Each sample's scene and model-frame → global pose (for C-mAP).
+  std::vector<eval::SequenceFrame> frames;
   double forward_seconds = 0;  ///< model forward + decode only
   double fps() const {
     return forward_seconds > 0 ? static_cast<double>(tokens.size()) / forward_seconds : 0.0;
@@ -82,10 +85,13 @@ eval::EvalOptions eval_options(const ExperimentConfig& cfg);
 nlohmann::json eval_summary(const eval::EvalResult& r, double fps);
 
 /// Writes the MapTR results JSON of `p` (meta: config hash, dataset hash,
-/// checkpoint) atomically.
+/// checkpoint; per sample its scene and pose) atomically.
 void write_results_json(const std::string& path, const SplitPredictions& p,
                         const ExperimentConfig& cfg, const std::string& config_hash,
                         const std::string& dataset_hash, const std::string& checkpoint);
+
+/// A frame's scene and model-frame → global pose (ego2global · model2ego).
+eval::SequenceFrame sequence_frame(const data::FrameInfo& f);
 
 /// Hash of a split's identity: its dataset name and sample tokens in order.
 std::string split_hash(const std::string& dataset_name, const std::vector<std::string>& tokens);
