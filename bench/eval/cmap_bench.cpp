@@ -88,6 +88,7 @@ void BM_CmapNuscVal(benchmark::State& state) {
     benchmark::DoNotOptimize(r.cmap);
   }
   state.counters["C-mAP"] = r.cmap;
+  state.counters["cmap_s"] = r.seconds;
   state.counters["frames"] = static_cast<double>(r.num_samples);
   state.counters["scenes"] = static_cast<double>(r.num_scenes);
   state.counters["threads"] = r.num_threads;

@@ -40,26 +40,6 @@ std::vector<double> parse_thresholds(const ArgParser& p) {
   return out;
 }
 
-// The range of the evaluated coordinates (--range, default our nuScenes
-// model frame).
-std::array<double, 4> parse_range(const ArgParser& p) {
-  const std::vector<std::string> items = p.get_list("--range");
-  DTCL_CHECK(items.size() == 4, ErrorKind::kUsage, "--range",
-             "expected xmin,ymin,xmax,ymax in metres, got '", p.get("--range"), "'");
-  std::array<double, 4> r{};
-  for (size_t i = 0; i < 4; ++i) {
-    size_t pos = 0;
-    try {
-      r[i] = std::stod(items[i], &pos);
-    } catch (...) {
-      pos = 0;
-    }
-    DTCL_CHECK(pos == items[i].size() && pos > 0, ErrorKind::kUsage, "--range",
-               "expected xmin,ymin,xmax,ymax in metres, got '", p.get("--range"), "'");
-  }
-  return r;
-}
-
 // C-mAP options from the flags: the classes, MapTracker's constants, the
 // canvas laid out for `range` (turns `samples` to MapTracker's axes).
 eval::CmapOptions cmap_options(const ArgParser& p, const std::vector<std::string>& classes,
@@ -177,9 +157,6 @@ int run_eval(const Args& args) {
   p.flag("--consistency",
          "also compute MapTracker's consistency-aware mAP (C-mAP; the GT or results file must "
          "carry each sample's scene_token and model2global pose)");
-  p.option("--range", "XMIN,YMIN,XMAX,YMAX",
-           "--consistency: range of the coordinates in metres (x right / y forward when longer "
-           "in y)", "-15,-30,15,30");
   p.option("--score-thr", "S",
            "--consistency: score threshold of the predictions linked into tracks (MapTracker: 0.4)");
   p.option("--synthetic", "N",
@@ -232,7 +209,7 @@ int run_eval(const Args& args) {
             << r.counters.gate_geos << " GEOS gate decisions\n";
   nlohmann::json consistency;
   if (p.has("--consistency")) {
-    const eval::CmapOptions co = cmap_options(p, opt.class_names, parse_range(p), cmap_samples);
+    const eval::CmapOptions co = cmap_options(p, opt.class_names, results_range(p), cmap_samples);
     const eval::CmapResult cr = eval::evaluate_cmap(cmap_samples, co);
     std::cout << eval::format_cmap_table(cr) << eval::format_map_beside_cmap(r, cr);
     consistency = eval::cmap_to_json(cr, co);

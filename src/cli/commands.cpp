@@ -23,6 +23,9 @@ const std::vector<Command>& commands() {
       {"config", "print the resolved config (after _base_ and --set) and its hash", run_config},
       {"convert-weights", "import a MapTR / MapTRv2 checkpoint as a dtcl checkpoint",
        run_convert_weights},
+      {"convert-results",
+       "convert a results file between MapTR / dtcl JSON and StreamMapNet / MapTracker "
+       "submission_vector.json", run_convert_results},
   };
   return table;
 }

@@ -37,5 +37,6 @@ int run_ablate(const Args& args);
 int run_plot(const Args& args);
 int run_demo(const Args& args);
 int run_convert_weights(const Args& args);
+int run_convert_results(const Args& args);
 
 }  // namespace dtcl::cli

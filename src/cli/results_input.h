@@ -6,6 +6,7 @@
 //   std::vector<eval::EvalSample> s = read_results_input(p, /*gt_required=*/true);
 #pragma once
 
+#include <array>
 #include <string>
 #include <vector>
 
@@ -16,8 +17,16 @@ namespace dtcl::cli {
 
 class ArgParser;
 
-/// Declares --results FILE, --gt FILE and --classes A,B,.. on `p`.
+/// Declares --results FILE, --gt FILE, --classes A,B,.., --results-format
+/// maptr|submission (StreamMapNet / MapTracker submission_vector.json) and
+/// --range XMIN,YMIN,XMAX,YMAX (the coordinates' range) on `p`.
 void add_results_options(ArgParser& p, const std::string& gt_help);
+
+/// The --range values (metres).
+std::array<double, 4> results_range(const ArgParser& p);
+
+/// The --results file in our convention, whatever its --results-format.
+eval::ResultsFile read_results_any(const ArgParser& p);
 
 /// The class names of --classes, by label index.
 std::vector<std::string> results_classes(const ArgParser& p);

@@ -24,11 +24,21 @@ enum class CanBusSource {
 DTCL_CONFIG_ENUM(CanBusSource, {CanBusSource::kAuto, "auto"}, {CanBusSource::kNone, "none"},
                  {CanBusSource::kRequired, "required"})
 
+/// Which scene lists the split names (train / val) select.
+enum class SplitScheme {
+  kOriginal,    ///< the dataset's official splits (nuscenes-devkit; AV2's folders)
+  kGeographic,  ///< StreamMapNet's geographically disjoint split (data/splits/README.md)
+};
+DTCL_CONFIG_ENUM(SplitScheme, {SplitScheme::kOriginal, "original"},
+                 {SplitScheme::kGeographic, "geographic"})
+
 struct DataConfig {
   DatasetKind dataset = DatasetKind::kNuScenes;
   std::string root;            ///< dataset root directory
   std::string version = "v1.0-trainval";
   std::string splits_file;     ///< JSON of scene-name splits; empty = built in
+  /// The built-in scene lists the split names select (splits_file empty).
+  SplitScheme split_scheme = SplitScheme::kOriginal;
   std::string train_split = "train";
   std::string val_split = "val";
   std::string cache_dir;       ///< `dtcl prepare` output; empty = <root>/.dtcl_cache
@@ -74,6 +84,8 @@ struct DataConfig {
     v("root", root, "dataset root directory");
     v("version", version, "table version folder, e.g. v1.0-trainval");
     v("splits_file", splits_file, "scene-name splits JSON");
+    v("split_scheme", split_scheme,
+      "built-in splits: original | geographic (StreamMapNet's location-disjoint split)");
     v("train_split", train_split, "split used for training");
     v("val_split", val_split, "split used for evaluation");
     v("cache_dir", cache_dir, "prepare cache directory");
@@ -107,6 +119,15 @@ struct DataConfig {
     config::require(can_bus != CanBusSource::kRequired || dataset == DatasetKind::kNuScenes,
                     k / "can_bus", "'required' needs dataset nuscenes (the CAN-bus expansion is "
                     "nuScenes only), got dataset av2");
+    config::require(split_scheme == SplitScheme::kOriginal || splits_file.empty(),
+                    k / "split_scheme",
+                    "geographic selects built-in scene lists; it cannot be combined with "
+                    "data.splits_file (", splits_file, ")");
+    config::require(split_scheme == SplitScheme::kOriginal || dataset == DatasetKind::kNuScenes,
+                    k / "split_scheme",
+                    "geographic is available for nuscenes only: StreamMapNet's Argoverse 2 log "
+                    "lists (av2_train_split.txt / av2_val_split.txt) are not shipped "
+                    "(data/splits/README.md)");
     config::require(pc_range.size() == 4, k / "pc_range",
                     "expected 4 values [xmin, ymin, xmax, ymax], got ", pc_range.size());
     config::require(pc_range[0] < pc_range[2] && pc_range[1] < pc_range[3],

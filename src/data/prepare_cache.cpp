@@ -16,7 +16,8 @@ namespace fs = std::filesystem;
 namespace {
 
 void hash_nuscenes(Hasher& h, const DataConfig& cfg, const std::string& split) {
-  for (const std::string& s : nusc::split_scenes(cfg.splits_file, split, cfg.version))
+  for (const std::string& s :
+       nusc::split_scenes(cfg.splits_file, split, cfg.version, cfg.split_scheme))
     h.update(s).update(",");
   for (const char* t : {"scene", "sample", "sample_data", "calibrated_sensor", "ego_pose", "log"}) {
     std::error_code ec;

@@ -51,7 +51,15 @@ PointSet::PointSet(const Polyline& line) : n(static_cast<int>(line.size())) {
 }
 
 double chamfer_distance(const PointSet& a, const PointSet& b) {
+  return chamfer_distance_within(a, b, HUGE_VAL);
+}
+
+double chamfer_distance_within(const PointSet& a, const PointSet& b, double limit) {
   const int na = a.n;
+  // CD >= (sum of the row minima so far) / na / 2: once that exceeds the
+  // limit (with slack for the running sum's rounding) the pair is out.
+  const double stop = std::isfinite(limit) ? (limit + 1e-9) * 2.0 * na : HUGE_VAL;
+  double partial = 0.0;
   const size_t nb2 = b.x.size() / 2;
   // row_min[i] = min_j d2(a_i, b_j); col_min[j] = min_i d2(a_i, b_j).
   // sqrt is monotone and correctly rounded, so sqrt(min d2) == min sqrt(d2):
@@ -81,6 +89,8 @@ double chamfer_distance(const PointSet& a, const PointSet& b) {
       store2(cmin + 2 * k, vmin(load2(cmin + 2 * k), d2));
     }
     rmin[i] = std::sqrt(std::min(acc[0], acc[1]));
+    partial += rmin[i];
+    if (partial > stop) return HUGE_VAL;
   }
   for (int j = 0; j < b.n; ++j) cmin[j] = std::sqrt(cmin[j]);
   const double ab = numpy_mean(rmin, static_cast<size_t>(na));

@@ -34,6 +34,12 @@ struct PointSet {
 /// The Chamfer distance (metres) of two non-empty point sets.
 double chamfer_distance(const PointSet& a, const PointSet& b);
 
+/// chamfer_distance(a, b) when it is <= `limit`; otherwise either that
+/// value or +infinity (the computation stops once the part already summed
+/// exceeds the limit). The value returned is bit-identical to
+/// chamfer_distance.
+double chamfer_distance_within(const PointSet& a, const PointSet& b, double limit);
+
 /// A lower bound of chamfer_distance(a, b), from each point's distance to the
 /// other set's bounding box (O(n) instead of O(n^2)); never larger than the
 /// exact value.

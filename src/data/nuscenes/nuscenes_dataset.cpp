@@ -13,6 +13,7 @@
 #include "data/camera_projection.h"
 #include "data/map/json_fields.h"
 #include "data/nuscenes/can_bus_expansion.h"
+#include "data/nuscenes/geographic_splits.h"
 #include "data/nuscenes/official_splits.h"
 
 namespace dtcl::data::nusc {
@@ -24,9 +25,23 @@ const std::vector<std::string>& default_cameras() {
 }
 
 std::vector<std::string> split_scenes(const std::string& splits_file, const std::string& split,
-                                      const std::string& version) {
+                                      const std::string& version, SplitScheme scheme) {
   std::string name = split;
   std::vector<std::string> out;
+  if (splits_file.empty() && scheme == SplitScheme::kGeographic) {
+    // The lists name trainval scenes; on v1.0-mini the reader keeps the
+    // listed scenes it has (8 train, 2 val).
+    const auto& all = geographic_split_numbers();
+    auto it = all.find(split);
+    DTCL_CHECK(it != all.end(), ErrorKind::kConfig, "data.split_scheme",
+               "the geographic scheme has splits train and val, not '", split, "'");
+    for (int n : it->second) {
+      char buf[16];
+      std::snprintf(buf, sizeof buf, "scene-%04d", n);
+      out.emplace_back(buf);
+    }
+    return out;
+  }
   if (splits_file.empty()) {
     if (version == "v1.0-mini" && (split == "train" || split == "val")) name = "mini_" + split;
     const auto& all = official_split_numbers();
@@ -72,10 +87,15 @@ std::string NuScenesDataset::sample_token(size_t i) const {
   return db_->samples()[keys_.at(i).sample].token;
 }
 
-std::string NuScenesDataset::name() const { return "nuscenes:" + cfg_.version + ":" + split_; }
+std::string NuScenesDataset::name() const {
+  // The geographic scheme names other scenes under the same split names.
+  return "nuscenes:" + cfg_.version + ":" + split_ +
+         (cfg_.split_scheme == SplitScheme::kGeographic ? ":geographic" : "");
+}
 
 void NuScenesDataset::build(const std::string& split) {
-  const std::vector<std::string> names = split_scenes(cfg_.splits_file, split, cfg_.version);
+  const std::vector<std::string> names =
+      split_scenes(cfg_.splits_file, split, cfg_.version, cfg_.split_scheme);
   const std::set<std::string> wanted(names.begin(), names.end());
   const auto& samples = db_->samples();
   std::vector<uint32_t> scene_rows;

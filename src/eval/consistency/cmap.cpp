@@ -99,7 +99,7 @@ void best_gts(const std::vector<PointSet>& p, const std::vector<PointSet>& g, do
     for (size_t j = 0; j < g.size(); ++j) {
       if (bbox_distance(p[k], g[j]) > t_max + kBoundSlack) continue;
       if (chamfer_lower_bound(p[k], g[j]) > t_max + kBoundSlack) continue;
-      const double cd = chamfer_distance(p[k], g[j]);
+      const double cd = chamfer_distance_within(p[k], g[j], std::min(t_max, best_cd[k]));
       if (cd <= t_max && cd < best_cd[k]) {
         best_cd[k] = cd;
         best_gt[k] = static_cast<int>(j);

@@ -46,14 +46,24 @@ Crop crop_of(const std::vector<cv::Point>& pts, const RasterGrid& g) {
   return c;
 }
 
+// A zeroed h x w canvas over a per-thread buffer (no allocation per mask).
+cv::Mat scratch(int h, int w, int which) {
+  thread_local std::vector<uint8_t> buf[2];
+  std::vector<uint8_t>& b = buf[which];
+  const size_t n = static_cast<size_t>(h) * static_cast<size_t>(w);
+  if (b.size() < n) b.resize(n);
+  std::fill(b.begin(), b.begin() + static_cast<ptrdiff_t>(n), uint8_t{0});
+  return cv::Mat(h, w, CV_8U, b.data());
+}
+
 // Shrinks the mask to the box of its set pixels, counts them, and applies
 // MapTracker's small-mask dilation.
 InstanceMask finish(cv::Mat& canvas, const Crop& c) {
   int64_t area = cv::countNonZero(canvas);
   if (area < kSmallMaskPixels) {
-    const cv::Mat kernel = cv::getStructuringElement(
+    static const cv::Mat kernel = cv::getStructuringElement(
         cv::MORPH_ELLIPSE, cv::Size(kSmallMaskKernel, kSmallMaskKernel));
-    cv::Mat dilated;
+    cv::Mat dilated = scratch(canvas.rows, canvas.cols, 1);
     cv::dilate(canvas, dilated, kernel);
     canvas = dilated;
     area = cv::countNonZero(canvas);
@@ -84,7 +94,7 @@ InstanceMask draw_line_mask(const Polyline& pts, const RasterGrid& g) {
   const Crop c = crop_of(ip, g);
   if (c.empty()) return {};
   for (cv::Point& p : ip) p -= cv::Point(c.x0, c.y0);  // integer shift: same pixels
-  cv::Mat canvas = cv::Mat::zeros(c.y1 - c.y0, c.x1 - c.x0, CV_8U);
+  cv::Mat canvas = scratch(c.y1 - c.y0, c.x1 - c.x0, 0);
   const std::vector<std::vector<cv::Point>> lines{ip};
   cv::polylines(canvas, lines, /*isClosed=*/false, cv::Scalar(1), g.thickness, cv::LINE_8);
   return finish(canvas, c);
@@ -99,7 +109,7 @@ InstanceMask draw_polygon_mask(const Polyline& pts, const RasterGrid& g) {
   const Crop c = crop_of(ip, g);
   if (c.empty()) return {};
   for (cv::Point& p : ip) p -= cv::Point(c.x0, c.y0);
-  cv::Mat canvas = cv::Mat::zeros(c.y1 - c.y0, c.x1 - c.x0, CV_8U);
+  cv::Mat canvas = scratch(c.y1 - c.y0, c.x1 - c.x0, 0);
   const std::vector<std::vector<cv::Point>> rings{ip};
   // Scanline fill including the boundary pixels, as PIL's fill (which
   // covers the outline: MapTracker's outline and fill are both 1).
