@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <sstream>
 #include <unordered_map>
 
@@ -149,7 +150,8 @@ std::string format_map_beside_cmap(const EvalResult& map, const CmapResult& cmap
              "the two results list different classes");
   std::ostringstream os;
   char buf[256];
-  size_t w = 12;
+  const char* mean_label = "mean (mAP / C-mAP)";
+  size_t w = std::strlen(mean_label);
   for (const std::string& n : map.class_names) w = std::max(w, n.size());
   std::snprintf(buf, sizeof(buf), "%-*s %9s %9s\n", static_cast<int>(w), "class", "AP", "C-AP");
   os << buf;
@@ -158,7 +160,7 @@ std::string format_map_beside_cmap(const EvalResult& map, const CmapResult& cmap
                   map.class_names[c].c_str(), map.ap_mean[c], cmap.ap_mean[c]);
     os << buf;
   }
-  std::snprintf(buf, sizeof(buf), "%-*s %9.4f %9.4f\n", static_cast<int>(w), "mean (mAP / C-mAP)",
+  std::snprintf(buf, sizeof(buf), "%-*s %9.4f %9.4f\n", static_cast<int>(w), mean_label,
                 map.map, cmap.cmap);
   os << buf;
   return os.str();
