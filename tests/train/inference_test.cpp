@@ -3,6 +3,8 @@
 // checkpoint reproduces the predictions, and the summary's layout.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "eval/map_json.h"
 #include "test_paths.h"
 #include "train/checkpoint.h"
@@ -45,6 +47,18 @@ TEST(Inference, ResultsJsonRoundTripsWithProvenance) {
   p.tokens = {"s0", "s1"};
   p.preds = {{{2, 0.75, {{1.0, 2.0}, {3.0, 4.0}}}}, {}};
   p.gts = {{}, {}};
+  // Scene and model-frame pose per sample (for C-mAP): ego2global ·
+  // model2ego of the frame.
+  data::FrameInfo f;
+  f.scene = "scene-0007";
+  f.model2ego.translation = Eigen::Vector3d(0.9, 0.0, 1.8);
+  f.ego2global.rotation = Eigen::Quaterniond(Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitZ()));
+  f.ego2global.translation = Eigen::Vector3d(100.0, 200.0, 0.0);
+  p.frames = {sequence_frame(f), sequence_frame(f)};
+  EXPECT_EQ(p.frames[0].scene, "scene-0007");
+  EXPECT_NEAR(p.frames[0].pose.translation[0], 100.0 + 0.9 * std::cos(0.5), 1e-12);
+  EXPECT_NEAR(p.frames[0].pose.translation[1], 200.0 + 0.9 * std::sin(0.5), 1e-12);
+  EXPECT_NEAR(p.frames[0].pose.rotation[1], -std::sin(0.5), 1e-12);  // row-major R(0, 1)
   const std::string path = test::make_temp_dir("inference_results") + "/r.json";
   write_results_json(path, p, cfg, "cfg123", "ds456", "ckpt.ckpt");
   const auto rf = eval::read_results_file(path, cfg.data.classes);
@@ -57,6 +71,10 @@ TEST(Inference, ResultsJsonRoundTripsWithProvenance) {
   EXPECT_EQ(rf.meta["config_hash"], "cfg123");
   EXPECT_EQ(rf.meta["dataset_cache_hash"], "ds456");
   EXPECT_EQ(rf.meta["checkpoint"], "ckpt.ckpt");
+  ASSERT_TRUE(rf.sequence.present());
+  EXPECT_EQ(rf.sequence.frames[1].scene, "scene-0007");
+  EXPECT_EQ(rf.sequence.frames[1].pose.translation, p.frames[1].pose.translation);
+  EXPECT_EQ(rf.sequence.frames[1].pose.rotation, p.frames[1].pose.rotation);
 }
 
 TEST(Inference, SummaryAveragesThresholdsPerClass) {

@@ -84,6 +84,65 @@ InstanceMask finish(cv::Mat& canvas, const Crop& c) {
   return m;
 }
 
+// PIL's scanline fill (Pillow 9.x ImagingDrawPolygon / polygon_generic, as
+// reconstructed and checked against Pillow 9.4: tests/eval/
+// cmap_raster_parity_test.cpp): edges between consecutive int vertices (and
+// a closing edge when the ends differ); horizontal edges drawn whole; on
+// each row y the crossings x = (y - y_lo) * dx + x_lo in float32 of the
+// edges spanning y (an edge's upper end counted twice, except on the last
+// row), sorted, filled pairwise from round-half-up to round-half-down.
+// Writes into `canvas`, the crop `c` of the full canvas.
+void fill_polygon_like_pil(const std::vector<cv::Point>& v, const RasterGrid& g, const Crop& c,
+                           cv::Mat& canvas) {
+  auto hline = [&](int x0, int y, int x1) {
+    if (y < 0 || y >= g.height) return;
+    if (x0 > x1) std::swap(x0, x1);
+    x0 = std::max(x0, 0);
+    x1 = std::min(x1, g.width - 1);
+    if (x0 > x1 || y < c.y0 || y >= c.y1) return;
+    uint8_t* row = canvas.ptr<uint8_t>(y - c.y0);
+    for (int x = std::max(x0, c.x0); x <= std::min(x1, c.x1 - 1); ++x) row[x - c.x0] = 1;
+  };
+  auto round_up = [](float f) {
+    return static_cast<int>(f >= 0.0f ? std::floor(f + 0.5f) : -std::floor(std::fabs(f) + 0.5f));
+  };
+  auto round_down = [](float f) {
+    return static_cast<int>(f >= 0.0f ? std::ceil(f - 0.5f) : -std::ceil(std::fabs(f) - 0.5f));
+  };
+  struct Edge {
+    int x_lo, y_lo, y_hi;
+    float dx;
+  };
+  std::vector<Edge> edges;
+  int ymin = g.height - 1, ymax = 0;
+  auto add = [&](cv::Point a, cv::Point b) {
+    ymin = std::min(ymin, std::min(a.y, b.y));
+    ymax = std::max(ymax, std::max(a.y, b.y));
+    if (a.y == b.y) {
+      hline(std::min(a.x, b.x), a.y, std::max(a.x, b.x));
+      return;
+    }
+    if (a.y > b.y) std::swap(a, b);
+    edges.push_back({a.x, a.y, b.y, static_cast<float>(b.x - a.x) / static_cast<float>(b.y - a.y)});
+  };
+  for (size_t i = 0; i + 1 < v.size(); ++i) add(v[i], v[i + 1]);
+  if (v.size() > 1 && v.back() != v.front()) add(v.back(), v.front());
+  ymin = std::max(ymin, 0);
+  ymax = std::min(ymax, g.height);
+  std::vector<float> xx;
+  for (int y = ymin; y <= ymax; ++y) {
+    xx.clear();
+    for (const Edge& e : edges) {
+      if (y < e.y_lo || y > e.y_hi) continue;
+      const float x = static_cast<float>(y - e.y_lo) * e.dx + static_cast<float>(e.x_lo);
+      xx.push_back(x);
+      if (y == e.y_hi && y < ymax) xx.push_back(x);
+    }
+    std::sort(xx.begin(), xx.end());
+    for (size_t i = 1; i < xx.size(); i += 2) hline(round_up(xx[i - 1]), y, round_down(xx[i]));
+  }
+}
+
 }  // namespace
 
 InstanceMask draw_line_mask(const Polyline& pts, const RasterGrid& g) {
@@ -101,19 +160,17 @@ InstanceMask draw_line_mask(const Polyline& pts, const RasterGrid& g) {
 }
 
 InstanceMask draw_polygon_mask(const Polyline& pts, const RasterGrid& g) {
-  // PIL (9.x) truncates the float vertices to int before filling.
-  std::vector<cv::Point> ip;
-  ip.reserve(pts.size() + 1);
-  for (const Point2& p : pts) ip.emplace_back(to_int32(p.x), to_int32(p.y));
-  if (ip.empty()) return {};
-  const Crop c = crop_of(ip, g);
+  if (pts.empty()) return {};
+  // PIL (9.x) truncates the float vertices to int; MapTracker closes the
+  // ring (on the float vertices) when its ends differ.
+  std::vector<cv::Point> v;
+  v.reserve(pts.size() + 1);
+  for (const Point2& p : pts) v.emplace_back(to_int32(p.x), to_int32(p.y));
+  if (pts.front() != pts.back()) v.push_back(v.front());
+  const Crop c = crop_of(v, g);
   if (c.empty()) return {};
-  for (cv::Point& p : ip) p -= cv::Point(c.x0, c.y0);
   cv::Mat canvas = scratch(c.y1 - c.y0, c.x1 - c.x0, 0);
-  const std::vector<std::vector<cv::Point>> rings{ip};
-  // Scanline fill including the boundary pixels, as PIL's fill (which
-  // covers the outline: MapTracker's outline and fill are both 1).
-  cv::fillPoly(canvas, rings, cv::Scalar(1), cv::LINE_8);
+  fill_polygon_like_pil(v, g, c, canvas);
   return finish(canvas, c);
 }
 
