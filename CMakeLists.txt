@@ -31,6 +31,8 @@ include(DtclDependencies)
 include(DtclTargets)
 
 add_subdirectory(src)
+# The kernel benchmarks that `dtcl bench --kernels` runs (always built: the CLI uses them).
+add_subdirectory(bench/kernels)
 if(DTCL_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

@@ -60,10 +60,14 @@ train:
   eval_interval: 5
   log_interval: 5
   time_budget_minutes: 45
+  # The demo's measured trajectory keeps norms and biases out of the weight
+  # decay (the real configs decay every parameter, as mmcv's default).
   optimizer:
     lr: 1.2e-3
     weight_decay: 0.01
     backbone_lr_mult: 1.0
+    no_decay_norm: true
+    no_decay_bias: true
   schedule:
     warmup_iters: 50
     warmup_ratio: 0.333333

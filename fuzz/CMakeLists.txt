@@ -66,8 +66,8 @@ dtcl_add_fuzzer(dtcl_fuzz_state_dict
   SOURCES state_dict_fuzz.cpp ${src}/models/state_dict_io.cpp ${zip_check_srcs}
   LIBS torch $<TARGET_NAME_IF_EXISTS:ZLIB::ZLIB>)
 
-# The name tables of weight conversion (train/maptr_weight_map.cpp): plain
+# The name tables of weight conversion (weights/maptr_weight_map.cpp): plain
 # C++ (c10 for its assertions), the same rules `dtcl convert-weights` applies to a checkpoint's keys.
 dtcl_add_fuzzer(dtcl_fuzz_weight_map
-  SOURCES weight_map_fuzz.cpp ${src}/train/maptr_weight_map.cpp
+  SOURCES weight_map_fuzz.cpp ${src}/weights/maptr_weight_map.cpp
   LIBS torch)

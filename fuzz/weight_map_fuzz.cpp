@@ -14,27 +14,27 @@
 #include <cstdint>
 #include <string>
 
-#include "train/maptr_weight_map.h"
+#include "weights/maptr_weight_map.h"
 
 namespace {
 
-using dtcl::train::SourceFormat;
-using dtcl::train::WeightRule;
+using dtcl::weights::SourceFormat;
+using dtcl::weights::WeightRule;
 
 void check_name(const std::string& name) {
   for (SourceFormat f : {SourceFormat::kMapTR, SourceFormat::kMapTRv2}) {
-    for (const WeightRule& rule : dtcl::train::weight_rules(f)) {
-      if (rule.transform == dtcl::train::WeightTransform::kConvBiasIntoBn) {
-        (void)dtcl::train::match_weight_rule(rule, name);
-        (void)dtcl::train::invert_weight_rule(rule, name);
+    for (const WeightRule& rule : dtcl::weights::weight_rules(f)) {
+      if (rule.transform == dtcl::weights::WeightTransform::kConvBiasIntoBn) {
+        (void)dtcl::weights::match_weight_rule(rule, name);
+        (void)dtcl::weights::invert_weight_rule(rule, name);
         continue;
       }
-      if (auto target = dtcl::train::match_weight_rule(rule, name); target && !target->empty()) {
-        const auto back = dtcl::train::invert_weight_rule(rule, *target);
+      if (auto target = dtcl::weights::match_weight_rule(rule, name); target && !target->empty()) {
+        const auto back = dtcl::weights::invert_weight_rule(rule, *target);
         if (!back || *back != name) __builtin_trap();
       }
-      if (auto source = dtcl::train::invert_weight_rule(rule, name)) {
-        const auto forth = dtcl::train::match_weight_rule(rule, *source);
+      if (auto source = dtcl::weights::invert_weight_rule(rule, name)) {
+        const auto forth = dtcl::weights::match_weight_rule(rule, *source);
         if (!forth || *forth != name) __builtin_trap();
       }
     }

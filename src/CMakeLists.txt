@@ -25,19 +25,33 @@ dtcl_add_layer(dtcl_ops DIR ops PCH aten
 # file compiles without it.
 set_source_files_properties(ops/adamw_update_cpu.cpp PROPERTIES
   COMPILE_OPTIONS "-ffp-contract=off;-fno-math-errno" SKIP_PRECOMPILE_HEADERS ON)
+# Writers of logs and outputs (TensorBoard event files, .npy, PNG curves).
+dtcl_add_layer(dtcl_writers DIR writers PCH none
+  DEPS dtcl_core opencv_core opencv_imgproc opencv_imgcodecs)
 dtcl_add_layer(dtcl_eval DIR eval PCH none
   DEPS dtcl_core PkgConfig::GEOS simdjson::simdjson)
 dtcl_add_layer(dtcl_data DIR data PCH none
   DEPS dtcl_core PkgConfig::GEOS PkgConfig::LZ4 PkgConfig::ZSTD simdjson::simdjson
        opencv_core opencv_imgproc opencv_imgcodecs)
+# The synthetic world: writes the nuScenes and Argoverse 2 layouts that the
+# readers in data read.
+dtcl_add_layer(dtcl_synth DIR synth PCH none
+  DEPS dtcl_data dtcl_core PkgConfig::LZ4 opencv_core opencv_imgproc opencv_imgcodecs)
 # models uses data's batch types (data/batch.h) and ModelDataSpec; data never
 # includes models.
 dtcl_add_layer(dtcl_models DIR models PCH torch
   DEPS dtcl_data dtcl_ops dtcl_core)
+# Importing MapTR / MapTRv2 checkpoints into the model's names.
+dtcl_add_layer(dtcl_weights DIR weights PCH torch
+  DEPS dtcl_models dtcl_core)
+# Prediction: samples -> model -> scored instances, results files.
+dtcl_add_layer(dtcl_predict DIR predict PCH torch
+  DEPS dtcl_models dtcl_data dtcl_eval dtcl_writers dtcl_core)
 dtcl_add_layer(dtcl_losses DIR losses PCH torch
   DEPS dtcl_models dtcl_ops dtcl_data dtcl_core)
 dtcl_add_layer(dtcl_train DIR train PCH torch
-  DEPS dtcl_losses dtcl_models dtcl_data dtcl_eval dtcl_core)
+  DEPS dtcl_losses dtcl_predict dtcl_weights dtcl_writers dtcl_models dtcl_data dtcl_eval
+       dtcl_core)
 target_include_directories(dtcl_train SYSTEM PUBLIC ${DTCL_GLOO_INCLUDE})
 
 dtcl_add_layer(dtcl_vis DIR vis PCH none
@@ -47,7 +61,7 @@ dtcl_add_layer(dtcl_vis DIR vis PCH none
 file(GLOB cli_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
 list(FILTER cli_srcs EXCLUDE REGEX ".*/main\\.cpp$")
 add_library(dtcl_cli STATIC ${cli_srcs})
-target_link_libraries(dtcl_cli PUBLIC dtcl_train dtcl_vis)
+target_link_libraries(dtcl_cli PUBLIC dtcl_train dtcl_vis dtcl_synth dtcl_kernel_bench)
 dtcl_target_flags(dtcl_cli)
 add_executable(dtcl ${CMAKE_CURRENT_SOURCE_DIR}/cli/main.cpp)
 target_link_libraries(dtcl PRIVATE dtcl_cli)

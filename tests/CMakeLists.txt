@@ -10,11 +10,18 @@ target_compile_definitions(dtcl_test_main PRIVATE DTCL_SOURCE_DIR="${PROJECT_SOU
 dtcl_target_flags(dtcl_test_main)
 
 dtcl_add_test(dtcl_core_tests   DIR core PCH none   DEPS dtcl_core)
-dtcl_add_test(dtcl_ops_tests    DIR ops PCH aten    DEPS dtcl_ops)
+# The kernel benchmarks' own test lives beside the kernels' tests.
+dtcl_add_test(dtcl_ops_tests    DIR ops PCH aten    DEPS dtcl_ops dtcl_kernel_bench)
+dtcl_add_test(dtcl_writers_tests DIR writers PCH none DEPS dtcl_writers)
 dtcl_add_test(dtcl_eval_tests   DIR eval PCH none   DEPS dtcl_eval)
-dtcl_add_test(dtcl_data_tests   DIR data PCH none   DEPS dtcl_data)
+# The reader tests make their Feather / AV2 fixtures with the synthetic
+# world's writers.
+dtcl_add_test(dtcl_data_tests   DIR data PCH none   DEPS dtcl_data dtcl_synth)
+dtcl_add_test(dtcl_synth_tests  DIR synth PCH none  DEPS dtcl_synth)
 dtcl_add_test(dtcl_models_tests DIR models PCH torch DEPS dtcl_models)
+dtcl_add_test(dtcl_weights_tests DIR weights PCH torch DEPS dtcl_train dtcl_weights)
+dtcl_add_test(dtcl_predict_tests DIR predict PCH torch DEPS dtcl_predict dtcl_train dtcl_synth)
 dtcl_add_test(dtcl_losses_tests DIR losses PCH torch DEPS dtcl_losses)
-dtcl_add_test(dtcl_train_tests  DIR train PCH torch  DEPS dtcl_train)
+dtcl_add_test(dtcl_train_tests  DIR train PCH torch  DEPS dtcl_train dtcl_synth)
 dtcl_add_test(dtcl_vis_tests    DIR vis PCH none    DEPS dtcl_vis)
 dtcl_add_test(dtcl_cli_tests    DIR cli PCH none    DEPS dtcl_cli)

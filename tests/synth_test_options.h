@@ -6,16 +6,16 @@
 #include <cstdint>
 #include <string>
 
-#include "data/synth/synth_dataset.h"
+#include "synth/synth_dataset.h"
 #include "test_paths.h"
 
 namespace dtcl::test {
 
 inline std::string tiny_synth_base_config() { return source_dir() + "/configs/dtcl_tiny_synth.yaml"; }
 
-inline data::synth::SynthOptions synth_test_options(const std::string& tag, int scenes, int frames,
+inline synth::SynthOptions synth_test_options(const std::string& tag, int scenes, int frames,
                                                     uint64_t seed) {
-  data::synth::SynthOptions o;
+  synth::SynthOptions o;
   o.out = make_temp_dir(tag);
   o.scenes = scenes;
   o.frames = frames;

@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "data/av2/feather_table.h"
-#include "data/av2/feather_writer.h"
+#include "synth/feather_writer.h"
 
 namespace {
 
@@ -81,7 +81,7 @@ BENCHMARK(BM_FeatherReadSweepXyz)->Unit(benchmark::kMillisecond);
 void BM_FeatherWriteSweepLz4(benchmark::State& state) {
   std::vector<float> v(100000);
   for (size_t i = 0; i < v.size(); ++i) v[i] = static_cast<float>(i % 977) * 0.0625f;
-  dtcl::data::feather::FeatherWriter w;
+  dtcl::synth::FeatherWriter w;
   w.add_float16("x", v).add_float16("y", v).add_float16("z", v);
   int64_t out = 0;
   for (auto _ : state) {

@@ -9,7 +9,7 @@
 #include <memory>
 #include <string>
 
-#include "ops/kernel_bench.h"
+#include "kernels/kernel_bench.h"
 
 namespace {
 

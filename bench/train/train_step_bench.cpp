@@ -33,8 +33,9 @@
 #include "core/op_profile.h"
 #include "core/stopwatch.h"
 #include "core/threads.h"
+#include "models/history_unroll.h"
+#include "train/checkpoint.h"
 #include "train/experiment_config.h"
-#include "train/inference.h"
 #include "train/map_task.h"
 #include "train/method_rules.h"
 #include "train/optimizer.h"
@@ -92,7 +93,7 @@ int run(int argc, char** argv) {
   dtcl::train::MapTask task(cfg, device);
   dtcl::losses::Criterion criterion(dtcl::train::criterion_options(cfg));
   auto& model = task.mapper();
-  if (!weights.empty()) dtcl::train::load_model_weights(weights, model);
+  if (!weights.empty()) dtcl::train::load_model_weights(weights, *model);
   model->train();
   const auto groups = dtcl::train::make_param_groups(*model, cfg.train.optimizer,
                                                      cfg.train.optimizer.lr);
@@ -115,19 +116,20 @@ int run(int argc, char** argv) {
     if (it == warmup && op_shapes > 0) ops = std::make_unique<dtcl::OpProfile>();
     Phases ph;
     dtcl::Stopwatch t;
+    task.begin_step();
     task.load(request(it));
     // As the trainer's step runner: the next batch is built in the
     // background while this step computes, so `load` is the wait for it.
     task.prefetch(request(it + 1));
     ph.load = t.lap();
     std::vector<dtcl::models::MapPredictions> hist;
-    const auto pred = dtcl::train::forward_with_history(
+    const auto pred = dtcl::models::forward_with_history(
         model, task.batch(), dtcl::train::losses_read_history(cfg) ? &hist : nullptr);
     ph.forward = t.lap();
     auto terms = criterion(pred, hist, task.batch());
     ph.loss = t.lap();
     opt->zero_grad();
-    terms.total.backward();
+    terms.losses.total.backward();
     ph.backward = t.lap();
     opt->step();
     ph.step = t.lap();

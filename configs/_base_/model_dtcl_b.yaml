@@ -13,7 +13,10 @@
 # (a training step does not fit in 24 GB on a CPU; docs/training.md). The
 # released code's joint form with T = 0 is
 #   --set model.decoder.decoupled_self_attention=false --set model.hybrid.num_queries=0
+# Training masks the camera images with GridMask as MapTR and MapTRv2 do
+# (use_grid_mask=True: prob 0.7, ratio 0.5, mode 1).
 model:
+  grid_mask: {enabled: true, prob: 0.7, ratio: 0.5, mode: 1}
   embed_dims: 256
   num_queries: 50
   num_points_per_line: 20

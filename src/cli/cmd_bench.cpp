@@ -18,13 +18,13 @@
 #include "core/op_profile.h"
 #include "core/stopwatch.h"
 #include "core/threads.h"
+#include "data/batch_device.h"
 #include "data/camera_count.h"
+#include "kernels/kernel_bench.h"
 #include "models/dtcl_mapper.h"
 #include "models/synthetic_frame.h"
-#include "ops/kernel_bench.h"
 #include "ops/kernel_impl.h"
 #include "train/experiment_config.h"
-#include "train/inference.h"
 
 namespace dtcl::cli {
 namespace {
@@ -215,7 +215,7 @@ int run_bench(const Args& args) {
   const int64_t cams = data::num_cameras(cfg.data);
   // The padded network input of the reference pipeline: 0.5 × 1600 × 900 → 480 × 800.
   const int64_t img_h = 480, img_w = 800, batch = p.get_int("--batch");
-  auto frame = train::frame_to(models::make_synthetic_frame(batch, cams, img_h, img_w), device);
+  auto frame = data::to_device(models::make_synthetic_frame(batch, cams, img_h, img_w), device);
   torch::NoGradGuard ng;
   std::cout << runtime_summary() << "; kernels: " << ops::kernel_threads() << " threads\n";
   const Timing t = time_calls(warmup, iters, [&] { return model->forward(frame, {}).points; });

@@ -5,7 +5,7 @@
 #include "core/error.h"
 #include "models/state_dict_io.h"
 #include "train/experiment_config.h"
-#include "train/weight_convert.h"
+#include "train/converted_checkpoint.h"
 
 namespace dtcl::cli {
 
@@ -29,14 +29,14 @@ int run_convert_weights(const Args& args) {
              "give the source format: maptr or maptrv2");
   DTCL_CHECK(p.has("--config"), ErrorKind::kUsage, "--config", "give the target config");
   DTCL_CHECK(p.has("--out"), ErrorKind::kUsage, "--out", "give the checkpoint to write");
-  const train::SourceFormat format = train::parse_source_format(p.get("--from"));
+  const weights::SourceFormat format = weights::parse_source_format(p.get("--from"));
   std::string command_line = "dtcl convert-weights";
   for (const auto& a : args) command_line += " " + a;
 
   const auto rc = train::load_experiment(p.get("--config"), p.all("--set"));
   const auto source = models::read_state_dict(p.pos(0));
   auto model = models::build_model(rc.config.model, data::model_data_spec(rc.config.data));
-  const train::ConvertReport report = train::convert_weights(
+  const weights::ConvertReport report = weights::convert_weights(
       source, format, rc.config.model, *model, p.all("--allow-missing"), p.pos(0));
   train::write_converted_checkpoint(p.get("--out"), model, rc, report, p.pos(0), format,
                                     command_line);

@@ -3,7 +3,6 @@
 // budget is only a safety stop that says when it fired), the final weights
 // scored, pictures, one val scene merged into a map and a video drawn, and a
 // summary a person reads (docs/demo.md).
-#include <unistd.h>
 
 #include <algorithm>
 #include <cstdio>
@@ -13,16 +12,19 @@
 
 #include "cli/args.h"
 #include "cli/commands.h"
+#include "cli/repository_root.h"
 #include "cli/prepare_splits.h"
 #include "core/device.h"
 #include "core/error.h"
 #include "core/io/atomic_file.h"
 #include "core/progress.h"
 #include "core/stopwatch.h"
+#include "data/dataset_factory.h"
 #include "data/nuscenes/nuscenes_dataset.h"
-#include "data/synth/synth_dataset.h"
+#include "synth/synth_dataset.h"
 #include "eval/map_json.h"
-#include "train/inference.h"
+#include "predict/predict.h"
+#include "train/checkpoint.h"
 #include "train/map_task.h"
 #include "train/run_training.h"
 #include "vis/bev_render.h"
@@ -31,25 +33,6 @@ namespace dtcl::cli {
 namespace {
 
 namespace fs = std::filesystem;
-
-// The checkout this binary belongs to: the nearest ancestor of the
-// executable, else of the working directory, with configs/_base_.
-std::string repository_root() {
-  std::vector<fs::path> from;
-  char buf[4096];
-  const ssize_t n = readlink("/proc/self/exe", buf, sizeof(buf) - 1);
-  if (n > 0) from.push_back(fs::path(std::string(buf, static_cast<size_t>(n))).parent_path());
-  from.push_back(fs::current_path());
-  for (fs::path p : from) {
-    while (!p.empty()) {
-      std::error_code ec;
-      if (fs::is_directory(p / "configs" / "_base_", ec)) return p.string();
-      if (p == p.root_path()) break;
-      p = p.parent_path();
-    }
-  }
-  return "";
-}
 
 // Where the demo reads and writes.
 struct DemoPaths {
@@ -63,7 +46,7 @@ struct DemoPaths {
 
 // A split's predictions and their Chamfer-AP.
 struct Scored {
-  train::SplitPredictions pred;
+  predict::SplitPredictions pred;
   eval::EvalResult eval;
 };
 
@@ -86,7 +69,7 @@ void ensure_dataset(const std::string& dir, int scenes) {
     std::cout << "demo: using the dataset in " << dir << std::endl;
     return;
   }
-  data::synth::SynthOptions so;
+  synth::SynthOptions so;
   so.out = dir;
   so.scenes = scenes;
   so.seed = 0;
@@ -95,7 +78,7 @@ void ensure_dataset(const std::string& dir, int scenes) {
              "cannot find the repository's configs/ directory to synthesise the dataset");
   so.base_config = repo + "/configs/dtcl_tiny_synth.yaml";
   std::cout << "demo: synthesising " << so.scenes << " scenes into " << dir << std::endl;
-  const auto st = data::synth::generate_dataset(so);
+  const auto st = synth::generate_dataset(so);
   std::cout << "demo: " << st.frames << " frames (train " << st.train_scenes << " / val "
             << st.val_scenes << " scenes) in " << st.seconds << " s" << std::endl;
 }
@@ -103,8 +86,8 @@ void ensure_dataset(const std::string& dir, int scenes) {
 Scored score(models::DTCLMapper& model, const data::Dataset& val, const train::ExperimentConfig& cfg,
              const c10::Device& device) {
   Scored s;
-  s.pred = train::predict_split(model, val, cfg, device);
-  s.eval = train::evaluate_predictions(s.pred, cfg);
+  s.pred = predict::predict_split(model, val, cfg.data, device);
+  s.eval = predict::evaluate_predictions(s.pred, cfg.data, cfg.eval);
   return s;
 }
 
@@ -151,12 +134,12 @@ Scored score_trained(const train::ResolvedConfig& rc, const train::TrainResult& 
   DTCL_CHECK(!ckpt.empty() && fs::exists(ckpt), ErrorKind::kRuntime, paths.work,
              "training wrote no checkpoint to evaluate");
   auto model = models::build_model(cfg.model, data::model_data_spec(cfg.data));
-  train::load_model_weights(ckpt, model);
+  train::load_model_weights(ckpt, *model);
   model->to(device);
   Scored s = score(model, val, cfg, device);
-  train::write_results_json(paths.results(), s.pred, cfg, rc.hash,
-                            train::split_hash(val.name(), s.pred.tokens), ckpt);
-  nlohmann::json metrics = eval::metrics_to_json(s.eval, train::eval_options(cfg));
+  predict::write_results_json(paths.results(), s.pred, cfg.data.classes, rc.hash,
+                            predict::split_hash(val.name(), s.pred.tokens), ckpt);
+  nlohmann::json metrics = eval::metrics_to_json(s.eval, predict::eval_options(cfg.data, cfg.eval));
   metrics["untrained_mAP"] = untrained.eval.map;
   metrics["fps"] = s.pred.fps();
   metrics["train_steps"] = std::max(tr.end_iter, tr.start_iter);
@@ -171,7 +154,7 @@ Scored score_trained(const train::ResolvedConfig& rc, const train::TrainResult& 
 
 // Step 5a: prediction (score >= 0.3) beside GT for the first `count` val
 // samples; returns how many were drawn.
-size_t draw_pictures(const train::SplitPredictions& pred, const train::ExperimentConfig& cfg,
+size_t draw_pictures(const predict::SplitPredictions& pred, const train::ExperimentConfig& cfg,
                      const std::string& dir, int count) {
   io::make_dirs(dir);
   const vis::BevView view = vis::BevView::from_range(cfg.data.pc_range);

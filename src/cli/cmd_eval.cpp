@@ -13,7 +13,9 @@
 #include "core/device.h"
 #include "core/stopwatch.h"
 #include "data/dataset.h"
-#include "train/inference.h"
+#include "data/dataset_factory.h"
+#include "predict/predict.h"
+#include "train/checkpoint.h"
 #include "train/experiment_config.h"
 
 namespace dtcl::cli {
@@ -69,15 +71,15 @@ int eval_checkpoint(const ArgParser& p) {
   const std::string split = p.get("--split").empty() ? cfg.data.val_split : p.get("--split");
   const c10::Device device = parse_device(cfg.train.device);
   auto model = models::build_model(cfg.model, data::model_data_spec(cfg.data));
-  const train::CheckpointMeta meta = train::load_model_weights(p.pos(1), model);
+  const train::CheckpointMeta meta = train::load_model_weights(p.pos(1), *model);
   if (!meta.config_hash.empty() && meta.config_hash != rc.hash) {
     log::warn("checkpoint config hash ", meta.config_hash, " differs from the config's ", rc.hash);
   }
   model->to(device);
   models::prepare_inference(*model, read_inference_options(p), device);
   auto ds = data::make_dataset(cfg.data, split);
-  const train::SplitPredictions pred = train::predict_split(model, *ds, cfg, device);
-  eval::EvalOptions opt = train::eval_options(cfg);
+  const predict::SplitPredictions pred = predict::predict_split(model, *ds, cfg.data, device);
+  eval::EvalOptions opt = predict::eval_options(cfg.data, cfg.eval);
   if (p.has("--thresholds")) opt.thresholds = parse_thresholds(p);
   if (p.has("--threads")) opt.num_threads = p.get_int("--threads");
   opt.validate();
@@ -89,9 +91,9 @@ int eval_checkpoint(const ArgParser& p) {
   std::cout << eval::format_table(r);
   std::cout << "split " << split << ": " << pred.tokens.size() << " samples, " << pred.fps()
             << " FPS (forward + decode, " << device.str() << ")\n";
-  const std::string ds_hash = train::split_hash(ds->name(), pred.tokens);
+  const std::string ds_hash = predict::split_hash(ds->name(), pred.tokens);
   if (p.has("--write-results")) {
-    train::write_results_json(p.get("--write-results"), pred, cfg, rc.hash, ds_hash, p.pos(1));
+    predict::write_results_json(p.get("--write-results"), pred, cfg.data.classes, rc.hash, ds_hash, p.pos(1));
     log::info("results written to ", p.get("--write-results"));
   }
   if (p.has("--out")) {

@@ -7,6 +7,7 @@
 #include "core/log.h"
 #include "core/progress.h"
 #include "data/dataset.h"
+#include "data/dataset_factory.h"
 #include "data/gt_export.h"
 #include "train/experiment_config.h"
 

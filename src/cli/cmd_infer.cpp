@@ -9,9 +9,11 @@
 #include "core/io/atomic_file.h"
 #include "data/calib/calib_json.h"
 #include "data/dataset.h"
+#include "data/dataset_factory.h"
+#include "predict/predict.h"
+#include "predict/raw_outputs.h"
+#include "train/checkpoint.h"
 #include "train/experiment_config.h"
-#include "train/inference.h"
-#include "train/raw_outputs.h"
 #include "vis/sample_panel.h"
 
 namespace dtcl::cli {
@@ -82,26 +84,26 @@ int run_infer(const Args& args) {
 
   const c10::Device device = parse_device(cfg.train.device);
   auto model = models::build_model(cfg.model, data::model_data_spec(cfg.data));
-  train::load_model_weights(p.pos(1), model);
+  train::load_model_weights(p.pos(1), *model);
   model->to(device);
   models::prepare_inference(*model, read_inference_options(p), device);
-  train::SplitPredictions sp;
+  predict::SplitPredictions sp;
   models::MapPredictions raw_pred;
   data::FrameBatch raw_frame;
-  train::predict_samples(model, {sample}, {index}, cfg, device, sp, 50, &raw_pred, &raw_frame);
+  predict::predict_samples(model, {sample}, {index}, cfg.data, device, sp, 50, &raw_pred, &raw_frame);
   if (p.has("--raw-out")) {
     io::write_file_atomic(p.get("--raw-out"),
-                          train::raw_predictions_json(raw_pred, cfg.data.pc_range).dump() + "\n");
+                          predict::raw_predictions_json(raw_pred, cfg.data.pc_range).dump() + "\n");
   }
   if (p.has("--raw-detail")) {
-    train::write_raw_detail(p.get("--raw-detail"), model, raw_frame, raw_pred, cfg.data.pc_range);
+    predict::write_raw_detail(p.get("--raw-detail"), model, raw_frame, raw_pred, cfg.data.pc_range);
   }
 
   const std::string out = p.get("--out");
   io::make_dirs(out);
   const std::string& token = sp.tokens[0];
-  train::write_results_json(out + "/results.json", sp, cfg, rc.hash,
-                            train::split_hash(dataset_name, sp.tokens), p.pos(1));
+  predict::write_results_json(out + "/results.json", sp, cfg.data.classes, rc.hash,
+                            predict::split_hash(dataset_name, sp.tokens), p.pos(1));
   const std::string pic = out + "/" + token + ".png";
   const cv::Mat img =
       vis::draw_sample_panel(sample.current, sp.preds[0], raw ? nullptr : &sp.gts[0],

@@ -2,7 +2,7 @@
 
 #include "cli/args.h"
 #include "cli/commands.h"
-#include "train/curve_plot.h"
+#include "writers/curve_plot.h"
 
 namespace dtcl::cli {
 
@@ -13,7 +13,7 @@ int run_plot(const Args& args) {
   if (!p.parse(args)) return 0;
   const std::string dir = p.pos(0);
   const std::string out = p.has("--out") ? p.get("--out") : dir + "/plots";
-  const auto files = train::plot_metrics(dir + "/metrics.jsonl", out);
+  const auto files = writers::plot_metrics(dir + "/metrics.jsonl", out);
   for (const auto& f : files) std::cout << f << "\n";
   return 0;
 }

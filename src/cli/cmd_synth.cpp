@@ -1,4 +1,3 @@
-#include <unistd.h>
 
 #include <cstdio>
 #include <filesystem>
@@ -6,31 +5,14 @@
 
 #include "cli/args.h"
 #include "cli/commands.h"
+#include "cli/repository_root.h"
 #include "core/error.h"
-#include "data/synth/synth_dataset.h"
+#include "synth/synth_dataset.h"
 
 namespace dtcl::cli {
 namespace {
 
 namespace fs = std::filesystem;
-
-// The repository root: the first ancestor of the executable (then of the
-// working directory) that holds configs/_base_.
-std::string find_repo_root() {
-  std::vector<fs::path> starts;
-  char buf[4096];
-  const ssize_t n = readlink("/proc/self/exe", buf, sizeof(buf) - 1);
-  if (n > 0) starts.push_back(fs::path(std::string(buf, static_cast<size_t>(n))).parent_path());
-  starts.push_back(fs::current_path());
-  for (fs::path p : starts) {
-    for (; !p.empty(); p = p.parent_path()) {
-      std::error_code ec;
-      if (fs::is_directory(p / "configs" / "_base_", ec)) return p.string();
-      if (p == p.root_path()) break;
-    }
-  }
-  return "";
-}
 
 }  // namespace
 
@@ -53,21 +35,21 @@ int run_synth(const Args& args) {
   p.flag("--quiet", "print warnings and errors only (CI)");
   if (!p.parse(args)) return 0;
 
-  data::synth::SynthOptions o;
+  synth::SynthOptions o;
   o.out = p.get("--out");
   DTCL_CHECK(!o.out.empty(), ErrorKind::kUsage, "--out", "an output directory is required");
-  o.format = data::synth::parse_format(p.get("--format"));
+  o.format = synth::parse_format(p.get("--format"));
   o.scenes = p.get_int("--scenes");
   o.frames = p.get_int("--frames");
   const int seed = p.get_int("--seed");
   DTCL_CHECK(seed >= 0, ErrorKind::kUsage, "--seed", "must be >= 0, got ", seed);
   o.seed = static_cast<uint64_t>(seed);
-  o.size = data::synth::parse_size(p.get("--size"));
+  o.size = synth::parse_size(p.get("--size"));
   o.threads = p.get_int("--threads");
   o.preview = p.has("--preview");
   o.base_config = p.get("--base-config");
   if (o.base_config.empty()) {
-    const std::string repo = find_repo_root();
+    const std::string repo = repository_root();
     DTCL_CHECK(!repo.empty(), ErrorKind::kUsage, "--base-config",
                "cannot find the repository's configs/ directory; pass --base-config FILE");
     o.base_config = repo + "/configs/dtcl_tiny_synth.yaml";
@@ -75,13 +57,13 @@ int run_synth(const Args& args) {
     o.base_config = fs::absolute(o.base_config).lexically_normal().string();
   }
 
-  const auto st = data::synth::generate_dataset(o);
+  const auto st = synth::generate_dataset(o);
   if (!p.has("--quiet")) {
     const std::string root = fs::absolute(o.out).lexically_normal().string();
-    const bool av2 = o.format == data::synth::OutputFormat::kAv2;
+    const bool av2 = o.format == synth::OutputFormat::kAv2;
     std::printf("synth: %d %s x %d %s (%d images %s, %d lidar sweeps) -> %s\n", st.scenes,
                 av2 ? "av2 logs" : "scenes", o.frames, av2 ? "sweeps" : "key frames", st.images,
-                data::synth::size_name(o.size), st.sweeps, root.c_str());
+                synth::size_name(o.size), st.sweeps, root.c_str());
     std::printf("synth: %.2f s total; rendering %.1f images/s on %d threads\n", st.seconds,
                 st.images_per_second, st.threads);
     std::printf("synth: splits train %d / val %d %s; config %s/config.yaml\n", st.train_scenes,

@@ -21,6 +21,12 @@ int run_train(const Args& args) {
   p.option("--device", "cpu|cuda:N", "device (default: train.device)");
   p.option("--nproc", "N", "processes on this machine (distributed data parallel)", "1");
   p.flag("--deterministic", "deterministic algorithms and seeded loader order");
+  p.option("--load-from", "CKPT",
+           "start from a checkpoint's weights (ours or converted from MapTR), fresh optimiser "
+           "and schedule (= --set train.load_from=CKPT)");
+  p.option("--dump-step", "DIR",
+           "run exactly one optimiser step, write everything it computed into DIR, stop "
+           "(docs/losses.md)");
   p.common_config_options();
   if (!p.parse(args)) return 0;
   apply_common_options(p);
@@ -43,11 +49,18 @@ int run_train(const Args& args) {
     return train::launch_local_workers(nproc, "/proc/self/exe", argv);
   }
 
-  const auto rc = train::load_experiment(p.pos(0), p.all("--set"));
+  std::vector<std::string> sets = p.all("--set");
+  if (!p.get("--load-from").empty()) sets.push_back("train.load_from=" + p.get("--load-from"));
+  const auto rc = train::load_experiment(p.pos(0), sets);
   const bool resume = !p.get("--resume").empty();
+  // A run seeded by load_from takes the backbone from that checkpoint.
+  const bool loads = !rc.config.train.load_from.empty();
+  const std::string dump = p.get("--dump-step");
+  DTCL_CHECK(dump.empty() || (nproc == 1 && std::getenv("WORLD_SIZE") == nullptr),
+             ErrorKind::kUsage, "--dump-step", "records one process's step; drop --nproc");
   // Before any work: a real config without its ImageNet weights would
   // otherwise train ResNet-50 from scratch for days without a word.
-  if (!resume) models::require_pretrained_file(rc.config.model.backbone.pretrained);
+  if (!resume && !loads) models::require_pretrained_file(rc.config.model.backbone.pretrained);
   train::RunOptions o;
   o.work_dir = p.get("--work-dir");
   if (o.work_dir.empty()) o.work_dir = train::default_work_dir(rc.config);
@@ -55,13 +68,16 @@ int run_train(const Args& args) {
   o.device = p.get("--device");
   o.deterministic = p.has("--deterministic");
   o.command_line = command_line;
+  o.single_step = !dump.empty();
   train::MapTaskOptions mo;
+  mo.record_dir = dump;
   mo.results_dir = o.work_dir + "/results";
   mo.config_hash = rc.hash;
   // A resumed run takes every weight from its checkpoint; the ImageNet file
   // is still loaded when present, for a `--resume auto` that finds nothing.
   const std::string weights = models::resolve_pretrained_path(rc.config.model.backbone.pretrained);
-  mo.load_pretrained = !resume || (!weights.empty() && std::filesystem::is_regular_file(weights));
+  mo.load_pretrained = !loads && (!resume || (!weights.empty() &&
+                                              std::filesystem::is_regular_file(weights)));
   const train::TrainResult r = train::run_training(rc, o, train::map_task_factory(mo));
   const char* rank = std::getenv("RANK");
   if (rank == nullptr || std::string(rank) == "0") {

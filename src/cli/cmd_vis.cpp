@@ -12,6 +12,7 @@
 #include "core/error.h"
 #include "core/io/atomic_file.h"
 #include "data/dataset.h"
+#include "data/dataset_factory.h"
 #include "train/experiment_config.h"
 #include "vis/bev_render.h"
 #include "vis/camera_overlay.h"

@@ -7,6 +7,7 @@
 #include "core/progress.h"
 #include "data/gt_export.h"
 #include "data/dataset.h"
+#include "data/dataset_factory.h"
 #include "data/prepare_cache.h"
 
 namespace dtcl::cli {

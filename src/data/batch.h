@@ -19,6 +19,13 @@ struct MapTargets {
   /// equivalent ordering of each instance (open: forward + reversed; closed:
   /// one per vertex shift), padded to S with -10000.
   std::vector<at::Tensor> points;
+  /// polyline_vertices[b]: float64 [V_b, 2], metres in the model frame, the
+  /// clipped vertices of every instance before fixed-number sampling (what
+  /// MapTR's LiDARInstanceLines receives), instances one after another;
+  /// instance g is rows [polyline_starts[b][g], polyline_starts[b][g + 1]).
+  std::vector<at::Tensor> polyline_vertices;
+  /// polyline_starts[b]: int64 [G_b + 1], row offsets into polyline_vertices[b].
+  std::vector<at::Tensor> polyline_starts;
   /// semantic_mask: int64 [B, H_bev, W_bev], 0 = background, class + 1.
   at::Tensor semantic_mask;
   /// instance_masks[b]: uint8 [M_b + 1, H_bev, W_bev]; channel 0 is empty,

@@ -67,6 +67,9 @@ struct DataConfig {
   /// Drop samples with a missing camera, image or sweep (counted in a
   /// warning) instead of failing.
   bool skip_bad_samples = false;
+  /// Training skips samples without ground truth, each replaced by the next
+  /// sample that has some (MapTR's filter_empty_gt).
+  bool filter_empty_gt = true;
 
   template <class V>
   void visit(V& v) {
@@ -101,6 +104,7 @@ struct DataConfig {
     v("depth_max", depth_max, "maximum depth (m, exclusive)");
     v("max_orderings", max_orderings, "equivalent orderings per GT instance");
     v("skip_bad_samples", skip_bad_samples, "skip samples with missing files");
+    v("filter_empty_gt", filter_empty_gt, "training skips samples without ground truth");
   }
 
   void validate(const config::Key& k) const {

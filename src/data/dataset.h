@@ -1,5 +1,5 @@
-// The dataset interface every reader implements (nuScenes, Argoverse 2) and
-// the factory that picks one from the `data:` config section.
+// The dataset interface every reader implements (nuScenes, Argoverse 2);
+// data/dataset_factory.h picks one from the `data:` config section.
 //
 //   auto ds = dtcl::data::make_dataset(cfg.data, "val");
 //   for (size_t i = 0; i < ds->size(); ++i) {
@@ -62,14 +62,5 @@ class Dataset {
  private:
   std::shared_ptr<const GtByToken> gt_cache_;
 };
-
-/// The reader for `cfg.dataset` on `split` (a split name of the splits
-/// file, e.g. train / val / test / mini_train / mini_val). With `use_cache`,
-/// a `dtcl prepare` cache of the split supplies the GT when its key
-/// matches; a stale or partial one is refused (dtcl::Error naming the
-/// directory and the command that rebuilds it); without one the GT is
-/// computed on the fly.
-std::unique_ptr<Dataset> make_dataset(const DataConfig& cfg, const std::string& split,
-                                      bool use_cache = true);
 
 }  // namespace dtcl::data

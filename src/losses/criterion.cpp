@@ -1,32 +1,26 @@
 #include "losses/criterion.h"
 
-#include <cmath>
-#include <limits>
+#include <algorithm>
 
-#include "losses/loss_terms.h"
+#include "core/error.h"
+#include "losses/criterion_terms.h"
 
 namespace dtcl::losses {
 
-void LossTerms::for_each(
-    const std::function<void(const std::string&, const at::Tensor&)>& fn) const {
-  auto emit = [&](const std::vector<DetectionTerms>& ls, const std::string& prefix) {
-    for (size_t l = 0; l < ls.size(); ++l) {
-      const std::string p = prefix + (l + 1 == ls.size() ? "" : "d" + std::to_string(l) + ".");
-      if (ls[l].cls.defined()) fn(p + "loss_cls", ls[l].cls);
-      if (ls[l].pts.defined()) fn(p + "loss_pts", ls[l].pts);
-      if (ls[l].dir.defined()) fn(p + "loss_dir", ls[l].dir);
-    }
-  };
-  emit(layers, "");
-  emit(o2m_layers, "o2m.");
-  if (ins_var.defined()) fn("loss_ins_var", ins_var);
-  if (ins_dist.defined()) fn("loss_ins_dist", ins_dist);
-  if (o2m_ins_var.defined()) fn("o2m.loss_ins_var", o2m_ins_var);
-  if (o2m_ins_dist.defined()) fn("o2m.loss_ins_dist", o2m_ins_dist);
-  if (seg.defined()) fn("loss_seg", seg);
-  if (cst.defined()) fn("loss_cst", cst);
-  if (mo.defined()) fn("loss_mo", mo);
-  if (depth.defined()) fn("loss_depth", depth);
+NormaliserCounts NormaliserCounts::from_vector(const std::vector<double>& v) {
+  DTCL_CHECK(v.size() == 3, ErrorKind::kRuntime, "train",
+             "expected 3 normaliser counts (num_pos, num_pos_o2m, samples), got ", v.size());
+  return NormaliserCounts{v[0], v[1], v[2]};
+}
+
+StepNormalisers StepNormalisers::of_step(const NormaliserCounts& local,
+                                         const NormaliserCounts& global, int world_size) {
+  const double w = std::max(1, world_size);
+  StepNormalisers n;
+  n.num_pos = std::max(global.num_pos / w, 1.0);
+  n.num_pos_o2m = std::max(global.num_pos_o2m / w, 1.0);
+  n.samples = std::max(local.samples, 1.0);
+  return n;
 }
 
 Criterion::Criterion(CriterionOptions opt)
@@ -44,23 +38,40 @@ std::vector<std::string> Criterion::sections() const {
   return out;
 }
 
-LossTerms Criterion::operator()(const models::MapPredictions& pred,
-                                const std::vector<models::MapPredictions>& history,
-                                const data::Batch& batch) {
+NormaliserCounts Criterion::count(const data::Batch& batch) const {
+  // A complete min-cost assignment of Q queries to G instances matches
+  // min(Q, G) pairs, whatever the predictions: the count needs no forward.
+  NormaliserCounts c;
+  const auto& labels = batch.current.targets.labels;
+  c.samples = static_cast<double>(batch.batch_size() > 0 ? batch.batch_size()
+                                                         : static_cast<int64_t>(labels.size()));
+  const int64_t repeats = opt_->loss.one2many.enabled ? opt_->loss.one2many.repeats : 0;
+  for (const auto& l : labels) {
+    const int64_t g = l.defined() ? l.size(0) : 0;
+    c.num_pos += static_cast<double>(std::min(opt_->num_queries, g));
+    if (repeats > 0) c.num_pos_o2m += static_cast<double>(std::min(opt_->num_queries_o2m, repeats * g));
+  }
+  return c;
+}
+
+CriterionOutput Criterion::operator()(const models::MapPredictions& pred,
+                                      const std::vector<models::MapPredictions>& history,
+                                      const data::Batch& batch, const StepNormalisers& norm) {
   const int64_t b_size = pred.cls_logits.defined() && pred.cls_logits.dim() == 4
                              ? pred.cls_logits.size(1) : 0;
-  const auto gts = prepare_targets(batch.current.targets, b_size, opt_->range);
-  const StepInputs in{pred, history, batch, gts};
-  LossTerms out;
+  CriterionOutput out;
+  out.gts = prepare_targets(batch.current.targets, b_size, opt_->range);
+  out.norm = norm;
+  StepInputs in{pred, history, batch, out.gts, norm};
+  in.sample_weight = static_cast<double>(b_size) / norm.samples;
   for (auto& t : terms_) t->add(in, out);
-  out.for_each([&](const std::string& name, const at::Tensor& v) {
-    if (out.non_finite.empty() && !std::isfinite(v.detach().item<double>())) out.non_finite = name;
-    out.total = out.total.defined() ? out.total + v : v;
-  });
-  if (!out.non_finite.empty()) {
-    out.total = at::full({}, std::numeric_limits<float>::quiet_NaN(), pred.cls_logits.options());
-  }
   return out;
+}
+
+CriterionOutput Criterion::operator()(const models::MapPredictions& pred,
+                                      const std::vector<models::MapPredictions>& history,
+                                      const data::Batch& batch) {
+  return (*this)(pred, history, batch, StepNormalisers::of_batch(count(batch)));
 }
 
 }  // namespace dtcl::losses

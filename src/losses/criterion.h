@@ -9,26 +9,33 @@
 // frames' MapPredictions (history[k] = batch.history[k], the frame k+1 steps
 // back, forwarded in eval mode under no-grad; empty when no term consumes
 // history) and the Batch (targets, history targets, ego motion, LiDAR depth).
-// Output: a typed LossTerms with every weighted term and their sum. A term
-// that is not finite is reported in LossTerms::non_finite (the trainer's
-// guard skips that step), not thrown.
+// Output: the weighted terms and their sum (losses/loss_terms.h) with the
+// matching they used. A term that is not finite stays in the terms (the
+// trainer's guard names it and skips that step); nothing is thrown.
 //
-//   losses::CriterionOptions opt;
-//   opt.loss = cfg.loss;                               // the `loss:` section
-//   opt.range = Range2d::from_pc_range(cfg.data.pc_range);
-//   opt.num_classes = cfg.data.classes.size();
-//   opt.reduce_num_pos = [&](double n) { return all_reduce_mean(n); };  // DDP
-//   losses::Criterion criterion(opt);
-//   auto terms = criterion(pred, history_preds, batch);
-//   if (terms.non_finite.empty()) terms.total.backward();
+// Normalisation over an optimiser step (as MapTR normalises over its whole
+// batch): the detection terms are divided by the positive count of every
+// sample of the step — matched GT instances, Σ_b min(Q, G_b), known from the
+// targets alone before any forward — averaged over processes and clamped to
+// >= 1 (MapTR's clamp(reduce_mean(num_total_pos), min=1)); per-sample means
+// (VPPSM, AIFCL, MCL, depth) are summed over the step's micro-batches and
+// divided by its sample count. So batch 4 × accumulate 1, batch 1 ×
+// accumulate 4 and 2 processes × batch 2 give one gradient.
 //
-// Terms and their log names:
+//   losses::Criterion criterion(train::criterion_options(cfg));
+//   losses::NormaliserCounts c = criterion.count(batch);       // per micro-batch
+//   auto norm = losses::StepNormalisers::of_step(local_sum, global_sum, world_size);
+//   losses::CriterionOutput out = criterion(pred, history_preds, batch, norm);
+//   out.losses.total.backward();
+//
+// Terms and their log names (MapTR's keys where MapTR has the term):
 //   loss_cls, loss_pts, loss_dir         final decoder layer (λ1, λ2, λ3 × layer weight)
 //   d<l>.loss_cls / _pts / _dir          auxiliary decoder layer l
-//   o2m.loss_cls ..., o2m.d<l>.loss_...  one-to-many branch (× one2many.weight)
+//   loss_bbox, loss_iou, d<l>.…          MapTR's box terms: weight 0 in every MapTR config, so 0
+//   <name>_one2many                      one-to-many branch (× one2many.weight), e.g. d0.loss_cls_one2many
 //   loss_ins_var, loss_ins_dist          VPPSM discriminative (λc, λd) on Map_inst and H_w(Map_inst)
-//   o2m.loss_ins_var, o2m.loss_ins_dist  the same on the one-to-many instance maps
-//   loss_seg                             VPPSM semantic CE
+//   loss_ins_var_one2many, …_dist_one2many  the same on the one-to-many instance maps
+//   loss_vppsm_seg                       VPPSM semantic CE
 //   loss_cst                             AIFCL (λa) against every history frame
 //   loss_mo                              MCL (λb), summed over history frames (Eq. 18)
 //   loss_depth                           LSS depth BCE
@@ -36,7 +43,6 @@
 
 #include <ATen/ATen.h>
 
-#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -45,6 +51,7 @@
 #include "losses/aifcl_loss.h"
 #include "losses/detection_loss.h"
 #include "losses/loss_config.h"
+#include "losses/loss_terms.h"
 #include "losses/map_matcher.h"
 #include "losses/mcl_loss.h"
 #include "models/map_predictions.h"
@@ -55,47 +62,68 @@ struct CriterionOptions {
   LossConfig loss;
   Range2d range;          ///< data.pc_range
   int64_t num_classes = 3;
-  /// Maps this process's positive count to the global mean (DDP all-reduce);
-  /// empty = identity. The result is clamped to >= 1 before use.
-  std::function<double(double)> reduce_num_pos;
+  int64_t num_queries = 50;      ///< one-to-one instance queries Q (model.num_queries)
+  int64_t num_queries_o2m = 0;   ///< one-to-many instance queries (model.hybrid.num_queries)
 };
 
-/// The weighted loss terms of one step; each a float32 scalar or undefined.
-struct LossTerms {
-  std::vector<DetectionTerms> layers;      ///< index = decoder layer, last = final
-  std::vector<DetectionTerms> o2m_layers;  ///< one-to-many branch, same indexing
-  at::Tensor ins_var, ins_dist, seg;       ///< VPPSM
-  at::Tensor o2m_ins_var, o2m_ins_dist;    ///< VPPSM one-to-many instance maps
-  at::Tensor cst;                          ///< AIFCL
-  at::Tensor mo;                           ///< MCL
-  at::Tensor depth;                        ///< LSS depth
-  at::Tensor total;                        ///< sum of every defined term
-  double num_pos = 0;                      ///< normaliser used (after reduce, >= 1)
-  /// The one-to-one matching of every decoder layer: matches[l][b].
+/// What a micro-batch contributes to its step's normalisers, from its
+/// targets alone; the trainer sums them over the step (and the processes).
+struct NormaliserCounts {
+  double num_pos = 0;      ///< Σ_b min(Q, G_b): MapTR's num_total_pos
+  double num_pos_o2m = 0;  ///< Σ_b min(Q_o2m, repeats · G_b)
+  double samples = 0;      ///< B
+
+  std::vector<double> to_vector() const { return {num_pos, num_pos_o2m, samples}; }
+  /// Throws dtcl::Error(kRuntime) unless `v` has the three counts.
+  static NormaliserCounts from_vector(const std::vector<double>& v);
+};
+
+/// What the terms of one step are divided by.
+struct StepNormalisers {
+  /// max(num_pos of the step over every process / world size, 1).
+  double num_pos = 1;
+  double num_pos_o2m = 1;
+  /// Samples of this process's step (per-sample means are weighted B / samples).
+  double samples = 1;
+
+  /// `local`: summed over this process's micro-batches; `global`: over
+  /// every process too.
+  static StepNormalisers of_step(const NormaliserCounts& local, const NormaliserCounts& global,
+                                 int world_size);
+  /// A step of this one micro-batch on one process.
+  static StepNormalisers of_batch(const NormaliserCounts& c) { return of_step(c, c, 1); }
+};
+
+/// The criterion's result: the terms and the matching they used.
+struct CriterionOutput {
+  LossTerms losses;
+  /// One-to-one matching of every decoder layer: matches[l][b].
   std::vector<std::vector<Match>> matches;
-  /// Log name of the first term that is not finite ("" = every term is);
-  /// `total` is then NaN.
-  std::string non_finite;
-
-  /// Calls fn(name, value) for every defined term (not `total`), in a fixed order.
-  void for_each(const std::function<void(const std::string&, const at::Tensor&)>& fn) const;
+  /// One-to-many matching (against the repeated GT), o2m_matches[l][b].
+  std::vector<std::vector<Match>> o2m_matches;
+  /// The current frame's targets as the terms read them, per sample.
+  std::vector<NormalizedTargets> gts;
+  StepNormalisers norm;  ///< what the terms were divided by
 };
 
-/// The inputs every loss term reads in one step.
+/// The inputs every loss term reads in one forward.
 struct StepInputs {
   const models::MapPredictions& pred;
   const std::vector<models::MapPredictions>& history;  ///< [k] = batch.history[k]
   const data::Batch& batch;
   const std::vector<NormalizedTargets>& gts;           ///< current frame, per sample
+  const StepNormalisers& norm;
+  /// B / norm.samples: the weight of this micro-batch's per-sample means.
+  double sample_weight = 1.0;
 };
 
-/// One switched-on part of the loss; adds its fields to LossTerms.
+/// One switched-on part of the loss; adds its terms to the output.
 class LossTerm {
  public:
   virtual ~LossTerm() = default;
   /// The config section it comes from, e.g. "loss.mcl" (error messages).
   virtual const char* section() const = 0;
-  virtual void add(const StepInputs& in, LossTerms& out) = 0;
+  virtual void add(const StepInputs& in, CriterionOutput& out) = 0;
 };
 
 class Criterion {
@@ -107,13 +135,20 @@ class Criterion {
   Criterion(Criterion&&) noexcept;
   Criterion& operator=(Criterion&&) noexcept;
 
+  /// The normaliser counts of `batch` (its current frame's targets).
+  NormaliserCounts count(const data::Batch& batch) const;
+
   /// Throws dtcl::Error(kRuntime, <section>) when a term's input is missing
   /// (e.g. AIFCL on and no history frame given).
-  LossTerms operator()(const models::MapPredictions& pred,
-                       const std::vector<models::MapPredictions>& history,
-                       const data::Batch& batch);
+  CriterionOutput operator()(const models::MapPredictions& pred,
+                             const std::vector<models::MapPredictions>& history,
+                             const data::Batch& batch, const StepNormalisers& norm);
+  /// A step of this one forward (its own counts).
+  CriterionOutput operator()(const models::MapPredictions& pred,
+                             const std::vector<models::MapPredictions>& history,
+                             const data::Batch& batch);
 
-  /// The config sections of the terms, in order ("loss.detection", ...).
+  /// The config sections of the terms, in order ("loss", "loss.one2many", ...).
   std::vector<std::string> sections() const;
   /// The AIFCL negative bank kept across steps (loss.aifcl.memory_bank).
   AifclMemory& memory() { return *memory_; }

@@ -1,26 +1,36 @@
-// The loss terms the Criterion is built from, one per `loss:` section. Each
-// is made from its config section and reads only StepInputs; the Criterion
-// decides which exist (make_loss_terms), never the presence of a tensor.
+// LossTerms: the named, weighted loss terms of one forward and their sum —
+// what the criterion produces, the trainer back-propagates and accumulates
+// over a step, the guard checks and the logger writes. Terms stay tensors
+// (no device → host copy) until the logger reads them once per step.
 //
-//   auto terms = losses::make_loss_terms(opt, &memory);
-//   for (auto& t : terms) t->add(inputs, out);
+//   losses::LossTerms t;
+//   t.add("loss_cls", cls);            // total += cls
+//   t.add("loss_pts", pts);
+//   t.total.backward();
+//   double c = t.at("loss_cls").item<double>();
 #pragma once
 
-#include <memory>
-#include <vector>
+#include <ATen/Tensor.h>
 
-#include "losses/criterion.h"
+#include <string>
+#include <utility>
+#include <vector>
 
 namespace dtcl::losses {
 
-/// Detection first (its one-to-one matching feeds AIFCL), then one-to-many,
-/// VPPSM, AIFCL, MCL and depth for the sections that are enabled. `memory`
-/// (the AIFCL negative bank) must outlive the terms.
-std::vector<std::unique_ptr<LossTerm>> make_loss_terms(const CriterionOptions& opt,
-                                                       AifclMemory* memory);
+struct LossTerms {
+  /// Sum of every term in the order they were added (float32 scalar, with
+  /// gradient); undefined while there is none.
+  at::Tensor total;
+  /// (log name, weighted scalar) in a fixed order.
+  std::vector<std::pair<std::string, at::Tensor>> terms;
 
-/// Targets of a frame normalised over the range, one per sample.
-std::vector<NormalizedTargets> prepare_targets(const data::MapTargets& t, int64_t b_size,
-                                               const Range2d& range);
+  /// Appends a term and adds it to `total`.
+  void add(const std::string& name, const at::Tensor& value);
+  bool has(const std::string& name) const;
+  /// The term named `name`; throws dtcl::Error(kRuntime, name) when absent.
+  const at::Tensor& at(const std::string& name) const;
+  std::vector<std::string> names() const;
+};
 
 }  // namespace dtcl::losses

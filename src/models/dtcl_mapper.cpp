@@ -1,5 +1,7 @@
 #include "models/dtcl_mapper.h"
 
+#include <ATen/autocast_mode.h>
+
 #include <algorithm>
 
 #include "core/error.h"
@@ -108,10 +110,32 @@ MapPredictions DTCLMapperImpl::forward(const data::FrameBatch& frame, const Forw
   const int64_t C = m.embed_dims, P = m.num_points_per_line, Q = m.num_queries;
   const int64_t Hb = options_.bev_h(), Wb = options_.bev_w();
 
-  auto feats = neck->forward(backbone->forward(images.flatten(0, 1)));
+  // GridMask: one draw for every camera of every sample (MapTR masks the
+  // [B·N, C, H, W] stack at once), in training only.
+  at::Tensor cams = images.flatten(0, 1);
+  if (m.grid_mask.enabled && is_training()) {
+    GridMaskOptions g;
+    g.enabled = true;
+    g.prob = m.grid_mask.prob;
+    g.ratio = m.grid_mask.ratio;
+    g.mode = m.grid_mask.mode;
+    std::mt19937_64 rng(opts.augment_seed);
+    cams = apply_grid_mask(cams, rng, g);
+  }
+  MapPredictions out;
+  if (opts.keep_backbone_input) out.backbone_images = cams.detach().view_as(images);
+  std::vector<torch::Tensor> feats;
+  if (opts.autocast_backbone) {
+    at::autocast::set_enabled(true);
+    feats = neck->forward(backbone->forward(cams));
+    at::autocast::set_enabled(false);
+    at::autocast::clear_cache();
+    for (auto& f : feats) f = f.to(torch::kFloat);
+  } else {
+    feats = neck->forward(backbone->forward(cams));
+  }
   for (auto& f : feats) f = f.view({B, N, C, f.size(2), f.size(3)});
 
-  MapPredictions out;
   torch::Tensor bev;  // [B, C, H, W]
   if (lss) {
     const LssCameraInputs cams{frame.intrinsics, frame.cam2model, frame.img_aug,

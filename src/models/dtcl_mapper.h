@@ -20,6 +20,7 @@
 #include "data/model_data_spec.h"
 #include "models/bev_former_encoder.h"
 #include "models/fpn.h"
+#include "models/grid_mask.h"
 #include "models/linear.h"
 #include "models/lss.h"
 #include "models/map_decoder.h"
@@ -39,6 +40,14 @@ struct ForwardOptions {
   torch::Tensor prev2current;
   /// Run the one-to-many queries: -1 = when training() (default), 0 / 1 force.
   int one_to_many = -1;
+  /// Seeds this forward's GridMask draw (training with model.grid_mask on).
+  uint64_t augment_seed = 0;
+  /// Keep the images the backbone receives (after GridMask) in
+  /// MapPredictions::backbone_images (a step record).
+  bool keep_backbone_input = false;
+  /// Autocast the backbone and the neck only, their features back to fp32
+  /// for the rest (MapTR's fp16 scope; train.amp with amp_scope backbone_neck).
+  bool autocast_backbone = false;
 };
 
 struct DTCLMapperOptions {

@@ -38,6 +38,9 @@ struct MapPredictions {
   at::Tensor depth;
   /// BEV features, float32 [B, C_bev, H_bev, W_bev] (row 0 = ymin).
   at::Tensor bev;
+  /// float [B, N, 3, H, W]: the images the backbone received (after
+  /// GridMask); only with ForwardOptions::keep_backbone_input.
+  at::Tensor backbone_images;
 };
 
 }  // namespace dtcl::models

@@ -202,6 +202,28 @@ struct VppsmConfig {
   }
 };
 
+/// GridMask on the camera images in training (models/grid_mask.h), as MapTR
+/// and MapTRv2 train (use_grid_mask=True: prob 0.7, ratio 0.5, mode 1).
+struct GridMaskConfig {
+  bool enabled = false;
+  double prob = 0.7;   ///< chance a forward is masked
+  double ratio = 0.5;  ///< stripe width / period
+  int mode = 1;        ///< 1: keep the stripes, zero the squares; 0: the inverse
+
+  template <class V>
+  void visit(V& v) {
+    v("enabled", enabled, "GridMask the training images");
+    v("prob", prob, "chance a training forward is masked");
+    v("ratio", ratio, "kept stripe width as a fraction of the grid period");
+    v("mode", mode, "1: keep the stripes (MapTR), 0: zero the stripes");
+  }
+  void validate(const config::Key& k) const {
+    config::require(prob >= 0 && prob <= 1, k / "prob", "must be in [0, 1], got ", prob);
+    config::require(ratio > 0 && ratio < 1, k / "ratio", "must be in (0, 1), got ", ratio);
+    config::require(mode == 0 || mode == 1, k / "mode", "must be 0 or 1, got ", mode);
+  }
+};
+
 /// One-to-many hybrid queries (decision 6), training only. K, the number of
 /// ground-truth repeats of their matching, is a loss key (loss.one2many.repeats).
 struct HybridConfig {
@@ -229,6 +251,7 @@ struct ModelConfig {
   DecoderConfig decoder;
   VppsmConfig vppsm;
   HybridConfig hybrid;
+  GridMaskConfig grid_mask;
 
   template <class V>
   void visit(V& v) {
@@ -244,6 +267,7 @@ struct ModelConfig {
     v("decoder", decoder, "map decoder");
     v("vppsm", vppsm, "vector point pre-selection");
     v("hybrid", hybrid, "one-to-many hybrid queries");
+    v("grid_mask", grid_mask, "GridMask augmentation of the training images");
   }
   void validate(const config::Key& k) const {
     config::require(embed_dims > 0 && embed_dims % 8 == 0, k / "embed_dims",

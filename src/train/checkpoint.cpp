@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <map>
 #include <mutex>
+#include <set>
 
 #include "core/error.h"
 #include "core/io/atomic_file.h"
@@ -373,6 +374,41 @@ std::optional<std::string> CheckpointManager::latest_intact(bool warn) const {
   DTCL_FAIL(ErrorKind::kData, dir_, "resume auto: all ", all.size(),
             " checkpoints are damaged (newest ", all.back(),
             "); pass --resume CKPT or move them away to start fresh");
+}
+
+CheckpointMeta load_model_weights(const std::string& path, torch::nn::Module& model) {
+  return load_checkpoint(path, model, nullptr, /*restore_rng=*/false);
+}
+
+PartialLoad load_weights_partial(const std::string& path, torch::nn::Module& model) {
+  require_intact(path, &model, nullptr);
+  auto root = open_archive(path);
+  const CheckpointMeta meta = read_meta(root, path);
+  PayloadVerifier payload(meta.payload, path);
+  const NamedTensors saved_list = saved_model_tensors(root, path);
+  payload.check(saved_list);
+  std::map<std::string, at::Tensor> saved(saved_list.begin(), saved_list.end());
+  PartialLoad r;
+  std::set<std::string> seen;
+  const torch::NoGradGuard ng;
+  auto take = [&](const std::string& name, at::Tensor t) {
+    seen.insert(name);
+    auto it = saved.find(name);
+    if (it == saved.end()) {
+      r.missing.push_back(name);
+    } else if (it->second.sizes() != t.sizes()) {
+      r.mismatched.push_back(name + ": " + shape_str(it->second) + " in the checkpoint, " +
+                             shape_str(t) + " in the model");
+    } else {
+      t.copy_(it->second);
+      ++r.copied;
+    }
+  };
+  for (const auto& p : model.named_parameters(true)) take(p.key(), p.value());
+  for (const auto& b : model.named_buffers(true)) take("buffer:" + b.key(), b.value());
+  for (const auto& [name, t] : saved)
+    if (!seen.count(name)) r.unexpected.push_back(name);
+  return r;
 }
 
 }  // namespace dtcl::train

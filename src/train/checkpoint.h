@@ -58,6 +58,24 @@ void save_checkpoint(const std::string& path, torch::nn::Module& model,
 CheckpointMeta load_checkpoint(const std::string& path, torch::nn::Module& model,
                                torch::optim::Optimizer* opt, bool restore_rng = true);
 
+/// Loads only the model parameters and buffers of a checkpoint (no
+/// optimiser, RNG untouched) and returns its metadata; strict as
+/// load_checkpoint.
+CheckpointMeta load_model_weights(const std::string& path, torch::nn::Module& model);
+
+/// What a non-strict weight load did: the keys it copied, the model's keys
+/// the checkpoint lacks, the checkpoint's keys the model lacks, and keys
+/// whose shapes differ (not copied).
+struct PartialLoad {
+  int64_t copied = 0;
+  std::vector<std::string> missing, unexpected, mismatched;
+};
+
+/// Copies every checkpoint tensor whose name and shape match a parameter or
+/// buffer of `model` (mmdet's load_checkpoint(strict=False)); the integrity
+/// checks are those of load_checkpoint. Nothing else is touched.
+PartialLoad load_weights_partial(const std::string& path, torch::nn::Module& model);
+
 /// Reads only the metadata of a checkpoint (after the zip CRC-32 check).
 CheckpointMeta read_checkpoint_meta(const std::string& path);
 

@@ -3,10 +3,14 @@
 #include "core/error.h"
 #include "core/io/atomic_file.h"
 #include "core/log.h"
+#include "core/random.h"
+#include "data/batch_device.h"
+#include "data/dataset_factory.h"
 #include "data/loader/collate.h"
 #include "data/loader/load_batch.h"
+#include "models/history_unroll.h"
 #include "models/pretrained.h"
-#include "train/inference.h"
+#include "predict/predict.h"
 #include "train/method_rules.h"
 
 namespace dtcl::train {
@@ -16,6 +20,8 @@ losses::CriterionOptions criterion_options(const ExperimentConfig& cfg) {
   co.loss = cfg.loss;
   co.range = Range2d::from_pc_range(cfg.data.pc_range);
   co.num_classes = static_cast<int64_t>(cfg.data.classes.size());
+  co.num_queries = cfg.model.num_queries;
+  co.num_queries_o2m = cfg.model.hybrid.num_queries;
   return co;
 }
 
@@ -30,13 +36,11 @@ MapTask::MapTask(const ExperimentConfig& cfg, const c10::Device& device, MapTask
     models::load_pretrained_backbone(*model_->backbone, cfg_.model.backbone.pretrained);
   }
   model_->to(device_);
-  losses::CriterionOptions co = criterion_options(cfg_);
-  // The positive count is averaged over processes (MapTR's reduce_mean).
-  co.reduce_num_pos = [this](double n) {
-    return dist_ != nullptr ? dist_->allreduce_sum(n) / dist_->world_size() : n;
-  };
-  criterion_ = std::make_unique<losses::Criterion>(co);
-  dataset_hash_ = split_hash(train_ds_->name(), {std::to_string(train_ds_->size())});
+  criterion_ = std::make_unique<losses::Criterion>(criterion_options(cfg_));
+  if (!opts_.record_dir.empty()) {
+    recorder_ = std::make_unique<StepRecorder>(opts_.record_dir, cfg_, opts_.config_hash);
+  }
+  dataset_hash_ = predict::split_hash(train_ds_->name(), {std::to_string(train_ds_->size())});
 }
 
 int64_t MapTask::num_train_samples() const { return static_cast<int64_t>(train_ds_->size()); }
@@ -50,48 +54,76 @@ data::Batch MapTask::build_batch(const BatchRequest& request) const {
   lo.training = true;
   lo.epoch_seed = data::epoch_seed(static_cast<uint64_t>(cfg_.seed), request.epoch);
   lo.skip_action = data::SkipAction::kReplace;
+  lo.skip_empty_gt = cfg_.data.filter_empty_gt;
   const std::vector<size_t> indices(request.indices.begin(), request.indices.end());
   return data::load_batch(*train_ds_, indices, cfg_.data, lo).batch;
 }
 
-void MapTask::load(const BatchRequest& request) {
-  batch_ = batch_to(ahead_.get(request), device_);
+std::vector<double> MapTask::load(const BatchRequest& request) {
+  Staged st;
+  st.batch = ahead_.get(request);
+  // GridMask draws per micro-batch from (seed, epoch, its first sample), so
+  // a resumed run masks as the run it continues.
+  st.augment_seed = mix_seed(data::epoch_seed(static_cast<uint64_t>(cfg_.seed), request.epoch),
+                             request.indices.empty() ? 0 : static_cast<uint64_t>(request.indices[0]));
+  const auto counts = criterion_->count(st.batch).to_vector();
+  batch_ = st.batch;
+  staged_.push_back(std::move(st));
   ++loads_;
+  return counts;
 }
 
 void MapTask::prefetch(const BatchRequest& request) { ahead_.prefetch(request); }
 
-LossTerms MapTask::forward_loss(Distributed& dist) {
-  DTCL_CHECK(batch_.batch_size() > 0, ErrorKind::kRuntime, "train", "forward_loss before load");
-  dist_ = &dist;
+LossTerms MapTask::forward_loss(size_t micro, const StepCounts& counts) {
+  DTCL_CHECK(micro < staged_.size(), ErrorKind::kRuntime, "train", "forward_loss of micro-batch ",
+             micro, " but ", staged_.size(), " are loaded");
+  batch_ = data::to_device(staged_[micro].batch, device_);
+  const auto norm = losses::StepNormalisers::of_step(
+      losses::NormaliserCounts::from_vector(counts.local),
+      losses::NormaliserCounts::from_vector(counts.global), counts.world_size);
+  models::ForwardOptions fo;
+  fo.augment_seed = staged_[micro].augment_seed;
+  fo.keep_backbone_input = recorder_ != nullptr;
+  fo.autocast_backbone = cfg_.train.amp && cfg_.train.amp_scope == AmpScope::kBackboneNeck;
   std::vector<models::MapPredictions> hist;
+  const bool want_history = losses_read_history(cfg_);
   const models::MapPredictions pred =
-      forward_with_history(model_, batch_, losses_read_history(cfg_) ? &hist : nullptr);
-  // A non-finite term comes back as a NaN total and that term's value; the
-  // trainer's guard names it, skips the step and stops after too many.
-  const losses::LossTerms t = (*criterion_)(pred, hist, batch_);
-  LossTerms out;
-  out.total = t.total;
-  t.for_each([&](const std::string& name, const at::Tensor& v) {
-    out.terms.emplace_back(name, v.detach());
-  });
-  return out;
+      models::forward_with_history(model_, batch_, want_history ? &hist : nullptr, fo);
+  // A non-finite term stays in the terms; the trainer's guard names it,
+  // skips the step and stops after too many.
+  losses::CriterionOutput out = (*criterion_)(pred, hist, batch_, norm);
+  if (recorder_ != nullptr) recorder_->add_forward(batch_, pred, hist, out);
+  return std::move(out.losses);
+}
+
+void MapTask::after_backward() {
+  if (recorder_ != nullptr) recorder_->add_gradients(*model_);
+}
+
+void MapTask::after_step(const std::vector<std::string>& term_names,
+                         const std::vector<double>& terms, double total) {
+  if (recorder_ == nullptr) return;
+  recorder_->finish(term_names, terms, total);
+  log::info("step record written to ", recorder_->dir(), " (", recorder_->num_samples(),
+            " samples)");
+  recorder_.reset();
 }
 
 nlohmann::json MapTask::evaluate(Distributed& dist) {
   if (!val_ds_) val_ds_ = data::make_dataset(cfg_.data, cfg_.data.val_split);
-  const SplitPredictions p =
-      predict_split(model_, *val_ds_, cfg_, device_, opts_.max_eval_samples);
-  const eval::EvalResult r = evaluate_predictions(p, cfg_);
-  nlohmann::json j = eval_summary(r, p.fps());
+  const predict::SplitPredictions p =
+      predict::predict_split(model_, *val_ds_, cfg_.data, device_, opts_.max_eval_samples);
+  const eval::EvalResult r = predict::evaluate_predictions(p, cfg_.data, cfg_.eval);
+  nlohmann::json j = predict::eval_summary(r, p.fps());
   j["num_samples"] = r.num_samples;
   ++evals_;
   if (!opts_.results_dir.empty() && dist.is_main()) {
     io::make_dirs(opts_.results_dir);
-    const std::string vh = split_hash(val_ds_->name(), p.tokens);
+    const std::string vh = predict::split_hash(val_ds_->name(), p.tokens);
     const std::string name = "in-training evaluation " + std::to_string(evals_);
-    write_results_json(opts_.results_dir + "/results_latest.json", p, cfg_, opts_.config_hash, vh,
-                       name);
+    predict::write_results_json(opts_.results_dir + "/results_latest.json", p, cfg_.data.classes,
+                                opts_.config_hash, vh, name);
     j["results"] = opts_.results_dir + "/results_latest.json";
   }
   return j;

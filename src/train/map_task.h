@@ -9,8 +9,8 @@
 //
 // evaluate() returns {"mAP", "AP": {class: AP}, "fps", "num_samples"} and,
 // when MapTaskOptions::results_dir is set, writes the MapTR results JSON of
-// the split there (results_iter_<N>.json and results_latest.json) with the
-// config hash, the dataset hash and the iteration in meta.
+// the split there (results_latest.json, replaced at each evaluation) with the
+// config hash, the dataset hash and the evaluation's number in meta.
 #pragma once
 
 #include <memory>
@@ -23,12 +23,13 @@
 #include "models/dtcl_mapper.h"
 #include "train/experiment_config.h"
 #include "train/run_training.h"
+#include "train/step_record.h"
 #include "train/trainer.h"
 
 namespace dtcl::train {
 
 /// The Criterion options of a config (the `loss:` section, data.pc_range,
-/// the class count); reduce_num_pos is left empty (single process).
+/// the class count, the query counts).
 losses::CriterionOptions criterion_options(const ExperimentConfig& cfg);
 
 struct MapTaskOptions {
@@ -39,6 +40,9 @@ struct MapTaskOptions {
   /// Load model.backbone.pretrained into the fresh model (off when the run
   /// resumes from a checkpoint, which holds every weight).
   bool load_pretrained = true;
+  /// Record the first optimiser step into this directory (`--dump-step`,
+  /// train/step_record.h); "" = no record.
+  std::string record_dir;
 };
 
 class MapTask : public TrainTask {
@@ -47,16 +51,23 @@ class MapTask : public TrainTask {
 
   torch::nn::Module& model() override { return *model_; }
   int64_t num_train_samples() const override;
-  /// Uses the batch prefetch() built for the same indices, else builds it.
-  void load(const BatchRequest& request) override;
+  /// Uses the batch prefetch() built for the same indices, else builds it;
+  /// keeps it (CPU) for forward_loss and returns its NormaliserCounts.
+  std::vector<double> load(const BatchRequest& request) override;
   /// Builds the batch of `request` on a background thread (one at a time).
   void prefetch(const BatchRequest& request) override;
-  LossTerms forward_loss(Distributed& dist) override;
+  void begin_step() override { staged_.clear(); }
+  LossTerms forward_loss(size_t micro, const StepCounts& counts) override;
+  void after_backward() override;
+  void after_step(const std::vector<std::string>& term_names, const std::vector<double>& terms,
+                  double total) override;
   nlohmann::json evaluate(Distributed& dist) override;
   std::string dataset_hash() const override { return dataset_hash_; }
 
   models::DTCLMapper& mapper() { return model_; }
+  /// The batch of the latest load (CPU) or forward_loss (on the device).
   const data::Batch& batch() const { return batch_; }
+  losses::Criterion& criterion() { return *criterion_; }
 
  private:
   data::Batch build_batch(const BatchRequest& request) const;
@@ -69,13 +80,19 @@ class MapTask : public TrainTask {
   std::unique_ptr<data::Dataset> val_ds_;  ///< opened on the first evaluate()
   std::unique_ptr<losses::Criterion> criterion_;
   std::string dataset_hash_;
+  /// The loaded micro-batches of the step (CPU) with their GridMask seeds.
+  struct Staged {
+    data::Batch batch;
+    uint64_t augment_seed = 0;
+  };
+  std::vector<Staged> staged_;
   data::Batch batch_;
+  std::unique_ptr<StepRecorder> recorder_;  ///< the first step's, with record_dir
   /// Builds the next batch (CPU tensors) in the background; declared after
   /// the dataset so a build in flight ends before the dataset goes.
   data::BatchPrefetch<BatchRequest> ahead_;
   int64_t loads_ = 0;
   int64_t evals_ = 0;
-  Distributed* dist_ = nullptr;  ///< of the latest forward_loss (for reduce_num_pos)
 };
 
 /// TaskFactory for run_training / run_ablation.

@@ -1,5 +1,6 @@
 #include "train/resume.h"
 
+#include "core/error.h"
 #include "core/log.h"
 
 namespace dtcl::train {
@@ -37,6 +38,18 @@ int64_t resume_run(const ResumeFrom& from, const CheckpointManager* ckpts,
   meta.best_map = loaded.best_map;
   if (is_main) log::info("resumed from ", path, " at iteration ", loaded.iter);
   return loaded.iter;
+}
+
+void load_from(const std::string& path, torch::nn::Module& model, bool is_main) {
+  const PartialLoad r = load_weights_partial(path, model);
+  DTCL_CHECK(r.copied > 0, ErrorKind::kData, path,
+             "train.load_from: no tensor matches the model (", r.unexpected.size(),
+             " tensors in the checkpoint, none of them the model's)");
+  if (!is_main) return;
+  log::info("load_from ", path, ": ", r.copied, " tensors copied; optimiser and schedule fresh");
+  for (const auto& k : r.missing) log::warn("load_from ", path, ": missing key ", k, " (kept as initialised)");
+  for (const auto& k : r.unexpected) log::warn("load_from ", path, ": unexpected key ", k);
+  for (const auto& k : r.mismatched) log::warn("load_from ", path, ": size mismatch ", k);
 }
 
 }  // namespace dtcl::train

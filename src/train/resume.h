@@ -30,6 +30,12 @@ struct ResumeFrom {
   static ResumeFrom parse(const std::string& flag);
 };
 
+/// train.load_from: copies the weights of checkpoint `path` that match the
+/// model by name and shape (a fresh optimiser and schedule follow), and
+/// names every missing, unexpected or mismatched key in a warning (on
+/// `is_main`). Throws dtcl::Error(kData, path) when no tensor matches.
+void load_from(const std::string& path, torch::nn::Module& model, bool is_main);
+
 /// Loads the checkpoint `from` names into `model` and `opt` (may be null) and
 /// returns the iteration to continue from (0 when starting fresh). `meta`
 /// holds this run's config / dataset hashes on entry; a checkpoint written

@@ -44,10 +44,17 @@ TrainResult run_training(const ResolvedConfig& rc, const RunOptions& opts,
   std::unique_ptr<TrainTask> task = make_task(cfg, device, dist);
   TrainerOptions to;
   to.cfg = cfg.train;
+  if (opts.single_step) {
+    DTCL_CHECK(dist.world_size() == 1, ErrorKind::kUsage, "--dump-step",
+               "records one process's step; run it without --nproc / WORLD_SIZE");
+    to.cfg.max_iters = 1;
+    to.cfg.eval_interval = 0;
+    to.write_logs = false;
+  }
   if (opts.deterministic) to.cfg.deterministic = true;
   to.batch_size = cfg.data.batch_size;
   to.seed = cfg.seed;
-  to.work_dir = work_dir;
+  to.work_dir = opts.single_step ? std::string() : work_dir;
   to.config_yaml = rc.yaml;
   to.config_hash = rc.hash;
   to.command_line = opts.command_line;

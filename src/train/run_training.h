@@ -26,6 +26,9 @@ struct RunOptions {
   std::string device;    ///< "" = train.device
   bool deterministic = false;  ///< overrides train.deterministic when true
   std::string command_line;
+  /// Run exactly one optimiser step and write nothing but what the task
+  /// records (`--dump-step`): no checkpoint, evaluation or logs. One process.
+  bool single_step = false;
 };
 
 /// Builds what is trained for a config on a device (e.g. make_map_task).

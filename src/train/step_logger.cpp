@@ -17,7 +17,7 @@ StepLogger::StepLogger(const StepLoggerOptions& opts, const LrSchedule& schedule
     : opts_(opts), schedule_(schedule), bar_("train", opts.total_iters - opts.start_iter) {
   if (opts_.is_main && opts_.write_files && !opts_.work_dir.empty()) {
     metrics_ = std::make_unique<MetricsWriter>(opts_.work_dir + "/metrics.jsonl");
-    tb_ = std::make_unique<TfEventsWriter>(opts_.work_dir + "/tb");
+    tb_ = std::make_unique<writers::TfEventsWriter>(opts_.work_dir + "/tb");
   }
 }
 

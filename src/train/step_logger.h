@@ -15,7 +15,7 @@
 #include "core/stopwatch.h"
 #include "train/lr_schedule.h"
 #include "train/step_runner.h"
-#include "train/tfevents.h"
+#include "writers/tfevents.h"
 
 namespace dtcl::train {
 
@@ -50,7 +50,7 @@ class StepLogger {
   StepLoggerOptions opts_;
   const LrSchedule& schedule_;
   std::unique_ptr<MetricsWriter> metrics_;
-  std::unique_ptr<TfEventsWriter> tb_;
+  std::unique_ptr<writers::TfEventsWriter> tb_;
   Progress bar_;
   Stopwatch since_start_;
   bool projected_ = false;

@@ -2,7 +2,6 @@
 
 #include <ATen/autocast_mode.h>
 
-#include <cmath>
 
 #include "core/error.h"
 #include "core/stopwatch.h"
@@ -25,35 +24,65 @@ StepRunner::StepRunner(TrainTask& task, Distributed& dist, const TrainConfig& cf
 void StepRunner::accumulate(int64_t iter, int64_t total, StepStats& s) {
   const int A = layout_.accumulate;
   const int rank = dist_.rank();
+  // Every micro-batch is loaded before the first forward: the losses are
+  // normalised by counts of the whole step (MapTR divides by the positives
+  // of its whole batch), and the counts come from the targets alone.
+  task_.begin_step();
+  StepCounts counts;
+  counts.world_size = dist_.world_size();
   for (int a = 0; a < A; ++a) {
-    const BatchRequest request = layout_.request(iter, a, rank);
     const Stopwatch data_time;
-    task_.load(request);
+    const std::vector<double> c = task_.load(layout_.request(iter, a, rank));
     s.data_seconds += data_time.seconds();
     if (a + 1 < A) {
       task_.prefetch(layout_.request(iter, a + 1, rank));
     } else if (iter + 1 < total) {
       task_.prefetch(layout_.request(iter + 1, 0, rank));
     }
-    if (cfg_.amp) at::autocast::set_enabled(true);
-    LossTerms lt = task_.forward_loss(dist_);
-    if (cfg_.amp) {
+    if (a == 0) counts.local.assign(c.size(), 0.0);
+    DTCL_CHECK(c.size() == counts.local.size(), ErrorKind::kRuntime, "train",
+               "the task's load returned ", c.size(), " counts, earlier ", counts.local.size());
+    for (size_t k = 0; k < c.size(); ++k) counts.local[k] += c[k];
+  }
+  counts.global = counts.world_size > 1 && !counts.local.empty()
+                      ? dist_.allreduce_sum(counts.local)
+                      : counts.local;
+  // The terms stay tensors until the step's end: one read for all of them.
+  std::vector<torch::Tensor> sums;
+  torch::Tensor total_sum;
+  for (int a = 0; a < A; ++a) {
+    // backbone_neck: the task's model autocasts only those (MapTask sets
+    // ForwardOptions::autocast_backbone); forward: all of it, loss included.
+    const bool whole = cfg_.amp && cfg_.amp_scope == AmpScope::kForward;
+    if (whole) at::autocast::set_enabled(true);
+    LossTerms lt = task_.forward_loss(static_cast<size_t>(a), counts);
+    if (whole) {
       at::autocast::set_enabled(false);
       at::autocast::clear_cache();
     }
     DTCL_CHECK(lt.total.defined() && lt.total.numel() == 1, ErrorKind::kRuntime, "train",
                "the task's forward_loss must return a scalar total loss");
-    const double tv = lt.total.item<double>();
-    if (std::isfinite(tv)) (lt.total * (loss_scale_ / A)).backward();
-    s.total += tv / A;
-    if (s.term_names.empty()) {
-      for (const auto& [name, t] : lt.terms) s.term_names.push_back(name);
-      s.terms.assign(s.term_names.size(), 0.0);
+    // A non-finite loss back-propagates NaN gradients; the guard below sees
+    // the term and the gradient norm and skips the step.
+    (lt.total * loss_scale_).backward();
+    const auto t = lt.total.detach().to(torch::kDouble);
+    total_sum = total_sum.defined() ? total_sum + t : t;
+    if (a == 0) {
+      for (const auto& [name, v] : lt.terms) s.term_names.push_back(name);
+      sums.assign(s.term_names.size(), torch::Tensor());
     }
-    for (size_t k = 0; k < lt.terms.size() && k < s.terms.size(); ++k) {
-      s.terms[k] += lt.terms[k].second.detach().item<double>() / A;
+    DTCL_CHECK(lt.terms.size() == sums.size(), ErrorKind::kRuntime, "train",
+               "micro-batch ", a, " logged ", lt.terms.size(), " terms, the first ", sums.size());
+    for (size_t k = 0; k < sums.size(); ++k) {
+      const auto v = lt.terms[k].second.detach().to(torch::kDouble).reshape({});
+      sums[k] = sums[k].defined() ? sums[k] + v : v;
     }
   }
+  sums.push_back(total_sum.reshape({}));
+  const auto host = torch::stack(sums).to(torch::kCPU).contiguous();
+  const double* h = host.data_ptr<double>();
+  s.terms.assign(h, h + s.term_names.size());
+  s.total = h[s.term_names.size()];
 }
 
 void StepRunner::share(StepStats& s, const StopVotes& local) {
@@ -83,6 +112,7 @@ StepStats StepRunner::run(int64_t iter, int64_t total, const StopPolicy& stop) {
       if (p.grad().defined()) p.grad().div_(loss_scale_);
     }
   }
+  task_.after_backward();
   s.grad_norm = clip_grad_global_norm(params_, cfg_.clip_grad_norm);
   share(s, stop.local_votes());
 

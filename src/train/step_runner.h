@@ -1,6 +1,8 @@
-// One optimiser step: A forwards (load this rank's shard, hint the next one,
-// forward, backward of total / A), the gradient all-reduce, loss unscaling,
-// global-norm clipping, one all-reduce of the logged terms and stop votes,
+// One optimiser step: the A micro-batches of this rank loaded (hinting the
+// next one each time) and their normaliser counts summed over the step and
+// the ranks, A forwards and backwards of the step-normalised totals, the
+// gradient all-reduce, loss unscaling, the task's gradient hook, global-norm
+// clipping, one read and one all-reduce of the logged terms and stop votes,
 // the non-finite guard, and AdamW at the scheduled learning rate.
 //
 //   StepRunner step(task, dist, cfg, layout, groups, *opt, schedule);
@@ -26,8 +28,8 @@ namespace dtcl::train {
 /// What one step did, the same on every rank.
 struct StepStats {
   std::vector<std::string> term_names;
-  std::vector<double> terms;  ///< each term, mean over forwards and ranks
-  double total = 0;           ///< the total loss, mean over forwards and ranks
+  std::vector<double> terms;  ///< each term, summed over forwards, mean over ranks
+  double total = 0;           ///< the total loss, summed over forwards, mean over ranks
   double grad_norm = 0;       ///< this rank's global norm before clipping
   bool stepped = true;        ///< false: skipped by the non-finite guard
   StopVotes votes;            ///< a vote of any rank
@@ -47,8 +49,8 @@ class StepRunner {
   StepStats run(int64_t iter, int64_t total, const StopPolicy& stop);
 
  private:
-  /// The forwards and backwards of the step: fills term_names and the
-  /// rank-local means of the terms and the total, and the data wait.
+  /// The loads, forwards and backwards of the step: fills term_names, the
+  /// rank-local terms and total of the step, and the data wait.
   void accumulate(int64_t iter, int64_t total, StepStats& s);
   /// All-reduces the terms, the total and the votes; averages over ranks.
   void share(StepStats& s, const StopVotes& local);

@@ -14,7 +14,9 @@ StopVotes StopPolicy::local_votes() const {
 StopReason StopPolicy::decide(const StopVotes& any_rank, int64_t iters_done) const {
   if (any_rank.signal) return StopReason::kSignal;
   if (any_rank.over_budget) return StopReason::kTimeBudget;
-  if (max_iters_ > 0 && iters_done - start_iter_ >= max_iters_) return StopReason::kMaxIters;
+  // max_iters counts the run's steps, as mmcv's: a resumed run stops where
+  // the uninterrupted one would.
+  if (max_iters_ > 0 && iters_done >= max_iters_) return StopReason::kMaxIters;
   return StopReason::kNone;
 }
 

@@ -1,5 +1,6 @@
 // When a run stops before its schedule ends: a SIGINT / SIGTERM, the time
-// budget (train.time_budget_minutes) or train.max_iters steps in this run.
+// budget (train.time_budget_minutes) or train.max_iters steps of the run
+// (counted from step 0, so a resumed run stops where an uninterrupted one would).
 // Each rank votes after its step; the votes are all-reduced with the step's
 // logged terms (train/step_runner.h), so every rank takes the same decision.
 #pragma once

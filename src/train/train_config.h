@@ -16,6 +16,17 @@
 
 namespace dtcl::train {
 
+/// What train.amp runs in half precision.
+enum class AmpScope {
+  /// The image backbone and neck only, the rest (heads, losses) in fp32:
+  /// MapTR's fp16 (auto_fp16 on extract_img_feat, force_fp32 on the head).
+  kBackboneNeck,
+  /// The whole forward, loss included.
+  kForward,
+};
+DTCL_CONFIG_ENUM(AmpScope, {AmpScope::kBackboneNeck, "backbone_neck"},
+                 {AmpScope::kForward, "forward"})
+
 struct OptimizerConfig {
   double lr = 3e-4;
   double weight_decay = 0.01;
@@ -25,8 +36,10 @@ struct OptimizerConfig {
   /// Parameters whose name contains one of these strings form the backbone
   /// group (lr × backbone_lr_mult).
   std::vector<std::string> backbone_keys{"backbone"};
-  bool no_decay_norm = true;       ///< no weight decay on normalisation weights
-  bool no_decay_bias = true;       ///< no weight decay on biases
+  /// mmcv's default optimiser constructor decays every parameter; these
+  /// (off by default, as there) exempt norms and biases.
+  bool no_decay_norm = false;      ///< no weight decay on normalisation weights
+  bool no_decay_bias = false;      ///< no weight decay on biases
   bool no_decay_embedding = false; ///< no weight decay on embeddings
   /// Scale lr linearly with effective batch / reference_batch (0 = off).
   int reference_batch = 0;
@@ -110,12 +123,16 @@ struct TrainConfig {
   int accumulate = 1;       ///< forwards per optimiser step
   double clip_grad_norm = 35.0;  ///< global L2 norm; 0 = off
   bool amp = false;         ///< mixed precision (CUDA only)
+  AmpScope amp_scope = AmpScope::kBackboneNeck;
   bool deterministic = false;
   int eval_interval = 2;    ///< evaluate every N epochs (0 = only at the end)
   int log_interval = 10;    ///< metrics.jsonl / TensorBoard every N steps
   int nonfinite_patience = 5;  ///< stop after K non-finite steps in a row
   double time_budget_minutes = 0;  ///< stop (and save) after this wall time; 0 = off
-  int max_iters = 0;        ///< stop after this many optimiser steps; 0 = off
+  int max_iters = 0;        ///< stop after optimiser step N of the run (resumes count on); 0 = off
+  /// Start from this checkpoint's weights (ours, or converted from MapTR)
+  /// with a fresh optimiser and schedule, as mmdet's load_from.
+  std::string load_from;
   int dist_timeout_s = 300; ///< collective timeout in distributed runs
   OptimizerConfig optimizer;
   ScheduleConfig schedule;
@@ -129,12 +146,14 @@ struct TrainConfig {
     v("accumulate", accumulate, "gradient accumulation: forwards per optimiser step");
     v("clip_grad_norm", clip_grad_norm, "global L2 gradient-norm clip (0 = off)");
     v("amp", amp, "mixed precision on CUDA");
+    v("amp_scope", amp_scope, "what amp autocasts: backbone_neck (MapTR) | forward");
     v("deterministic", deterministic, "deterministic algorithms and seeded order");
     v("eval_interval", eval_interval, "evaluate every N epochs (0 = only at the end)");
     v("log_interval", log_interval, "log every N optimiser steps");
     v("nonfinite_patience", nonfinite_patience, "stop after K non-finite steps in a row");
     v("time_budget_minutes", time_budget_minutes, "stop and save after this time (0 = off)");
-    v("max_iters", max_iters, "stop after this many optimiser steps (0 = off)");
+    v("max_iters", max_iters, "stop after optimiser step N of the run, resumes included (0 = off)");
+    v("load_from", load_from, "start from this checkpoint's weights, fresh optimiser and schedule");
     v("dist_timeout_s", dist_timeout_s, "timeout of distributed collectives, seconds");
     v("optimizer", optimizer, "AdamW settings");
     v("schedule", schedule, "learning-rate schedule");

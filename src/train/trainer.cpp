@@ -100,6 +100,9 @@ TrainResult Trainer::run() {
   TrainResult result;
   result.total_iters = total;
   int64_t iter = resume_run(opts_.resume, ckpts.get(), model, opt.get(), meta, is_main);
+  // mmdet's order: a resumed run takes everything from its checkpoint;
+  // load_from only seeds the weights of a fresh one.
+  if (iter == 0 && !cfg.load_from.empty()) load_from(cfg.load_from, model, is_main);
   result.start_iter = iter;
   dist_.broadcast_parameters(model);
 
@@ -119,8 +122,15 @@ TrainResult Trainer::run() {
   };
 
   model.train();
+  if (cfg.max_iters > 0 && iter >= cfg.max_iters) {
+    // A resumed run that already reached train.max_iters (the run's count).
+    result.end_iter = iter;
+    if (is_main) log_stop(StopReason::kMaxIters, iter, total, "(none written)");
+    return finish(result);
+  }
   while (iter < total) {
     const StepStats s = step.run(iter, total, stop);
+    task_.after_step(s.term_names, s.terms, s.total);
     if (!s.stepped) ++result.skipped_steps;
     result.losses.push_back(s.total);
     result.data_seconds += s.data_seconds;

@@ -11,7 +11,8 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "data/dataset.h"
-#include "data/synth/synth_dataset.h"
+#include "data/dataset_factory.h"
+#include "synth/synth_dataset.h"
 #include "eval/map_json.h"
 #include "models/dtcl_mapper.h"
 #include "run_dtcl.h"
@@ -39,8 +40,8 @@ struct World {
 // the tests of this file.
 const World& world() {
   static const World w = [] {
-    const data::synth::SynthOptions o = test::synth_test_options("cli_infer_vis_ds", 2, 3, 0);
-    data::synth::generate_dataset(o);
+    const synth::SynthOptions o = test::synth_test_options("cli_infer_vis_ds", 2, 3, 0);
+    synth::generate_dataset(o);
     World r;
     r.config = o.out + "/config.yaml";
     for (const std::string& s : kSets) r.sets += " --set " + s;

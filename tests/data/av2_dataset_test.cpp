@@ -10,8 +10,9 @@
 #include "core/error.h"
 #include "data/av2/av2_dataset.h"
 #include "data/av2/av2_image.h"
-#include "data/av2/av2_log_writer.h"
+#include "synth/av2_log_writer.h"
 #include "data/dataset.h"
+#include "data/dataset_factory.h"
 #include "data/gt_export.h"
 #include "data/loader/collate.h"
 #include "test_paths.h"
@@ -43,7 +44,7 @@ const char* kMap = R"({
 // with a per-camera stagger; ring_side_left lacks its images near sweep 5.
 std::string write_log(const std::string& root) {
   const std::string dir = root + "/sensor/train/00000000-synt-h000-0000-000000000001";
-  Av2LogWriter w(dir);
+  synth::Av2LogWriter w(dir);
   Calibration calib;
   int c = 0;
   for (const std::string& cam : ring_cameras()) {

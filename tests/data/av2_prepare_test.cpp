@@ -8,6 +8,7 @@
 #include "core/config/schema.h"
 #include "core/error.h"
 #include "data/dataset.h"
+#include "data/dataset_factory.h"
 #include "data/gt_export.h"
 #include "data/prepare_cache.h"
 #include "synth_test_options.h"

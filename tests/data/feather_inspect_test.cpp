@@ -5,13 +5,13 @@
 #include <sstream>
 
 #include "data/av2/feather_inspect.h"
-#include "data/av2/feather_writer.h"
+#include "synth/feather_writer.h"
 
 namespace dtcl::data::feather {
 namespace {
 
 FeatherTable small_table() {
-  FeatherWriter w;
+  synth::FeatherWriter w;
   w.add("timestamp_ns", std::vector<int64_t>{315966265259836000, 315966265360032000});
   w.add_float16("x", {-22.1875f, -20.609375f});
   w.add_strings("sensor_name", {"ring_front_center", "up_lidar"});

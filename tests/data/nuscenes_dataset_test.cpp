@@ -6,6 +6,7 @@
 
 #include "core/error.h"
 #include "data/dataset.h"
+#include "data/dataset_factory.h"
 #include "data/nuscenes/nuscenes_dataset.h"
 #include "nuscenes_world_test_util.h"
 #include "test_paths.h"

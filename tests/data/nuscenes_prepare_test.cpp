@@ -7,6 +7,7 @@
 
 #include "core/error.h"
 #include "core/io/atomic_file.h"
+#include "data/dataset_factory.h"
 #include "data/gt_export.h"
 #include "data/nuscenes/nuscenes_dataset.h"
 #include "data/prepare_cache.h"

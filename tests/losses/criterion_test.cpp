@@ -77,10 +77,10 @@ models::MapPredictions predictions(uint64_t seed) {
   return p;
 }
 
-std::vector<std::string> names(const LossTerms& t) {
-  std::vector<std::string> n;
-  t.for_each([&](const std::string& k, const at::Tensor&) { n.push_back(k); });
-  return n;
+std::vector<std::string> names(const CriterionOutput& t) { return t.losses.names(); }
+
+double term(const CriterionOutput& t, const std::string& name) {
+  return t.losses.at(name).item<double>();
 }
 
 TEST(Criterion, AssemblesEveryTermAndTheirSum) {
@@ -91,15 +91,16 @@ TEST(Criterion, AssemblesEveryTermAndTheirSum) {
   EXPECT_EQ(crit.sections(), (std::vector<std::string>{"loss", "loss.vppsm", "loss.aifcl", "loss.mcl"}));
   EXPECT_EQ(names(t), (std::vector<std::string>{"d0.loss_cls", "d0.loss_pts", "d0.loss_dir",
                                                 "loss_cls", "loss_pts", "loss_dir", "loss_ins_var",
-                                                "loss_ins_dist", "loss_seg", "loss_cst", "loss_mo"}));
+                                                "loss_ins_dist", "loss_vppsm_seg", "loss_cst",
+                                                "loss_mo"}));
   double sum = 0;
-  t.for_each([&](const std::string&, const at::Tensor& v) { sum += v.item<double>(); });
-  EXPECT_NEAR(t.total.item<double>(), sum, 1e-5);
-  EXPECT_DOUBLE_EQ(t.num_pos, 1.0);
+  for (const auto& [name, v] : t.losses.terms) sum += v.item<double>();
+  EXPECT_NEAR(t.losses.total.item<double>(), sum, 1e-5);
+  EXPECT_DOUBLE_EQ(t.norm.num_pos, 1.0);
   ASSERT_EQ(t.matches.size(), static_cast<size_t>(kL));
   EXPECT_EQ(t.matches.back()[0].pred_idx.item<int64_t>(), 1);
   EXPECT_EQ(t.matches.back()[0].ordering.item<int64_t>(), 0);
-  t.total.backward();
+  t.losses.total.backward();
   EXPECT_GT(pred.points.grad().abs().sum().item<double>(), 0.0);
   EXPECT_GT(pred.instance_maps.grad().abs().sum().item<double>(), 0.0);
 }
@@ -127,12 +128,14 @@ TEST(Criterion, LayerWeightsFirstLayerDirAndNumPosHook) {
   auto o = current_only_options();
   o.loss.layer_weights = {0.1, 1.0};
   o.loss.first_layer_dir = false;
-  o.reduce_num_pos = [](double n) { return 4 * n; };  // as if 4 processes' mean
-  const auto w = Criterion(o)(pred, kNoHistory, batch());
-  EXPECT_DOUBLE_EQ(w.num_pos, 4.0);
-  EXPECT_NEAR(w.layers[0].cls.item<double>(), 0.1 * base.layers[0].cls.item<double>() / 4, 1e-6);
-  EXPECT_NEAR(w.layers[1].pts.item<double>(), base.layers[1].pts.item<double>() / 4, 1e-6);
-  EXPECT_DOUBLE_EQ(w.layers[0].dir.item<double>(), 0.0);
+  // As if the step's positives, averaged over processes, were 4.
+  StepNormalisers norm;
+  norm.num_pos = 4.0;
+  const auto w = Criterion(o)(pred, kNoHistory, batch(), norm);
+  EXPECT_DOUBLE_EQ(w.norm.num_pos, 4.0);
+  EXPECT_NEAR(term(w, "d0.loss_cls"), 0.1 * term(base, "d0.loss_cls") / 4, 1e-6);
+  EXPECT_NEAR(term(w, "loss_pts"), term(base, "loss_pts") / 4, 1e-6);
+  EXPECT_DOUBLE_EQ(term(w, "d0.loss_dir"), 0.0);
   o.loss.layer_weights = {1.0, 1.0, 1.0};
   DTCL_EXPECT_THROW_WITH((void)Criterion(o)(pred, kNoHistory, batch()),
                          "loss.layer_weights: expected 2 weights (one per decoder layer), got 3");
@@ -146,12 +149,12 @@ TEST(Criterion, OneToManyBranchUsesRepeatedGt) {
   o.loss.one2many.enabled = true;
   o.loss.one2many.repeats = 3;
   const auto t = Criterion(o)(pred, kNoHistory, batch());
-  ASSERT_EQ(t.o2m_layers.size(), static_cast<size_t>(kL));
+  ASSERT_EQ(t.o2m_matches.size(), static_cast<size_t>(kL));
   const auto n = names(t);
-  EXPECT_EQ(std::count(n.begin(), n.end(), "o2m.loss_pts"), 1);
-  EXPECT_EQ(std::count(n.begin(), n.end(), "o2m.d0.loss_cls"), 1);
+  EXPECT_EQ(std::count(n.begin(), n.end(), "loss_pts_one2many"), 1);
+  EXPECT_EQ(std::count(n.begin(), n.end(), "d0.loss_cls_one2many"), 1);
   o.loss.one2many.enabled = false;
-  EXPECT_TRUE(Criterion(o)(pred, kNoHistory, batch()).o2m_layers.empty());
+  EXPECT_TRUE(Criterion(o)(pred, kNoHistory, batch()).o2m_matches.empty());
   // On, but the forward made no one-to-many predictions: named, not skipped.
   o.loss.one2many.enabled = true;
   DTCL_EXPECT_THROW_CONTAINS((void)Criterion(o)(predictions(1), kNoHistory, batch()),
@@ -163,21 +166,23 @@ TEST(Criterion, EmptyGtAllBackgroundIsFinite) {
   const auto pred = predictions(3);
   const auto hist = predictions(4);
   const auto t = crit(pred, {hist}, batch(/*empty=*/true));
-  EXPECT_TRUE(std::isfinite(t.total.item<double>()));
-  EXPECT_DOUBLE_EQ(t.layers.back().pts.item<double>(), 0.0);
-  EXPECT_DOUBLE_EQ(t.cst.item<double>(), 0.0);  // no matched v
-  t.total.backward();
+  EXPECT_TRUE(std::isfinite(t.losses.total.item<double>()));
+  EXPECT_DOUBLE_EQ(term(t, "loss_pts"), 0.0);
+  EXPECT_DOUBLE_EQ(term(t, "loss_cst"), 0.0);  // no matched v
+  t.losses.total.backward();
 }
 
-TEST(Criterion, NonFiniteTermIsNamedAndTotalIsNan) {
+TEST(Criterion, NonFiniteTermStaysInTheTermsAndTheTotal) {
+  // The trainer's guard names the term; the criterion neither throws nor
+  // reads the values (no device sync per term).
   Criterion crit(current_only_options());
   auto pred = predictions(1);
   pred.semantic_logits = at::full({1, kC + 1, kH, kW}, std::numeric_limits<float>::quiet_NaN());
   const auto t = crit(pred, kNoHistory, batch());
-  EXPECT_EQ(t.non_finite, "loss_seg");
-  EXPECT_TRUE(std::isnan(t.total.item<double>()));
-  EXPECT_TRUE(std::isnan(t.seg.item<double>()));
-  EXPECT_TRUE(crit(predictions(1), kNoHistory, batch()).non_finite.empty());
+  EXPECT_TRUE(std::isnan(t.losses.total.item<double>()));
+  EXPECT_TRUE(std::isnan(term(t, "loss_vppsm_seg")));
+  EXPECT_TRUE(std::isfinite(term(t, "loss_cls")));
+  EXPECT_TRUE(std::isfinite(crit(predictions(1), kNoHistory, batch()).losses.total.item<double>()));
 }
 
 // H_w's output is what top-k reads; the instance loss on it is its only
@@ -191,11 +196,11 @@ TEST(Criterion, InstanceLossCoversWeightedAndOneToManyMaps) {
   const auto t = Criterion(o)(pred, kNoHistory, batch());
   const auto& tg = batch().current.targets.instance_masks;
   const auto dw = discriminative_loss(pred.weighted_instance_maps, tg, 0.5, 3.0);
-  EXPECT_NEAR(t.ins_var.item<double>(),
-              0.5 * (base.ins_var.item<double>() + dw.var.item<double>()), 1e-6);
-  EXPECT_NEAR(t.ins_dist.item<double>(),
-              0.5 * (base.ins_dist.item<double>() + 0.1 * dw.dist.item<double>()), 1e-6);
-  t.total.backward();
+  EXPECT_NEAR(term(t, "loss_ins_var"),
+              0.5 * (term(base, "loss_ins_var") + dw.var.item<double>()), 1e-6);
+  EXPECT_NEAR(term(t, "loss_ins_dist"),
+              0.5 * (term(base, "loss_ins_dist") + 0.1 * dw.dist.item<double>()), 1e-6);
+  t.losses.total.backward();
   EXPECT_GT(pred.weighted_instance_maps.grad().abs().sum().item<double>(), 0.0);
 
   // One-to-many maps: the same loss, times the one-to-many weight.
@@ -207,11 +212,11 @@ TEST(Criterion, InstanceLossCoversWeightedAndOneToManyMaps) {
   o.loss.one2many.weight = 0.5;
   const auto t2 = Criterion(o)(p2, kNoHistory, batch());
   const auto d2 = discriminative_loss(p2.o2m_instance_maps, tg, 0.5, 3.0);
-  EXPECT_NEAR(t2.o2m_ins_var.item<double>(), 0.5 * d2.var.item<double>(), 1e-6);
-  EXPECT_NEAR(t2.o2m_ins_dist.item<double>(), 0.5 * 0.1 * d2.dist.item<double>(), 1e-6);
+  EXPECT_NEAR(term(t2, "loss_ins_var_one2many"), 0.5 * d2.var.item<double>(), 1e-6);
+  EXPECT_NEAR(term(t2, "loss_ins_dist_one2many"), 0.5 * 0.1 * d2.dist.item<double>(), 1e-6);
   const auto n = names(t2);
-  EXPECT_EQ(std::count(n.begin(), n.end(), "o2m.loss_ins_var"), 1);
-  t2.total.backward();
+  EXPECT_EQ(std::count(n.begin(), n.end(), "loss_ins_var_one2many"), 1);
+  t2.losses.total.backward();
   EXPECT_GT(p2.o2m_instance_maps.grad().abs().sum().item<double>(), 0.0);
 }
 
@@ -236,8 +241,8 @@ TEST(Criterion, TwoHistoryFramesFeedBothLosses) {
   b1.history[0].targets = targets();
   b1.history2current_se2 = se2.slice(1, 1, 2).contiguous();
   const auto one1 = Criterion(only_mcl)(pred, {h1}, b1);
-  EXPECT_NEAR(two.mo.item<double>(), one0.mo.item<double>() + one1.mo.item<double>(), 1e-6);
-  EXPECT_GT(one1.mo.item<double>(), 0.0);
+  EXPECT_NEAR(term(two, "loss_mo"), term(one0, "loss_mo") + term(one1, "loss_mo"), 1e-6);
+  EXPECT_GT(term(one1, "loss_mo"), 0.0);
 
 }
 
@@ -285,20 +290,20 @@ TEST(Criterion, AifclSearchesPositivesOverEveryHistoryFrame) {
   se2[0][1][0][2] = 50.0;  // frame 2 back lies 50 m away: no positive within 2 m
   const auto a2 = Criterion(o)(pred, {h0, h1}, two_class_batch(se2, 2));
   const auto a0 = Criterion(o)(pred, {h0}, two_class_batch(se2.slice(1, 0, 1).contiguous(), 1));
-  EXPECT_GT(a0.cst.item<double>(), 0.0);
-  EXPECT_NEAR(a2.cst.item<double>(), a0.cst.item<double>(), 1e-6);
+  EXPECT_GT(term(a0, "loss_cst"), 0.0);
+  EXPECT_NEAR(term(a2, "loss_cst"), term(a0, "loss_cst"), 1e-6);
   // Frame 1 back moved away instead: the positives come from frame 2 back.
   se2[0][0][0][2] = 50.0;
   se2[0][1][0][2] = 0.0;
   const auto b2 = Criterion(o)(pred, {h0, h1}, two_class_batch(se2, 2));
   const auto b1 = Criterion(o)(pred, {h1}, two_class_batch(se2.slice(1, 1, 2).contiguous(), 1));
-  EXPECT_GT(b1.cst.item<double>(), 0.0);
-  EXPECT_NEAR(b2.cst.item<double>(), b1.cst.item<double>(), 1e-6);
-  EXPECT_GT(std::abs(b1.cst.item<double>() - a0.cst.item<double>()), 1e-6)
+  EXPECT_GT(term(b1, "loss_cst"), 0.0);
+  EXPECT_NEAR(term(b2, "loss_cst"), term(b1, "loss_cst"), 1e-6);
+  EXPECT_GT(std::abs(term(b1, "loss_cst") - term(a0, "loss_cst")), 1e-6)
       << "frames with different embeddings must give different losses";
   // Both frames away: nothing to contrast with.
   se2[0][1][0][2] = 50.0;
-  EXPECT_DOUBLE_EQ(Criterion(o)(pred, {h0, h1}, two_class_batch(se2, 2)).cst.item<double>(), 0.0);
+  EXPECT_DOUBLE_EQ(term(Criterion(o)(pred, {h0, h1}, two_class_batch(se2, 2)), "loss_cst"), 0.0);
 }
 
 }  // namespace

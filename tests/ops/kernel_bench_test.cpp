@@ -4,7 +4,7 @@
 
 #include <set>
 
-#include "ops/kernel_bench.h"
+#include "kernels/kernel_bench.h"
 #include "test_paths.h"
 
 namespace dtcl::ops {

@@ -7,11 +7,13 @@
 #include <cmath>
 #include <filesystem>
 
-#include "data/synth/synth_dataset.h"
+#include "data/dataset_factory.h"
+#include "synth/synth_dataset.h"
 #include "synth_test_options.h"
 #include "test_paths.h"
 #include "eval/map_json.h"
-#include "train/inference.h"
+#include "models/history_unroll.h"
+#include "predict/predict.h"
 #include "train/map_task.h"
 
 namespace dtcl::train {
@@ -22,8 +24,8 @@ namespace fs = std::filesystem;
 // Two scenes of two key frames, shared by the tests of this file.
 const std::string& dataset_root() {
   static const std::string root = [] {
-    const data::synth::SynthOptions o = test::synth_test_options("map_task_ds", 2, 2, 0);
-    data::synth::generate_dataset(o);
+    const synth::SynthOptions o = test::synth_test_options("map_task_ds", 2, 2, 0);
+    synth::generate_dataset(o);
     return o.out;
   }();
   return root;
@@ -85,7 +87,7 @@ TEST(MapTask, HistoryPredictionsAreComputedWithoutGradient) {
   MapTask task(cfg, torch::kCPU);
   task.load({{1}, 0});
   std::vector<models::MapPredictions> hist;
-  const models::MapPredictions cur = forward_with_history(task.mapper(), task.batch(), &hist);
+  const models::MapPredictions cur = models::forward_with_history(task.mapper(), task.batch(), &hist);
   ASSERT_EQ(hist.size(), 1u);
   ASSERT_TRUE(hist[0].cls_logits.defined());
   EXPECT_FALSE(hist[0].cls_logits.requires_grad());
@@ -125,7 +127,7 @@ TEST(MapTask, HistoryFramesRunInEvalModeAndLeaveBatchNormStatistics) {
   const auto after_current_only = buffers(*model);
   for (size_t i = 0; i < before.size(); ++i) model->buffers()[i].detach().copy_(before[i]);
   std::vector<models::MapPredictions> hist;
-  (void)forward_with_history(model, task.batch(), &hist);
+  (void)models::forward_with_history(model, task.batch(), &hist);
   EXPECT_TRUE(model->is_training());
   const auto after = buffers(*model);
   ASSERT_EQ(after.size(), after_current_only.size());
@@ -153,14 +155,14 @@ TEST(MapTask, EvaluationForwardsHistoryOnlyForTemporalFusion) {
   auto& model = task.mapper();
   model->eval();
   torch::NoGradGuard ng;
-  EXPECT_NO_THROW(forward_with_history(model, b, nullptr));
+  EXPECT_NO_THROW(models::forward_with_history(model, b, nullptr));
   const ExperimentConfig fused = tiny_config({"model.temporal_fusion=gru"});
   MapTask fused_task(fused, torch::kCPU);
   fused_task.load({{1}, 0});
   data::Batch fb = fused_task.batch();
   fb.history[0].images = torch::zeros({1});
   fused_task.mapper()->eval();
-  EXPECT_ANY_THROW(forward_with_history(fused_task.mapper(), fb, nullptr));
+  EXPECT_ANY_THROW(models::forward_with_history(fused_task.mapper(), fb, nullptr));
 }
 
 // Every VPPSM part learns: the weight module H_w (whose input top-k
@@ -187,9 +189,8 @@ TEST(MapTask, VppsmWeightModuleAndOneToManyHeadLearn) {
   for (const auto& w : watched) start.push_back(w.second.detach().clone());
   torch::optim::Adam opt(task.model().parameters(), torch::optim::AdamOptions(1e-3));
   for (int step = 0; step < 3; ++step) {
-    task.load({{0}, 0});
     opt.zero_grad();
-    task.forward_loss(single).total.backward();
+    forward_single(task, {{0}, 0}).total.backward();
     if (step == 0) {
       for (const auto& [n, p] : watched) {
         ASSERT_TRUE(p.grad().defined()) << n;
@@ -215,8 +216,7 @@ TEST(MapTask, RealStepsChangeParametersAndLowerTheLoss) {
   // Repeated steps on one sample: the loss of that sample must come down
   // (compared over the last steps, as the matching may switch early on).
   for (int step = 0; step < 8; ++step) {
-    task.load({{0}, 0});
-    LossTerms t = task.forward_loss(single);
+    LossTerms t = forward_single(task, {{0}, 0});
     ASSERT_TRUE(t.total.defined());
     const double v = t.total.item<double>();
     ASSERT_TRUE(std::isfinite(v)) << "step " << step;
@@ -273,8 +273,8 @@ TEST(Inference, PredictSamplesNeedsNeitherGtNorLidar) {
   s.gt.clear();
   torch::manual_seed(0);
   auto model = models::build_model(cfg.model, data::model_data_spec(cfg.data));
-  SplitPredictions p;
-  predict_samples(model, {s}, {0}, cfg, torch::kCPU, p);
+  predict::SplitPredictions p;
+  predict::predict_samples(model, {s}, {0}, cfg.data, torch::kCPU, p);
   ASSERT_EQ(p.tokens, std::vector<std::string>{s.current.token});
   // decode keeps the top min(50, queries x classes) = 8 x 3.
   EXPECT_EQ(p.preds[0].size(), 24u);

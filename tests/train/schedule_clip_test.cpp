@@ -1,5 +1,5 @@
-// Scheduler values, parameter groups, global-norm clipping, the non-finite
-// guard and the TensorBoard record format, each against hand-derived values.
+// Scheduler values, parameter groups, global-norm clipping, and the non-finite
+// guard, each against hand-derived values.
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
@@ -11,7 +11,6 @@
 #include "train/grad_clip.h"
 #include "train/lr_schedule.h"
 #include "train/optimizer.h"
-#include "train/tfevents.h"
 
 namespace dtcl::train {
 namespace {
@@ -84,6 +83,8 @@ TEST(ParamGroups, BackboneMultiplierAndNoDecay) {
   c.lr = 1e-3;
   c.weight_decay = 0.05;
   c.backbone_lr_mult = 0.1;
+  c.no_decay_norm = true;
+  c.no_decay_bias = true;
   c.no_decay_embedding = true;
   const auto groups = make_param_groups(net, c, 2e-3);
   ASSERT_EQ(groups.size(), 4u);
@@ -108,8 +109,25 @@ TEST(ParamGroups, BackboneMultiplierAndNoDecay) {
       0.0);
 }
 
+TEST(ParamGroups, EveryParameterDecaysByDefaultAsMmcv) {
+  // mmcv's DefaultOptimizerConstructor without paramwise_cfg decays biases
+  // and norms too.
+  const OptimizerConfig d;
+  EXPECT_FALSE(is_no_decay("decoder.layers.0.bias", 1, d));
+  EXPECT_FALSE(is_no_decay("neck.bn1.weight", 4, d));
+  EXPECT_FALSE(is_no_decay("query_embed", 2, d));
+  Net net;
+  const auto groups = make_param_groups(net, d, 1e-3);
+  size_t decayed = 0;
+  for (const auto& g : groups)
+    if (g.weight_decay > 0) decayed += g.param_names.size();
+  EXPECT_EQ(decayed, net.parameters().size());
+}
+
 TEST(ParamGroups, EmbeddingsDecayUnlessConfigured) {
   OptimizerConfig c;
+  c.no_decay_norm = true;
+  c.no_decay_bias = true;
   EXPECT_FALSE(is_no_decay("query_embed", 2, c));
   EXPECT_TRUE(is_no_decay("decoder.layers.0.bias", 1, c));
   EXPECT_TRUE(is_no_decay("neck.bn1.weight", 4, c));
@@ -181,48 +199,6 @@ TEST(NonFiniteGuard, SkipsAndStopsAfterPatience) {
   DTCL_EXPECT_THROW_WITH(g.check(6, {{"loss_cls", 0.5}, {"loss_mo", nan}}),
                          "train: 3 non-finite steps in a row (last: loss_mo); stopping — lower "
                          "the lr, enable clipping or check the data");
-}
-
-TEST(TfEvents, Crc32cKnownVector) {
-  const std::string s = "123456789";
-  EXPECT_EQ(crc32c(s.data(), s.size()), 0xE3069283u);
-  const uint32_t c = 0xE3069283u;
-  EXPECT_EQ(masked_crc32c(s.data(), s.size()), ((c >> 15) | (c << 17)) + 0xa282ead8u);
-}
-
-TEST(TfEvents, ScalarEventBytes) {
-  const std::string ev = encode_scalar_event(0.0, 1, "a", 1.0f);
-  // Event{1: double 0, 2: varint 1, 5: Summary{1: Value{1: "a", 2: float 1}}}
-  const unsigned char expected[] = {0x09, 0, 0, 0, 0, 0, 0, 0, 0, 0x10, 0x01, 0x2a, 0x0a,
-                                    0x0a, 0x08, 0x0a, 0x01, 'a', 0x15, 0x00, 0x00, 0x80, 0x3f};
-  ASSERT_EQ(ev.size(), sizeof(expected));
-  for (size_t i = 0; i < ev.size(); ++i) {
-    EXPECT_EQ(static_cast<unsigned char>(ev[i]), expected[i]) << "byte " << i;
-  }
-  const std::string rec = frame_record(ev);
-  ASSERT_EQ(rec.size(), 8 + 4 + ev.size() + 4);
-  EXPECT_EQ(static_cast<unsigned char>(rec[0]), ev.size());
-}
-
-TEST(TfEvents, WriterRoundTrip) {
-  const std::string dir = test::make_temp_dir("tfevents");
-  std::string path;
-  {
-    TfEventsWriter w(dir);
-    w.add_scalar("train/loss", 2.5, 10);
-    w.add_scalar("train/lr", 1e-4, 10);
-    w.add_scalar("train/loss", 1.25, 20);
-    path = w.path();
-  }
-  EXPECT_NE(path.find("/events.out.tfevents."), std::string::npos);
-  const auto s = read_tfevents_scalars(path);
-  ASSERT_EQ(s.size(), 3u);
-  EXPECT_EQ(s[0].tag, "train/loss");
-  EXPECT_EQ(s[0].step, 10);
-  EXPECT_FLOAT_EQ(s[0].value, 2.5f);
-  EXPECT_FLOAT_EQ(s[1].value, 1e-4f);
-  EXPECT_EQ(s[2].step, 20);
-  EXPECT_FLOAT_EQ(s[2].value, 1.25f);
 }
 
 }  // namespace

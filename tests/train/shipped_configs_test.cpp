@@ -28,14 +28,14 @@ namespace {
 namespace fs = std::filesystem;
 
 // A small world per format, generated once per test process.
-const std::string& world(data::synth::OutputFormat format) {
-  static std::map<data::synth::OutputFormat, std::string> roots;
+const std::string& world(synth::OutputFormat format) {
+  static std::map<synth::OutputFormat, std::string> roots;
   auto it = roots.find(format);
   if (it != roots.end()) return it->second;
-  const bool av2 = format == data::synth::OutputFormat::kAv2;
+  const bool av2 = format == synth::OutputFormat::kAv2;
   auto o = test::synth_test_options(av2 ? "shipped_av2" : "shipped_nusc", 2, 2, 7);
   o.format = format;
-  data::synth::generate_dataset(o);
+  synth::generate_dataset(o);
   return roots[format] = o.out;
 }
 
@@ -65,9 +65,11 @@ std::map<std::string, std::set<std::string>> documented_families() {
 
 // The family of a logged term name (criterion.h lists the names).
 std::string family(const std::string& name) {
-  if (name == "o2m.loss_ins_var" || name == "o2m.loss_ins_dist") return "vppsm";
-  if (name.rfind("o2m.", 0) == 0) return "one2many";
-  if (name == "loss_ins_var" || name == "loss_ins_dist" || name == "loss_seg") return "vppsm";
+  if (name == "loss_ins_var_one2many" || name == "loss_ins_dist_one2many") return "vppsm";
+  const std::string o2m = "_one2many";
+  if (name.size() > o2m.size() && name.compare(name.size() - o2m.size(), o2m.size(), o2m) == 0)
+    return "one2many";
+  if (name == "loss_ins_var" || name == "loss_ins_dist" || name == "loss_vppsm_seg") return "vppsm";
   if (name == "loss_cst") return "aifcl";
   if (name == "loss_mo") return "mcl";
   if (name == "loss_depth") return "depth";
@@ -94,8 +96,8 @@ TEST_P(ShippedConfig, OneStepTrainsTheDocumentedLossFamilies) {
   // The world of the config's format, read as the shipped config reads it.
   const auto shipped = load_experiment(file, {"model.backbone.pretrained=none"}).config;
   const bool av2 = shipped.data.dataset == data::DatasetKind::kArgoverse2;
-  const std::string root = world(av2 ? data::synth::OutputFormat::kAv2
-                                     : data::synth::OutputFormat::kNuscenes);
+  const std::string root = world(av2 ? synth::OutputFormat::kAv2
+                                     : synth::OutputFormat::kNuscenes);
   const auto synth_data = config::load_section<data::DataConfig>(root + "/config.yaml", "data");
   std::vector<std::string> sets{"data.root=" + root, "model.backbone.pretrained=none",
                                 "train.accumulate=1", "data.batch_size=1"};
@@ -113,8 +115,7 @@ TEST_P(ShippedConfig, OneStepTrainsTheDocumentedLossFamilies) {
   DistEnv env;
   Distributed single(env, std::chrono::seconds(30));
   task.model().train();
-  task.load({{0}, 0});
-  const LossTerms t = task.forward_loss(single);
+  const LossTerms t = forward_single(task, {{0}, 0});
   ASSERT_TRUE(std::isfinite(t.total.item<double>()));
   std::set<std::string> logged;
   for (const auto& [term, v] : t.terms) logged.insert(family(term));

@@ -51,19 +51,26 @@ class RegressionTask : public TrainTask {
   }
   torch::nn::Module& model() override { return *net_; }
   int64_t num_train_samples() const override { return x_.size(0); }
-  void load(const BatchRequest& req) override {
+  void begin_step() override { staged_.clear(); }
+  /// Counts: the samples, so the step's loss is the mean over all of them.
+  std::vector<double> load(const BatchRequest& req) override {
     const auto& idx = req.indices;
     auto t = torch::tensor(idx, torch::kLong);
-    bx_ = x_.index_select(0, t);
-    by_ = y_.index_select(0, t);
+    staged_.emplace_back(x_.index_select(0, t), y_.index_select(0, t));
     seen.push_back(idx);
+    return {static_cast<double>(idx.size())};
   }
-  LossTerms forward_loss(Distributed&) override {
-    auto pred = net_->forward(bx_);
-    auto mse = torch::mse_loss(pred, by_);
-    auto l1 = 0.1 * torch::l1_loss(pred, by_);
+  LossTerms forward_loss(size_t micro, const StepCounts& counts) override {
+    const auto& [bx, by] = staged_.at(micro);
+    const double w = static_cast<double>(bx.size(0)) / counts.local.at(0);
+    auto pred = net_->forward(bx);
+    auto mse = torch::mse_loss(pred, by) * w;
+    auto l1 = 0.1 * torch::l1_loss(pred, by) * w;
     if (nan_at_.count(calls_++)) mse = mse * std::numeric_limits<float>::quiet_NaN();
-    return {mse + l1, {{"loss_mse", mse.detach()}, {"loss_l1", l1.detach()}}};
+    LossTerms lt;
+    lt.add("loss_mse", mse);
+    lt.add("loss_l1", l1);
+    return lt;
   }
   /// "mAP" = exp(-MSE over every sample), so a better fit scores higher.
   nlohmann::json evaluate(Distributed&) override {
@@ -76,7 +83,8 @@ class RegressionTask : public TrainTask {
  private:
   std::set<int> nan_at_;
   int calls_ = 0;
-  torch::Tensor x_, y_, bx_, by_;
+  torch::Tensor x_, y_;
+  std::vector<std::pair<torch::Tensor, torch::Tensor>> staged_;
 };
 
 TrainerOptions tiny_options(const std::string& work_dir) {
@@ -178,6 +186,31 @@ TEST(Trainer, ResumeReproducesUninterruptedLosses) {
   EXPECT_EQ(meta.iter, 12);
   EXPECT_EQ(meta.config_hash, "cfg");
   EXPECT_TRUE(std::filesystem::is_directory(dir_a + "/tb"));
+}
+
+// train.max_iters counts the run's steps from step 0 (mmcv's max_iters): a
+// run stopped at 3 and resumed with max_iters 5 runs 2 more steps, and once
+// more with the same command none.
+TEST(Trainer, MaxItersCountsTheRunNotTheProcess) {
+  const std::string dir = test::make_temp_dir("max_iters_run");
+  Distributed single(DistEnv{}, std::chrono::seconds(10));
+  auto o = tiny_options(dir);
+  o.cfg.eval_interval = 0;
+  o.cfg.max_iters = 3;
+  RegressionTask a(8, 0.0);
+  EXPECT_EQ(Trainer(o, a, single).run().end_iter, 3);
+  o.resume = ResumeFrom::latest();
+  o.cfg.max_iters = 5;
+  RegressionTask b(8, 0.0);
+  const TrainResult rb = Trainer(o, b, single).run();
+  EXPECT_EQ(rb.start_iter, 3);
+  EXPECT_EQ(rb.end_iter, 5);
+  EXPECT_EQ(rb.losses.size(), 2u);
+  RegressionTask c(8, 0.0);
+  const TrainResult rc = Trainer(o, c, single).run();
+  EXPECT_EQ(rc.start_iter, 5);
+  EXPECT_EQ(rc.end_iter, 5);
+  EXPECT_TRUE(rc.losses.empty());
 }
 
 TEST(Trainer, AStoppedRunIsEvaluatedAndCanBecomeBest) {

@@ -75,8 +75,26 @@ void vector_targets(const std::vector<const std::vector<MapInstance>*>& gts,
           pp[o + 1] = static_cast<float>(perms[static_cast<size_t>(s)][static_cast<size_t>(p)].y);
         }
     }
+    int64_t V = 0;
+    for (const auto& inst : gt) V += static_cast<int64_t>(inst.points.size());
+    at::Tensor verts = at::empty({V, 2}, at::kDouble);
+    at::Tensor starts = at::empty({G + 1}, at::kLong);
+    double* vp = verts.data_ptr<double>();
+    int64_t* sp = starts.data_ptr<int64_t>();
+    int64_t row = 0;
+    for (int64_t g = 0; g < G; ++g) {
+      sp[g] = row;
+      for (const auto& q : gt[static_cast<size_t>(g)].points) {
+        vp[2 * row] = q.x;
+        vp[2 * row + 1] = q.y;
+        ++row;
+      }
+    }
+    sp[G] = row;
     t.labels.push_back(labels);
     t.points.push_back(pts);
+    t.polyline_vertices.push_back(verts);
+    t.polyline_starts.push_back(starts);
   }
 }
 

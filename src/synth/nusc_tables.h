@@ -1,0 +1,79 @@
+// The 13 nuScenes tables (data.md §1.2) of a synthetic dataset, collected
+// row by row while scenes are generated and written as `<root>/<version>/
+// <table>.json` (one JSON array per table, tokens 32 hex digits).
+//
+//   NuscTables t(seed);
+//   t.add_scene(plan, rig, ego_poses, ...);   // see synth_dataset.cpp
+//   t.write(root + "/v1.0-mini");
+//
+// ego_pose tokens equal their sample_data tokens (as in nuScenes).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "core/geometry/pose.h"
+#include "synth/camera_rig.h"
+#include "synth/scene_plan.h"
+
+namespace dtcl::synth {
+
+/// The channels a synthetic sample has: the 6 cameras then LIDAR_TOP.
+constexpr int kNumChannels = 7;
+
+/// One captured blob of a key frame.
+struct Capture {
+  std::string filename;  ///< relative to the dataset root
+  int64_t timestamp = 0; ///< µs
+  Pose3 ego2global;      ///< at the blob's own timestamp
+  int width = 0, height = 0;
+};
+
+/// A vehicle annotation at a key frame (global frame).
+struct Annotation {
+  int vehicle = 0;
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  double yaw = 0;
+  double width = 0, length = 0, height = 0;
+  bool truck = false, moving = true;
+};
+
+class NuscTables {
+ public:
+  NuscTables(uint64_t seed, const Rig& rig, const std::string& location);
+
+  /// Adds one scene: captures[frame][channel] (channels in kNumChannels
+  /// order), annotations[frame].
+  void add_scene(const ScenePlan& scene, const std::vector<std::array<Capture, kNumChannels>>& captures,
+                 const std::vector<std::vector<Annotation>>& annotations);
+  /// The map table row (semantic-prior raster) for `filename`.
+  void set_map_raster(const std::string& filename) { map_filename_ = filename; }
+
+  /// Writes the 13 tables into `dir` (created if needed).
+  void write(const std::string& dir) const;
+
+  static const char* channel(int c);
+
+ private:
+  std::string token(uint64_t kind, uint64_t a = 0, uint64_t b = 0, uint64_t c = 0) const;
+  /// Token of key frame f of scene si, "" outside [0, n).
+  std::string sample_token(uint64_t si, int f, int n) const;
+  // The parts of add_scene: one calibrated sensor per channel; samples with
+  // their sample data and ego poses; instances with their annotation chains.
+  void add_calibrations(uint64_t si);
+  void add_samples(uint64_t si, const std::string& scene_token,
+                   const std::vector<std::array<Capture, kNumChannels>>& captures);
+  void add_annotations(uint64_t si, const std::vector<std::vector<Annotation>>& annotations);
+
+  uint64_t seed_;
+  Rig rig_;
+  std::string location_, map_filename_;
+  nlohmann::json scene_, sample_, sample_data_, ego_pose_, calibrated_sensor_, sensor_, log_,
+      instance_, sample_annotation_, category_, attribute_, visibility_;
+  std::vector<std::string> log_tokens_;
+};
+
+}  // namespace dtcl::synth

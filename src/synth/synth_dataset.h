@@ -1,0 +1,76 @@
+// `dtcl synth`: generates the synthetic driving world as a complete
+// nuScenes dataset (v1.0-mini tables, map expansion 1.3, key-frame JPEGs
+// and LIDAR_TOP .pcd.bin at 2 Hz), a splits file and a ready config.
+//
+//   SynthOptions o;
+//   o.out = "/tmp/synth";  o.scenes = 16;  o.seed = 0;  o.size = SizePreset::kTiny;
+//   SynthStats st = generate_dataset(o);
+//   // st.images_per_second, st.seconds; /tmp/synth/config.yaml is ready
+//
+// Layout written under o.out:
+//   v1.0-mini/*.json (13 tables)    maps/expansion/synth-town.json
+//   maps/<token>.png (semantic prior raster referenced by map.json)
+//   samples/CAM_*/<log>__CAM_*__<ts>.jpg   samples/LIDAR_TOP/<log>__LIDAR_TOP__<ts>.pcd.bin
+//   splits.json ({"train": [...], "val": [...], "mini_train", "mini_val"})
+//   config.yaml (_base_ = <base_config>, data.root = o.out)
+// Output is identical for a seed whatever `threads` is.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "synth/camera_rig.h"
+
+namespace dtcl::synth {
+
+/// What `dtcl synth` writes: a nuScenes dataset or Argoverse 2 sensor logs.
+enum class OutputFormat { kNuscenes, kAv2 };
+
+/// Parses "nuscenes" | "av2"; throws dtcl::Error(kUsage, "--format").
+OutputFormat parse_format(const std::string& name);
+
+struct SynthOptions {
+  std::string out;              ///< dataset root (created)
+  int scenes = 8;               ///< number of scenes (>= 1)
+  int frames = 10;              ///< key frames per scene (>= 2); AV2: lidar sweeps per log (10 Hz)
+  uint64_t seed = 0;
+  SizePreset size = SizePreset::kTiny;
+  int threads = 0;              ///< render threads; 0 = all cores
+  /// Absolute path written as `_base_` into config.yaml ("" = no config.yaml).
+  std::string base_config;
+  bool preview = false;         ///< also write <out>/preview.png (contact sheet; nuScenes only)
+  OutputFormat format = OutputFormat::kNuscenes;
+};
+
+struct SynthStats {
+  int scenes = 0, frames = 0, images = 0, sweeps = 0;
+  int train_scenes = 0, val_scenes = 0;
+  double seconds = 0;            ///< whole generation
+  double render_seconds = 0;     ///< images + sweeps (rendering and encoding)
+  double images_per_second = 0;  ///< camera images / render_seconds
+  int threads = 0;
+  std::string preview_path;      ///< set when options.preview
+};
+
+/// Generates the dataset in `options.format` (AV2: see av2_output.h).
+/// Throws dtcl::Error(kUsage) for bad options and dtcl::Error(kIo) when a
+/// file cannot be written.
+SynthStats generate_dataset(const SynthOptions& options);
+
+/// The first lines of DIR/config.yaml: a comment naming the generator
+/// options, `_base_: <options.base_config>`, `data:` and `  root: <root>`.
+std::string config_yaml_head(const SynthOptions& options, const std::string& root);
+
+/// Render threads for `options.threads` (0 = all cores).
+int render_threads(const SynthOptions& options);
+
+/// Scene names of the validation split for `scenes` scenes: every fifth
+/// scene (scene-0005, scene-0010, ...); with fewer than 5 scenes the last
+/// one; with one scene it is in both splits.
+std::vector<int> val_scene_indices(int scenes);
+
+/// Intersections per side of the world grid for a scene count.
+int world_nodes_for(int scenes);
+
+}  // namespace dtcl::synth

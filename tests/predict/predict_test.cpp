@@ -1,0 +1,62 @@
+// Prediction helpers: results files round-trip through the MapTR reader with
+// provenance, the split hash, and the summary's layout.
+#include <gtest/gtest.h>
+
+#include "eval/map_json.h"
+#include "predict/predict.h"
+#include "test_paths.h"
+#include "train/experiment_config.h"
+
+namespace dtcl::predict {
+namespace {
+
+TEST(Predict, SplitHashDependsOnNameAndTokenOrder) {
+  EXPECT_EQ(split_hash("a", {"x", "y"}), split_hash("a", {"x", "y"}));
+  EXPECT_NE(split_hash("a", {"x", "y"}), split_hash("a", {"y", "x"}));
+  EXPECT_NE(split_hash("a", {"x", "y"}), split_hash("b", {"x", "y"}));
+  // Token boundaries count: ["xy"] is not ["x", "y"].
+  EXPECT_NE(split_hash("a", {"xy"}), split_hash("a", {"x", "y"}));
+}
+
+TEST(Predict, ResultsJsonRoundTripsWithProvenance) {
+  train::ExperimentConfig cfg;
+  SplitPredictions p;
+  p.tokens = {"s0", "s1"};
+  p.preds = {{{2, 0.75, {{1.0, 2.0}, {3.0, 4.0}}}}, {}};
+  p.gts = {{}, {}};
+  const std::string path = test::make_temp_dir("inference_results") + "/r.json";
+  write_results_json(path, p, cfg.data.classes, "cfg123", "ds456", "ckpt.ckpt");
+  const auto rf = eval::read_results_file(path, cfg.data.classes);
+  EXPECT_EQ(rf.tokens, p.tokens);
+  ASSERT_EQ(rf.vectors[0].size(), 1u);
+  EXPECT_EQ(rf.vectors[0][0].label, 2);
+  EXPECT_DOUBLE_EQ(rf.vectors[0][0].score, 0.75);
+  EXPECT_DOUBLE_EQ(rf.vectors[0][0].points[1].y, 4.0);
+  EXPECT_TRUE(rf.vectors[1].empty());
+  EXPECT_EQ(rf.meta["config_hash"], "cfg123");
+  EXPECT_EQ(rf.meta["dataset_cache_hash"], "ds456");
+  EXPECT_EQ(rf.meta["checkpoint"], "ckpt.ckpt");
+}
+
+TEST(Predict, SummaryAveragesThresholdsPerClass) {
+  eval::EvalResult r;
+  r.class_names = {"divider", "boundary"};
+  r.ap_mean = {0.25, 0.5};
+  r.map = 0.375;
+  const nlohmann::json j = eval_summary(r, 12.5);
+  EXPECT_DOUBLE_EQ(j["mAP"].get<double>(), 0.375);
+  EXPECT_DOUBLE_EQ(j["AP"]["divider"].get<double>(), 0.25);
+  EXPECT_DOUBLE_EQ(j["AP"]["boundary"].get<double>(), 0.5);
+  EXPECT_DOUBLE_EQ(j["fps"].get<double>(), 12.5);
+}
+
+TEST(Predict, FpsCountsSamplesPerForwardSecond) {
+  SplitPredictions p;
+  EXPECT_EQ(p.fps(), 0.0);
+  p.tokens = {"a", "b", "c", "d"};
+  p.forward_seconds = 2.0;
+  EXPECT_DOUBLE_EQ(p.fps(), 2.0);
+}
+
+}  // namespace
+}  // namespace dtcl::predict
