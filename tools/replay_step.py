@@ -29,9 +29,16 @@ import torch
 
 
 def hungarian(cost):
-    """Min-cost assignment of every row of cost [n, m] (n <= m) to a distinct
-    column (Kuhn-Munkres with potentials). Returns col[row]."""
+    """Min-cost assignment of min(n, m) pairs of cost [n, m] (Kuhn-Munkres
+    with potentials, as scipy's linear_sum_assignment for a rectangular
+    matrix). Returns col[row], -1 for a row left out."""
     n, m = cost.shape
+    if n > m:
+        row_of_col = hungarian(cost.T)
+        col = [-1] * n
+        for j, i in enumerate(row_of_col):
+            col[i] = j
+        return col
     inf = float("inf")
     u = [0.0] * (n + 1)
     v = [0.0] * (m + 1)
@@ -161,8 +168,22 @@ def main():
             cost = cc + 5.0 * best
             col = hungarian(cost.t().numpy())                 # query of each GT
             rec = load(f"assign_l{l}_s{b}.npy")
+            if [int(x) for x in rec[:, 0]] != col:
+                # Another assignment of the same total cost (identical GT
+                # instances, say) is a tie, not a difference: either is a
+                # minimum of linear_sum_assignment.
+                ours = sum(float(cost[int(rec[gi, 0]), gi]) for gi in range(g) if rec[gi, 0] >= 0)
+                best_total = sum(float(cost[col[gi], gi]) for gi in range(g) if col[gi] >= 0)
+                if abs(ours - best_total) <= 1e-9 * max(1.0, abs(best_total)):
+                    print(f"tie  layer {l} sample {b}: an equal-cost assignment ({best_total:.9g})")
+                    col = [int(x) for x in rec[:, 0]]
+                else:
+                    same = False
             for gi in range(g):
                 q = col[gi]
+                if q < 0:  # more instances than queries: this one is unmatched
+                    same &= int(rec[gi, 0]) == -1
+                    continue
                 if int(rec[gi, 0]) != q or int(rec[gi, 1]) != int(order[q, gi]):
                     same = False
                 target[b, q, labels[b][gi]] = 1.0

@@ -12,7 +12,7 @@ namespace dtcl::cli {
 int run_convert_weights(const Args& args) {
   ArgParser p("convert-weights",
               "Import a MapTR / MapTRv2 mmdet3d checkpoint (.pth) into a dtcl checkpoint of "
-              "the network a config builds (tables: src/train/maptr_weight_map.cpp).");
+              "the network a config builds (tables: src/weights/maptr_weight_map.cpp).");
   p.positional("SRC",
                "the mmdet3d checkpoint (torch.save zip: {meta, state_dict} or a state dict)");
   p.option("--from", "maptr|maptrv2", "the source's parameter-name table");

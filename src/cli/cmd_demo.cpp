@@ -120,7 +120,7 @@ train::TrainResult train_schedule(const train::ResolvedConfig& rc, const DemoPat
 // True when the run ended on train.time_budget_minutes: neither the end of
 // the schedule, nor a signal, nor train.max_iters.
 bool stopped_by_budget(const train::TrainResult& tr, const train::TrainConfig& tc) {
-  const bool by_iters = tc.max_iters > 0 && tr.end_iter - tr.start_iter >= tc.max_iters;
+  const bool by_iters = tc.max_iters > 0 && tr.end_iter >= tc.max_iters;
   return !tr.completed && !tr.interrupted && !by_iters;
 }
 
@@ -204,7 +204,7 @@ void print_summary(const train::TrainResult& tr, const train::TrainConfig& tc, c
     how += " -- STOPPED by the time budget of " + format_duration(60.0 * tc.time_budget_minutes) +
            " before the end of the schedule: this score is not the demo's reproducible number";
   } else if (tc.max_iters > 0 && !tr.completed && !tr.interrupted) {
-    how += " (train.max_iters " + std::to_string(tc.max_iters) + " of this run)";
+    how += " (train.max_iters " + std::to_string(tc.max_iters) + " of the run)";
   } else if (tr.interrupted) {
     how += " -- interrupted; run the demo again to continue";
   } else if (tr.completed) {

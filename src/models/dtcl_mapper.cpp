@@ -99,7 +99,7 @@ DTCLMapperImpl::DTCLMapperImpl(const DTCLMapperOptions& options) : options_(opti
                                                       .contrastive_dims(m.contrastive_dims)));
 }
 
-MapPredictions DTCLMapperImpl::forward(const data::FrameBatch& frame, const ForwardOptions& opts) {
+MapPredictions DTCLMapperImpl::forward(const CameraInputs& frame, const ForwardOptions& opts) {
   const ModelConfig& m = options_.model();
   const auto& images = frame.images;
   TORCH_CHECK(images.defined() && images.dim() == 5 && images.size(2) == 3,
@@ -112,7 +112,7 @@ MapPredictions DTCLMapperImpl::forward(const data::FrameBatch& frame, const Forw
 
   // GridMask: one draw for every camera of every sample (MapTR masks the
   // [B·N, C, H, W] stack at once), in training only.
-  at::Tensor cams = images.flatten(0, 1);
+  at::Tensor flat = images.flatten(0, 1);
   if (m.grid_mask.enabled && is_training()) {
     GridMaskOptions g;
     g.enabled = true;
@@ -120,19 +120,19 @@ MapPredictions DTCLMapperImpl::forward(const data::FrameBatch& frame, const Forw
     g.ratio = m.grid_mask.ratio;
     g.mode = m.grid_mask.mode;
     std::mt19937_64 rng(opts.augment_seed);
-    cams = apply_grid_mask(cams, rng, g);
+    flat = apply_grid_mask(flat, rng, g);
   }
   MapPredictions out;
-  if (opts.keep_backbone_input) out.backbone_images = cams.detach().view_as(images);
+  if (opts.keep_backbone_input) out.backbone_images = flat.detach().view_as(images);
   std::vector<torch::Tensor> feats;
   if (opts.autocast_backbone) {
     at::autocast::set_enabled(true);
-    feats = neck->forward(backbone->forward(cams));
+    feats = neck->forward(backbone->forward(flat));
     at::autocast::set_enabled(false);
     at::autocast::clear_cache();
     for (auto& f : feats) f = f.to(torch::kFloat);
   } else {
-    feats = neck->forward(backbone->forward(cams));
+    feats = neck->forward(backbone->forward(flat));
   }
   for (auto& f : feats) f = f.view({B, N, C, f.size(2), f.size(3)});
 

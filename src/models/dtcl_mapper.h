@@ -19,6 +19,7 @@
 #include "data/batch.h"
 #include "data/model_data_spec.h"
 #include "models/bev_former_encoder.h"
+#include "models/camera_inputs.h"
 #include "models/fpn.h"
 #include "models/grid_mask.h"
 #include "models/linear.h"
@@ -67,10 +68,14 @@ struct DTCLMapperOptions {
 class DTCLMapperImpl : public torch::nn::Module {
  public:
   explicit DTCLMapperImpl(const DTCLMapperOptions& options);
-  /// frame: images [B, N, 3, H, W] plus the matrices the view transformer
+  /// cams: images [B, N, 3, H, W] plus the matrices the view transformer
   /// needs (model2img for gkt / bevformer; intrinsics, cam2model, img_aug for
   /// lss) and can_bus [B, 18] (gkt / bevformer with use_can_bus).
-  MapPredictions forward(const data::FrameBatch& frame, const ForwardOptions& opts = {});
+  MapPredictions forward(const CameraInputs& cams, const ForwardOptions& opts = {});
+  /// The sensor inputs of a loaded frame (CameraInputs::of).
+  MapPredictions forward(const data::FrameBatch& frame, const ForwardOptions& opts = {}) {
+    return forward(CameraInputs::of(frame), opts);
+  }
   const DTCLMapperOptions& options() const { return options_; }
 
   ResNet backbone{nullptr};

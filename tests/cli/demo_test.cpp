@@ -72,9 +72,9 @@ TEST(DemoCli, TrainsEvaluatesAndDraws) {
   EXPECT_EQ(m.at("checkpoint").get<std::string>(), work + "/checkpoints/iter_000000003.ckpt");
 
   // A second demo in the same work directory resumes instead of starting
-  // over: max_iters counts this run's steps, so 3 + 2 = 5.
+  // over: max_iters counts the run's steps (mmcv's), so it stops at 5.
   const auto again = run_dtcl("demo --scenes 2 --data " + demo_world() + " --work-dir " + work +
-                              " --minutes 10 --pictures 0 --set train.max_iters=2 --set train.eval_interval=100");
+                              " --minutes 10 --pictures 0 --set train.max_iters=5 --set train.eval_interval=100");
   ASSERT_EQ(again.code, 0) << again.output;
   EXPECT_TRUE(has(again.output, "resumed from " + work + "/checkpoints/iter_000000003.ckpt at iteration 3"))
       << again.output;

@@ -171,7 +171,9 @@ void expect_stop_by_signal(int sig, int want_code) {
   ASSERT_TRUE(fs::exists(ckpt(work, iter))) << out;
   EXPECT_EQ(dtcl::train::read_checkpoint_meta(ckpt(work, iter)).iter, iter);
   if (sig != SIGTERM) return;
-  const auto r = run_dtcl(train_args(work, "--resume auto --set train.max_iters=1"));
+  // max_iters counts the run's steps: one more than the checkpoint's.
+  const auto r = run_dtcl(
+      train_args(work, "--resume auto --set train.max_iters=" + std::to_string(iter + 1)));
   EXPECT_EQ(r.code, 0) << r.output;
   EXPECT_TRUE(has(r.output, "resumed from " + ckpt(work, iter) + " at iteration " + std::to_string(iter)))
       << r.output;
@@ -195,7 +197,8 @@ TEST(FaultsCli, ResumeAutoSkipsADamagedNewestCheckpoint) {
   const auto direct = run_dtcl(train_args(work, "--resume " + ckpt(work, 2) + " --set train.max_iters=1"));
   EXPECT_NE(direct.code, 0) << direct.output;
   EXPECT_TRUE(has(direct.output, ckpt(work, 2) + ": damaged checkpoint: entry '")) << direct.output;
-  const auto r = run_dtcl(train_args(work, "--resume auto --set train.max_iters=1"));
+  // max_iters counts the run's steps: checkpoint 1, then step 2.
+  const auto r = run_dtcl(train_args(work, "--resume auto --set train.max_iters=2"));
   EXPECT_EQ(r.code, 0) << r.output;
   EXPECT_TRUE(has(r.output, "resume auto: skipping damaged checkpoint " + ckpt(work, 2) + ": entry '"))
       << r.output;
@@ -260,7 +263,7 @@ TEST(FaultsCli, CheckpointWriteCutShortIsAnErrorAndThePreviousOneIsResumed) {
   const std::string before = dtcl::io::read_file(good);
   // A file-size limit of half a checkpoint: the next checkpoint cannot be
   // written, as on a full disk.
-  Proc p = spawn(train_args(work, "--resume auto --set train.max_iters=1"), work + "/log.txt", {},
+  Proc p = spawn(train_args(work, "--resume auto --set train.max_iters=2"), work + "/log.txt", {},
                  static_cast<rlim_t>(size / 2));
   p.wait_exit(120);
   const std::string out = p.output();
@@ -270,7 +273,7 @@ TEST(FaultsCli, CheckpointWriteCutShortIsAnErrorAndThePreviousOneIsResumed) {
   EXPECT_TRUE(has(out, "disk full")) << out;
   EXPECT_FALSE(fs::exists(ckpt(work, 2)));
   EXPECT_EQ(dtcl::io::read_file(good), before);
-  const auto again = run_dtcl(train_args(work, "--resume auto --set train.max_iters=1"));
+  const auto again = run_dtcl(train_args(work, "--resume auto --set train.max_iters=2"));
   EXPECT_EQ(again.code, 0) << again.output;
   EXPECT_TRUE(has(again.output, "resumed from " + good + " at iteration 1")) << again.output;
 }

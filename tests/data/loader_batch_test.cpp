@@ -246,6 +246,46 @@ TEST(LoaderBatch, LoadBatchReplacesOrDropsABadSample) {
                                   "data.skip_bad_samples: true to skip such samples)");
 }
 
+// A reader whose sample `empty` has no GT (a frame with no map element in
+// range), the rest as the wrapped one.
+class WithoutGtAt : public Dataset {
+ public:
+  WithoutGtAt(std::shared_ptr<const Dataset> ds, size_t empty) : ds_(std::move(ds)), empty_(empty) {}
+  std::string name() const override { return ds_->name(); }
+  size_t size() const override { return ds_->size(); }
+  Sample sample(size_t i) const override {
+    Sample s = ds_->sample(i);
+    if (i == empty_) s.gt.clear();
+    return s;
+  }
+  const std::vector<std::string>& class_names() const override { return ds_->class_names(); }
+  std::vector<double> range() const override { return ds_->range(); }
+  std::string sample_token(size_t i) const override { return ds_->sample_token(i); }
+
+ private:
+  std::shared_ptr<const Dataset> ds_;
+  size_t empty_;
+};
+
+// MapTR's filter_empty_gt: training replaces a sample without GT by the
+// next one that has some (data.filter_empty_gt, what MapTask asks for).
+TEST(LoaderBatch, SamplesWithoutGtAreReplacedWhenAsked) {
+  World w(4);
+  w.cfg.rasters = false;
+  const WithoutGtAt ds(w.dataset(), 0);
+  ASSERT_GE(ds.size(), 2u);
+  LoadOptions lo;
+  lo.training = false;
+  lo.skip_empty_gt = true;
+  const LoadedBatch b = load_batch(ds, {0}, w.cfg, lo);
+  EXPECT_EQ(b.batch.current.tokens, (std::vector<std::string>{ds.sample_token(1)}));
+  EXPECT_EQ(b.skipped, 1);
+  lo.skip_empty_gt = false;
+  const LoadedBatch kept = load_batch(ds, {0}, w.cfg, lo);
+  EXPECT_EQ(kept.batch.current.tokens, (std::vector<std::string>{ds.sample_token(0)}));
+  EXPECT_EQ(kept.batch.current.targets.labels[0].size(0), 0);
+}
+
 // The sweep is read in the format the reader recorded, not guessed from the
 // file name; a frame without one is an error naming it.
 TEST(LoaderBatch, LidarSweepFollowsTheRecordedFormat) {

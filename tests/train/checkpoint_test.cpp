@@ -13,6 +13,7 @@
 #include "core/io/atomic_file.h"
 #include "test_paths.h"
 #include "train/checkpoint.h"
+#include "train/resume.h"
 
 namespace dtcl::train {
 namespace {
@@ -135,6 +136,35 @@ TEST(Checkpoint, MismatchedModelIsADataError) {
   DTCL_EXPECT_THROW_WITH(load_checkpoint(dir + "/a.ckpt", *two, nullptr),
                          dir + "/a.ckpt: does not match the model: no tensor '0.weight' in the "
                                "checkpoint");
+}
+
+// train.load_from (mmdet's load_checkpoint(strict=False)): what matches by
+// name and shape is copied, every other key is named.
+TEST(Checkpoint, PartialLoadCopiesMatchesAndNamesTheRest) {
+  const std::string dir = test::make_temp_dir("ckpt_partial");
+  torch::nn::Sequential a(torch::nn::Linear(3, 4), torch::nn::Linear(4, 2), torch::nn::Linear(1, 1));
+  save_checkpoint(dir + "/a.ckpt", *a, nullptr, CheckpointMeta{});
+  // Layer 0 matches, layer 1 has another shape, layer 2 is new; a's layer 2
+  // has another shape too.
+  torch::nn::Sequential b(torch::nn::Linear(3, 4), torch::nn::Linear(4, 5), torch::nn::Linear(2, 2));
+  const PartialLoad r = load_weights_partial(dir + "/a.ckpt", *b);
+  EXPECT_EQ(r.copied, 2);
+  EXPECT_TRUE(torch::equal(b[0]->as<torch::nn::LinearImpl>()->weight,
+                           a[0]->as<torch::nn::LinearImpl>()->weight));
+  ASSERT_EQ(r.mismatched.size(), 4u);
+  EXPECT_EQ(r.mismatched[0], "1.weight: [2, 4] in the checkpoint, [5, 4] in the model");
+  EXPECT_TRUE(r.missing.empty());
+  torch::nn::Sequential c(torch::nn::Linear(3, 4));
+  const PartialLoad rc = load_weights_partial(dir + "/a.ckpt", *c);
+  EXPECT_EQ(rc.copied, 2);
+  EXPECT_EQ(rc.unexpected, (std::vector<std::string>{"1.bias", "1.weight", "2.bias", "2.weight"}));
+  torch::nn::Sequential d(torch::nn::Linear(3, 4), torch::nn::Linear(4, 2), torch::nn::Linear(1, 1),
+                          torch::nn::Linear(1, 3));
+  EXPECT_EQ(load_weights_partial(dir + "/a.ckpt", *d).missing,
+            (std::vector<std::string>{"3.weight", "3.bias"}));
+  // Nothing in common is an error naming the file.
+  torch::nn::Sequential e(torch::nn::Linear(7, 7));
+  DTCL_EXPECT_THROW_CONTAINS(load_from(dir + "/a.ckpt", *e, false), "no tensor matches the model");
 }
 
 TEST(CheckpointManager, KeepsLastNAndFindsLatest) {

@@ -19,7 +19,7 @@ namespace {
 
 const std::string& world() {
   static const std::string root = [] {
-    const synth::SynthOptions o = test::synth_test_options("step_norm_ds", 2, 3, 3);
+    const synth::SynthOptions o = test::synth_test_options("step_norm_ds", 4, 3, 3);
     synth::generate_dataset(o);
     return o.out;
   }();

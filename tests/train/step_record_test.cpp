@@ -24,7 +24,7 @@ namespace fs = std::filesystem;
 
 const std::string& world() {
   static const std::string root = [] {
-    const synth::SynthOptions o = test::synth_test_options("step_record_ds", 2, 3, 5);
+    const synth::SynthOptions o = test::synth_test_options("step_record_ds", 4, 3, 5);
     synth::generate_dataset(o);
     return o.out;
   }();
