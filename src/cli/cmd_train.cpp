@@ -63,7 +63,8 @@ int run_train(const Args& args) {
   if (!resume && !loads) models::require_pretrained_file(rc.config.model.backbone.pretrained);
   train::RunOptions o;
   o.work_dir = p.get("--work-dir");
-  if (o.work_dir.empty()) o.work_dir = train::default_work_dir(rc.config);
+  // A step record keeps its resolved config beside it, not in a work dir.
+  if (o.work_dir.empty()) o.work_dir = dump.empty() ? train::default_work_dir(rc.config) : dump;
   o.resume = train::ResumeFrom::parse(p.get("--resume"));
   o.device = p.get("--device");
   o.deterministic = p.has("--deterministic");

@@ -21,9 +21,10 @@ std::string dtype_name(const at::Tensor& t) {
   }
 }
 
-/// [4, 4] with K in the top-left block, as MapTRv2's camera_intrinsics.
+/// [N, 4, 4] with each K [N, 3, 3] in the top-left block, as MapTRv2's
+/// camera_intrinsics.
 at::Tensor intrinsics4(const at::Tensor& k3) {
-  auto k = at::eye(4, k3.options().dtype(at::kDouble));
+  auto k = at::eye(4, k3.options().dtype(at::kDouble)).repeat({k3.size(0), 1, 1});
   k.narrow(-2, 0, 3).narrow(-1, 0, 3).copy_(k3);
   return k;
 }
