@@ -159,13 +159,15 @@ def main():
             g = labels[b].numel()
             if g == 0:
                 continue
-            gt_n = normalise(shifts[b], r)                   # [G, S, P, 2]
+            # The assigner runs in float32, as MapTR's does: near-equal
+            # orderings are told apart as there.
+            gt_n = normalise(shifts[b].float(), r)           # [G, S, P, 2]
             S = gt_n.shape[1]
-            cc = focal_cost(cls[l, b], labels[b]) * 2.0       # [Q, G]
-            pc = torch.cdist(pts[l, b].reshape(Q, -1), gt_n.reshape(g * S, -1), p=1)
+            cc = focal_cost(cls[l, b].float(), labels[b]) * 2.0   # [Q, G]
+            pc = torch.cdist(pts[l, b].float().reshape(Q, -1), gt_n.reshape(g * S, -1), p=1)
             pc = pc.view(Q, g, S)
             best, order = pc.min(-1)
-            cost = cc + 5.0 * best
+            cost = (cc + 5.0 * best).double()
             col = hungarian(cost.t().numpy())                 # query of each GT
             rec = load(f"assign_l{l}_s{b}.npy")
             if [int(x) for x in rec[:, 0]] != col:

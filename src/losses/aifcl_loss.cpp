@@ -96,7 +96,7 @@ AifclInputs aifcl_instances(const at::Tensor& points, const at::Tensor& embeddin
 
 at::Tensor aifcl_loss(const AifclInputs& cur, const AifclInputs& hist,
                       const at::Tensor& history2current_se2, int64_t num_classes,
-                      const AifclOptions& opt, AifclMemory* memory) {
+                      const AifclOptions& opt, AifclMemory* memory, AifclTrace* trace) {
   const auto b_size = static_cast<int64_t>(cur.size());
   TORCH_CHECK(static_cast<int64_t>(hist.size()) == b_size, "aifcl_loss: expected ", b_size,
               " history samples, got ", hist.size());
@@ -107,6 +107,9 @@ at::Tensor aifcl_loss(const AifclInputs& cur, const AifclInputs& hist,
   TORCH_CHECK(!opt.memory_bank || memory != nullptr,
               "aifcl_loss: memory_bank is on but no AifclMemory was given");
   const auto se2 = history2current_se2.detach().to(at::kCPU, at::kFloat);
+  if (trace != nullptr && memory != nullptr) {
+    for (const auto& t : memory->bank) trace->bank_before.push_back(t.defined() ? t.detach().cpu() : t);
+  }
   at::Tensor total;
   std::vector<std::vector<at::Tensor>> next_bank(static_cast<size_t>(num_classes));
   for (int64_t b = 0; b < b_size; ++b) {
@@ -130,10 +133,15 @@ at::Tensor aifcl_loss(const AifclInputs& cur, const AifclInputs& hist,
         if (o == c) continue;
         const auto n_idx = best_of_class(c_s, o, opt.num_negatives);
         if (!n_idx.empty()) negs.push_back(take(c_s.embeddings, n_idx).detach());
+        if (trace != nullptr)
+          for (int64_t i : n_idx) trace->negatives.push_back({b, c, o, 0, i});
         if (opt.memory_bank && static_cast<int64_t>(memory->bank.size()) > o &&
             memory->bank[static_cast<size_t>(o)].defined() &&
             memory->bank[static_cast<size_t>(o)].numel() > 0) {
           negs.push_back(memory->bank[static_cast<size_t>(o)].to(c_s.embeddings.device()));
+          if (trace != nullptr)
+            for (int64_t i = 0; i < memory->bank[static_cast<size_t>(o)].size(0); ++i)
+              trace->negatives.push_back({b, c, o, 1, i});
         }
       }
       if (negs.empty()) continue;
@@ -146,6 +154,7 @@ at::Tensor aifcl_loss(const AifclInputs& cur, const AifclInputs& hist,
         const auto [dmin, arg] = d.min(0);
         if (dmin.item<double>() > opt.radius) continue;  // no history match
         const int64_t h_idx = same[arg.item<int64_t>()].item<int64_t>();
+        if (trace != nullptr) trace->pairs.push_back({b, c, vi, h_idx});
         const auto v = c_s.embeddings[vi];
         const auto pos = h_s.embeddings[h_idx].detach().to(v.device(), v.scalar_type());
         logits.push_back(at::matmul(neg, v) - at::dot(v, pos));

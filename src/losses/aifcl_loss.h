@@ -22,6 +22,7 @@
 
 #include <ATen/ATen.h>
 
+#include <array>
 #include <vector>
 
 #include "losses/map_matcher.h"
@@ -67,11 +68,25 @@ struct AifclOptions {
   bool memory_bank = false;
 };
 
+/// What Algorithm 1 chose in one call, for a step record: every anchor v
+/// with its positive, and every negative of its (sample, class).
+struct AifclTrace {
+  /// (sample, class, v: row of the sample's current instances, k⁺: row of
+  /// its history instances).
+  std::vector<std::array<int64_t, 4>> pairs;
+  /// (sample, class, negative's label, source: 0 = current instances /
+  /// 1 = memory bank, row in that source).
+  std::vector<std::array<int64_t, 5>> negatives;
+  /// The memory bank as the call found it (bank_before[c]: [n_c, D]).
+  std::vector<at::Tensor> bank_before;
+};
+
 /// cur, hist: one entry per sample; history2current_se2: float [B, 3, 3]
 /// (history model frame → current model frame). `memory` may be null unless
-/// opt.memory_bank. Returns a float scalar.
+/// opt.memory_bank; `trace` (may be null) receives the sets chosen. Returns a
+/// float scalar.
 at::Tensor aifcl_loss(const AifclInputs& cur, const AifclInputs& hist,
                       const at::Tensor& history2current_se2, int64_t num_classes,
-                      const AifclOptions& opt, AifclMemory* memory);
+                      const AifclOptions& opt, AifclMemory* memory, AifclTrace* trace = nullptr);
 
 }  // namespace dtcl::losses

@@ -64,6 +64,7 @@ CriterionOutput Criterion::operator()(const models::MapPredictions& pred,
   out.norm = norm;
   StepInputs in{pred, history, batch, out.gts, norm};
   in.sample_weight = static_cast<double>(b_size) / norm.samples;
+  in.record = recording_;
   for (auto& t : terms_) t->add(in, out);
   return out;
 }

@@ -94,6 +94,18 @@ struct StepNormalisers {
   static StepNormalisers of_batch(const NormaliserCounts& c) { return of_step(c, c, 1); }
 };
 
+/// What DTCLMapper's own terms compared, kept when the criterion records
+/// (a step record lets an outside implementation of the paper's equations
+/// recompute them).
+struct CriterionRecord {
+  AifclInputs aifcl_current;   ///< AIFCL's current instances per sample
+  AifclInputs aifcl_history;   ///< the history instances, centres in the current frame
+  AifclTrace aifcl_trace;      ///< anchors, positives, negatives
+  at::Tensor mcl_current;      ///< float [B, C, H, W] occupancy of the current frame
+  std::vector<at::Tensor> mcl_history;  ///< [k]: history frame k warped into the current, [B, C, H, W]
+  std::vector<at::Tensor> mcl_valid;    ///< [k]: its valid cells
+};
+
 /// The criterion's result: the terms and the matching they used.
 struct CriterionOutput {
   LossTerms losses;
@@ -104,6 +116,7 @@ struct CriterionOutput {
   /// The current frame's targets as the terms read them, per sample.
   std::vector<NormalizedTargets> gts;
   StepNormalisers norm;  ///< what the terms were divided by
+  CriterionRecord record;  ///< filled when Criterion::set_recording(true)
 };
 
 /// The inputs every loss term reads in one forward.
@@ -115,6 +128,7 @@ struct StepInputs {
   const StepNormalisers& norm;
   /// B / norm.samples: the weight of this micro-batch's per-sample means.
   double sample_weight = 1.0;
+  bool record = false;  ///< fill CriterionOutput::record
 };
 
 /// One switched-on part of the loss; adds its terms to the output.
@@ -148,6 +162,9 @@ class Criterion {
                              const std::vector<models::MapPredictions>& history,
                              const data::Batch& batch);
 
+  /// Keep what DTCLMapper's terms compared in CriterionOutput::record.
+  void set_recording(bool on) { recording_ = on; }
+
   /// The config sections of the terms, in order ("loss", "loss.one2many", ...).
   std::vector<std::string> sections() const;
   /// The AIFCL negative bank kept across steps (loss.aifcl.memory_bank).
@@ -158,6 +175,7 @@ class Criterion {
   std::unique_ptr<CriterionOptions> opt_;  ///< on the heap: the terms hold references
   std::unique_ptr<AifclMemory> memory_;
   std::vector<std::unique_ptr<LossTerm>> terms_;
+  bool recording_ = false;
 };
 
 }  // namespace dtcl::losses

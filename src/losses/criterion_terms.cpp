@@ -170,8 +170,13 @@ class AifclTerm : public OptionsTerm {
                                      in.gts, opt_.range);
     const auto eye = at::eye(3).expand({b_size, 3, 3});
     AifclOptions ao{c.aifcl.max_v, c.aifcl.num_negatives, c.aifcl.radius, c.aifcl.memory_bank};
-    out.losses.add("loss_cst", aifcl_loss(cur, his, eye, opt_.num_classes, ao, memory_) *
+    out.losses.add("loss_cst", aifcl_loss(cur, his, eye, opt_.num_classes, ao, memory_,
+                                          in.record ? &out.record.aifcl_trace : nullptr) *
                                    (c.aifcl.weight * in.sample_weight));
+    if (in.record) {
+      out.record.aifcl_current = cur;
+      out.record.aifcl_history = his;
+    }
   }
 
  private:
@@ -205,8 +210,13 @@ class MclTerm : public OptionsTerm {
       const auto se2 = in.batch.history2current_se2.select(1, static_cast<int64_t>(k));
       const auto w = warp_to_current(his, se2.to(his.device()), grid_);
       const auto d = occupancy_discrepancy(w.grid, cur, w.valid, c.variant);
+      if (in.record) {
+        out.record.mcl_history.push_back(w.grid.detach());
+        out.record.mcl_valid.push_back(w.valid);
+      }
       sum = sum.defined() ? sum + d : d;
     }
+    if (in.record) out.record.mcl_current = cur.detach();
     out.losses.add("loss_mo", sum * (c.weight * in.sample_weight));
   }
 

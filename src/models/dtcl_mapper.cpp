@@ -161,6 +161,8 @@ MapPredictions DTCLMapperImpl::forward(const CameraInputs& frame, const ForwardO
     if (m.vppsm.weight_module) out.weighted_instance_maps = v.o2o.scores;
     query_pos = v.o2o.query_pos;
     ref = v.o2o.reference_points;
+    out.vppsm_indices = v.o2o.indices;
+    out.vppsm_reference_points = v.o2o.reference_points;
     if (o2m) {
       query_pos = torch::cat({query_pos, v.o2m.query_pos}, 1);
       ref = torch::cat({ref, v.o2m.reference_points}, 1);

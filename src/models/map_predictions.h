@@ -38,6 +38,11 @@ struct MapPredictions {
   at::Tensor depth;
   /// BEV features, float32 [B, C_bev, H_bev, W_bev] (row 0 = ymin).
   at::Tensor bev;
+  /// VPPSM's point pre-selection of the one-to-one queries: int64 [B, Q, P]
+  /// flat BEV cell of each point query, and float [B, Q·P, 2] its
+  /// normalised (u, v) reference point (no gradient); undefined without VPPSM.
+  at::Tensor vppsm_indices;
+  at::Tensor vppsm_reference_points;
   /// float [B, N, 3, H, W]: the images the backbone received (after
   /// GridMask); only with ForwardOptions::keep_backbone_input.
   at::Tensor backbone_images;

@@ -39,6 +39,7 @@ MapTask::MapTask(const ExperimentConfig& cfg, const c10::Device& device, MapTask
   criterion_ = std::make_unique<losses::Criterion>(criterion_options(cfg_));
   if (!opts_.record_dir.empty()) {
     recorder_ = std::make_unique<StepRecorder>(opts_.record_dir, cfg_, opts_.config_hash);
+    criterion_->set_recording(true);
   }
   dataset_hash_ = predict::split_hash(train_ds_->name(), {std::to_string(train_ds_->size())});
 }
@@ -105,6 +106,7 @@ void MapTask::after_step(const std::vector<std::string>& term_names,
                          const std::vector<double>& terms, double total) {
   if (recorder_ == nullptr) return;
   recorder_->finish(term_names, terms, total);
+  criterion_->set_recording(false);
   log::info("step record written to ", recorder_->dir(), " (", recorder_->num_samples(),
             " samples)");
   recorder_.reset();

@@ -61,6 +61,15 @@ void StepRecorder::write(const std::string& name, const at::Tensor& t, const std
   files_[name] = {{"shape", c.sizes().vec()}, {"dtype", dtype_name(c)}, {"what", what}};
 }
 
+void StepRecorder::keep_pred(const std::string& name, const at::Tensor& t, int64_t batch_dim,
+                             const std::string& what) {
+  if (!t.defined()) return;
+  const auto c = t.detach().cpu();
+  preds_[name].push_back(c.is_floating_point() ? c.to(at::kFloat) : c);
+  pred_what_[name] = what;
+  pred_batch_dim_[name] = batch_dim;
+}
+
 void StepRecorder::add_forward(const data::Batch& batch, const models::MapPredictions& pred,
                                const std::vector<models::MapPredictions>& history,
                                const losses::CriterionOutput& out) {
@@ -113,12 +122,7 @@ void StepRecorder::add_forward(const data::Batch& batch, const models::MapPredic
     }
   }
   auto keep = [&](const std::string& name, const at::Tensor& t, int64_t batch_dim,
-                  const std::string& what) {
-    if (!t.defined()) return;
-    preds_[name].push_back(t.detach().to(at::kFloat).cpu());
-    pred_what_[name] = what;
-    pred_batch_dim_[name] = batch_dim;
-  };
+                  const std::string& what) { keep_pred(name, t, batch_dim, what); };
   keep("pred_cls", pred.cls_logits, 1, "class logits of every decoder layer [L, B, Q, C]");
   keep("pred_pts", pred.points, 1, "points of every decoder layer, normalised to [0, 1] over the range");
   keep("pred_cls_one2many", pred.o2m_cls_logits, 1, "one-to-many class logits [L, B, Q', C]");
@@ -135,7 +139,67 @@ void StepRecorder::add_forward(const data::Batch& batch, const models::MapPredic
   }
   keep("dtcl_history2current_se2", batch.history2current_se2, 0,
        "SE(2) of each history model frame into the current one [B, K, 3, 3]");
+  add_dtcl_terms(pred, out, s0);
   num_pos_ = out.norm.num_pos;
+}
+
+void StepRecorder::add_dtcl_terms(const models::MapPredictions& pred,
+                                  const losses::CriterionOutput& out, int64_t s0) {
+  const auto& r = out.record;
+  if (pred.vppsm_indices.defined()) {
+    keep_pred("dtcl_vppsm_indices", pred.vppsm_indices.to(at::kLong), 0,
+              "VPPSM: flat BEV cell (row * W + col) of each one-to-one point query [B, Q, P]");
+    keep_pred("dtcl_vppsm_reference_points", pred.vppsm_reference_points, 0,
+              "VPPSM: normalised (u, v) reference point of each point query [B, Q*P, 2]");
+    if (pred.weighted_instance_maps.defined()) {
+      const auto w = pred.weighted_instance_maps.detach().flatten(2);  // [B, Q, H*W]
+      keep_pred("dtcl_vppsm_weights", w.gather(2, pred.vppsm_indices.flatten(1, 2).view(
+                                                      {w.size(0), w.size(1), -1})),
+                0, "VPPSM: H_w(Map_inst) at each selected cell, the weight top-k ranked [B, Q, P]");
+    }
+  }
+  auto instances = [&](const losses::AifclInputs& in, const std::string& tag,
+                       const std::string& what) {
+    for (size_t b = 0; b < in.size(); ++b) {
+      const std::string p = "dtcl_aifcl_" + tag + "_s" + std::to_string(s0 + static_cast<int64_t>(b)) + "_";
+      const auto& x = in[b];
+      if (x.size() == 0) continue;
+      write(p + "labels.npy", x.labels.to(at::kLong), what + ": class of the matched GT");
+      write(p + "cost.npy", x.cost.to(at::kFloat), what + ": matching cost (lower = better score)");
+      write(p + "embeddings.npy", x.embeddings.to(at::kFloat), what + ": instance embedding");
+      write(p + "centres.npy", x.centres.to(at::kFloat), what + ": box centre, metres, current frame");
+    }
+  };
+  instances(r.aifcl_current, "current", "AIFCL current instance");
+  instances(r.aifcl_history, "history", "AIFCL history instance");
+  const auto& t = r.aifcl_trace;
+  if (!t.pairs.empty() || !t.negatives.empty()) {
+    auto rows = [&](const auto& v, int64_t width) {
+      auto a = at::empty({static_cast<int64_t>(v.size()), width}, at::kLong);
+      for (size_t i = 0; i < v.size(); ++i)
+        for (int64_t j = 0; j < width; ++j) a[static_cast<int64_t>(i)][j] = v[i][static_cast<size_t>(j)] + (j == 0 ? s0 : 0);
+      return a;
+    };
+    write("dtcl_aifcl_pairs_from_s" + std::to_string(s0) + ".npy", rows(t.pairs, 4),
+          "AIFCL anchors: (sample, class, v row of current instances, k+ row of history instances)");
+    write("dtcl_aifcl_negatives_from_s" + std::to_string(s0) + ".npy", rows(t.negatives, 5),
+          "AIFCL negatives: (sample, class, label, source 0 current / 1 memory bank, row)");
+    for (size_t c = 0; c < t.bank_before.size(); ++c) {
+      if (t.bank_before[c].defined() && t.bank_before[c].numel() > 0)
+        write("dtcl_aifcl_bank_c" + std::to_string(c) + ".npy", t.bank_before[c].to(at::kFloat),
+              "AIFCL memory bank of class c as the step found it");
+    }
+  }
+  if (r.mcl_current.defined()) {
+    keep_pred("dtcl_mcl_current", r.mcl_current, 0,
+              "MCL: the current frame's class occupancy [B, C, H, W]");
+    for (size_t k = 0; k < r.mcl_history.size(); ++k) {
+      keep_pred("dtcl_mcl_history" + std::to_string(k), r.mcl_history[k], 0,
+                "MCL: history frame k's occupancy warped into the current frame [B, C, H, W]");
+      keep_pred("dtcl_mcl_valid" + std::to_string(k), r.mcl_valid[k], 0,
+                "MCL: cells whose source lies on history frame k's canvas [B, 1, H, W]");
+    }
+  }
 }
 
 void StepRecorder::add_gradients(torch::nn::Module& model) {

@@ -59,6 +59,12 @@ class StepRecorder {
 
  private:
   void write(const std::string& name, const at::Tensor& t, const std::string& what);
+  /// A per-micro-batch tensor, concatenated along `batch_dim` at finish().
+  void keep_pred(const std::string& name, const at::Tensor& t, int64_t batch_dim,
+                 const std::string& what);
+  /// VPPSM's selection, AIFCL's sets and instances, MCL's grids.
+  void add_dtcl_terms(const models::MapPredictions& pred, const losses::CriterionOutput& out,
+                      int64_t s0);
 
   std::string dir_;
   const ExperimentConfig& cfg_;

@@ -91,6 +91,41 @@ TEST(StepRecord, LayoutOfTheRecord) {
   EXPECT_EQ(files["s0_gt_pts_0.npy"]["shape"][1], 2);
 }
 
+// The DTCLMapper-tiny config records what its own terms compared: VPPSM's
+// selected cells, reference points and weights, AIFCL's instances and sets,
+// MCL's current and warped history grids.
+TEST(StepRecord, DtclTermsLeaveTheirInputs) {
+  const std::string dir = test::make_temp_dir("step_record_dtcl");
+  const ResolvedConfig rc = load_experiment(world() + "/config.yaml", {"data.image_scale=0.25"});
+  RunOptions o;
+  o.single_step = true;
+  o.work_dir = dir;
+  MapTaskOptions mo;
+  mo.record_dir = dir;
+  mo.config_hash = rc.hash;
+  mo.load_pretrained = false;
+  ASSERT_EQ(run_training(rc, o, map_task_factory(mo)).end_iter, 1);
+  std::ifstream f(dir + "/index.json");
+  const auto j = nlohmann::json::parse(f);
+  const auto& files = j["files"];
+  for (const char* name : {"dtcl_vppsm_indices.npy", "dtcl_vppsm_reference_points.npy",
+                           "dtcl_vppsm_weights.npy", "dtcl_mcl_current.npy",
+                           "dtcl_mcl_history0.npy", "dtcl_mcl_valid0.npy",
+                           "dtcl_aifcl_current_s0_embeddings.npy",
+                           "dtcl_aifcl_history_s0_centres.npy", "dtcl_aifcl_negatives_from_s0.npy",
+                           "dtcl_history0_cls.npy", "dtcl_embeddings.npy"}) {
+    EXPECT_TRUE(files.contains(name)) << name;
+  }
+  const int64_t B = j["samples"].size();
+  EXPECT_EQ(files["dtcl_vppsm_indices.npy"]["dtype"], "int64");
+  EXPECT_EQ(files["dtcl_vppsm_indices.npy"]["shape"][0], B);
+  EXPECT_EQ(files["dtcl_vppsm_indices.npy"]["shape"][1], rc.config.model.num_queries);
+  EXPECT_EQ(files["dtcl_mcl_current.npy"]["shape"][1], 3);  // classes
+  EXPECT_TRUE(j["terms"].contains("loss_cst"));
+  EXPECT_TRUE(j["terms"].contains("loss_mo"));
+  EXPECT_TRUE(j["terms"].contains("loss_vppsm_seg"));
+}
+
 TEST(StepRecord, ReplaysWithMapTRsRules) {
   if (std::system("/usr/bin/python3 -c 'import torch, numpy' > /dev/null 2>&1") != 0) {
     GTEST_SKIP() << "/usr/bin/python3 with torch (python3-torch) is not installed";
