@@ -1,5 +1,7 @@
 #include "models/dtcl_mapper.h"
 
+#include <ATen/autocast_mode.h>
+
 #include <algorithm>
 
 #include "core/error.h"
@@ -97,7 +99,7 @@ DTCLMapperImpl::DTCLMapperImpl(const DTCLMapperOptions& options) : options_(opti
                                                       .contrastive_dims(m.contrastive_dims)));
 }
 
-MapPredictions DTCLMapperImpl::forward(const data::FrameBatch& frame, const ForwardOptions& opts) {
+MapPredictions DTCLMapperImpl::forward(const CameraInputs& frame, const ForwardOptions& opts) {
   const ModelConfig& m = options_.model();
   const auto& images = frame.images;
   TORCH_CHECK(images.defined() && images.dim() == 5 && images.size(2) == 3,
@@ -108,10 +110,32 @@ MapPredictions DTCLMapperImpl::forward(const data::FrameBatch& frame, const Forw
   const int64_t C = m.embed_dims, P = m.num_points_per_line, Q = m.num_queries;
   const int64_t Hb = options_.bev_h(), Wb = options_.bev_w();
 
-  auto feats = neck->forward(backbone->forward(images.flatten(0, 1)));
+  // GridMask: one draw for every camera of every sample (MapTR masks the
+  // [B·N, C, H, W] stack at once), in training only.
+  at::Tensor flat = images.flatten(0, 1);
+  if (m.grid_mask.enabled && is_training()) {
+    GridMaskOptions g;
+    g.enabled = true;
+    g.prob = m.grid_mask.prob;
+    g.ratio = m.grid_mask.ratio;
+    g.mode = m.grid_mask.mode;
+    std::mt19937_64 rng(opts.augment_seed);
+    flat = apply_grid_mask(flat, rng, g);
+  }
+  MapPredictions out;
+  if (opts.keep_backbone_input) out.backbone_images = flat.detach().view_as(images);
+  std::vector<torch::Tensor> feats;
+  if (opts.autocast_backbone) {
+    at::autocast::set_enabled(true);
+    feats = neck->forward(backbone->forward(flat));
+    at::autocast::set_enabled(false);
+    at::autocast::clear_cache();
+    for (auto& f : feats) f = f.to(torch::kFloat);
+  } else {
+    feats = neck->forward(backbone->forward(flat));
+  }
   for (auto& f : feats) f = f.view({B, N, C, f.size(2), f.size(3)});
 
-  MapPredictions out;
   torch::Tensor bev;  // [B, C, H, W]
   if (lss) {
     const LssCameraInputs cams{frame.intrinsics, frame.cam2model, frame.img_aug,
@@ -137,6 +161,8 @@ MapPredictions DTCLMapperImpl::forward(const data::FrameBatch& frame, const Forw
     if (m.vppsm.weight_module) out.weighted_instance_maps = v.o2o.scores;
     query_pos = v.o2o.query_pos;
     ref = v.o2o.reference_points;
+    out.vppsm_indices = v.o2o.indices;
+    out.vppsm_reference_points = v.o2o.reference_points;
     if (o2m) {
       query_pos = torch::cat({query_pos, v.o2m.query_pos}, 1);
       ref = torch::cat({ref, v.o2m.reference_points}, 1);

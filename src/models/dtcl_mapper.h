@@ -19,7 +19,9 @@
 #include "data/batch.h"
 #include "data/model_data_spec.h"
 #include "models/bev_former_encoder.h"
+#include "models/camera_inputs.h"
 #include "models/fpn.h"
+#include "models/grid_mask.h"
 #include "models/linear.h"
 #include "models/lss.h"
 #include "models/map_decoder.h"
@@ -39,6 +41,14 @@ struct ForwardOptions {
   torch::Tensor prev2current;
   /// Run the one-to-many queries: -1 = when training() (default), 0 / 1 force.
   int one_to_many = -1;
+  /// Seeds this forward's GridMask draw (training with model.grid_mask on).
+  uint64_t augment_seed = 0;
+  /// Keep the images the backbone receives (after GridMask) in
+  /// MapPredictions::backbone_images (a step record).
+  bool keep_backbone_input = false;
+  /// Autocast the backbone and the neck only, their features back to fp32
+  /// for the rest (MapTR's fp16 scope; train.amp with amp_scope backbone_neck).
+  bool autocast_backbone = false;
 };
 
 struct DTCLMapperOptions {
@@ -58,10 +68,14 @@ struct DTCLMapperOptions {
 class DTCLMapperImpl : public torch::nn::Module {
  public:
   explicit DTCLMapperImpl(const DTCLMapperOptions& options);
-  /// frame: images [B, N, 3, H, W] plus the matrices the view transformer
+  /// cams: images [B, N, 3, H, W] plus the matrices the view transformer
   /// needs (model2img for gkt / bevformer; intrinsics, cam2model, img_aug for
   /// lss) and can_bus [B, 18] (gkt / bevformer with use_can_bus).
-  MapPredictions forward(const data::FrameBatch& frame, const ForwardOptions& opts = {});
+  MapPredictions forward(const CameraInputs& cams, const ForwardOptions& opts = {});
+  /// The sensor inputs of a loaded frame (CameraInputs::of).
+  MapPredictions forward(const data::FrameBatch& frame, const ForwardOptions& opts = {}) {
+    return forward(CameraInputs::of(frame), opts);
+  }
   const DTCLMapperOptions& options() const { return options_; }
 
   ResNet backbone{nullptr};
