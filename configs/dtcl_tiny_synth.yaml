@@ -35,9 +35,10 @@ model:
     out_indices: [1]
   view_transformer:
     kind: gkt
-    num_layers: 1
-    ffn_dims: 128
-    dropout: 0.0
+    gkt:
+      num_layers: 1
+      ffn_dims: 128
+      dropout: 0.0
   decoder:
     num_heads: 4
     num_points: 4

@@ -14,12 +14,13 @@ name: maptrv2_nusc
 model:
   view_transformer:
     kind: lss
-    dbound: [1.0, 35.0, 0.5]
-    lss_z_range: [-10.0, 10.0]
-    lss_downsample: 2
-    lss_aspp_mid: 96
-    lss_voxel_trunc: true     # MapTRv2 LSSTransform bev_pool: .long() truncates
-    lss_geometry: maptrv2     # static camera2ego, ego->lidar, original K (get_geometry_v1)
+    lss:
+      dbound: [1.0, 35.0, 0.5]
+      z_range: [-10.0, 10.0]
+      downsample: 2
+      aspp_mid: 96
+      voxel_trunc: true     # MapTRv2 LSSTransform bev_pool: .long() truncates
+      geometry: maptrv2     # static camera2ego, ego->lidar, original K (get_geometry_v1)
   decoder:
     decoupled_self_attention: true
   hybrid:

@@ -22,7 +22,7 @@ model:
   num_points_per_line: 20
   num_decoder_layers: 6
   contrastive_dims: 256
-  temporal_fusion: none
+  fusion: {kind: none}
   backbone:
     depth: 50
     frozen_stages: 1
@@ -32,13 +32,14 @@ model:
   fpn_out_levels: 1
   view_transformer:
     kind: gkt
-    num_layers: 1
-    num_points_in_pillar: 4
-    z_range: [-2.0, 2.0]
-    ffn_dims: 512
-    dropout: 0.1
-    use_can_bus: true
-    gkt_kernel: [3, 5]
+    gkt:
+      num_layers: 1
+      num_points_in_pillar: 4
+      z_range: [-2.0, 2.0]
+      ffn_dims: 512
+      dropout: 0.1
+      use_can_bus: true
+      kernel: [3, 5]
   decoder:
     num_heads: 8
     num_points: 4

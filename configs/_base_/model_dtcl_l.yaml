@@ -6,10 +6,11 @@ _base_: [model_dtcl_b.yaml]
 model:
   view_transformer:
     kind: lss
-    dbound: [1.0, 35.0, 0.5]
-    lss_z_range: [-10.0, 10.0]
-    lss_downsample: 2
-    lss_aspp_mid: 96
+    lss:
+      dbound: [1.0, 35.0, 0.5]
+      z_range: [-10.0, 10.0]
+      downsample: 2
+      aspp_mid: 96
 loss:
   depth: {enabled: true}
 data:

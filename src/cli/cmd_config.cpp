@@ -15,6 +15,7 @@ int run_config(const Args& args) {
   apply_common_options(p);
   if (p.has("--keys")) {
     for (const auto& k : config::list_keys<train::ExperimentConfig>()) {
+      if (k.type == "moved") continue;  // an old name: its use is an error naming the new one
       std::cout << k.path << " : " << k.type << (k.doc.empty() ? "" : "  # ") << k.doc << "\n";
     }
     return 0;

@@ -32,42 +32,43 @@ DTCLMapperImpl::DTCLMapperImpl(const DTCLMapperOptions& options) : options_(opti
   neck = register_module("neck", Fpn(FpnOptions(backbone->out_channels(), C)
                                          .num_outs(m.fpn_out_levels)));
   if (vt.kind == ViewTransformerKind::kLss) {
+    const LssConfig& l = vt.lss;
     lss = register_module("lss", Lss(LssOptions(C, options.bev_h(), options.bev_w(), options.pc_range())
-                                         .dbound(vt.dbound)
-                                         .z_range(vt.lss_z_range)
-                                         .downsample(vt.lss_downsample)
-                                         .aspp_mid(vt.lss_aspp_mid)
-                                         .truncate_voxel_index(vt.lss_voxel_trunc)
-                                         .geometry(vt.lss_geometry)));
+                                         .dbound(l.dbound)
+                                         .z_range(l.z_range)
+                                         .downsample(l.downsample)
+                                         .aspp_mid(l.aspp_mid)
+                                         .truncate_voxel_index(l.voxel_trunc)
+                                         .geometry(l.geometry)));
   } else {
+    const BevEncoderConfig& e = vt.encoder();
+    const bool gkt = vt.kind == ViewTransformerKind::kGkt;
     encoder = register_module(
         "encoder",
         BevFormerEncoder(BevFormerEncoderOptions(C, options.bev_h(), options.bev_w(), options.pc_range())
-                             .z_range(vt.z_range)
-                             .num_layers(vt.num_layers)
-                             .num_points_in_pillar(vt.num_points_in_pillar)
+                             .z_range(e.z_range)
+                             .num_layers(e.num_layers)
+                             .num_points_in_pillar(e.num_points_in_pillar)
                              .num_levels(m.fpn_out_levels)
                              .num_cams(options.num_cams())
-                             .ffn_dims(vt.ffn_dims)
-                             .dropout(vt.dropout)
-                             .use_can_bus(vt.use_can_bus)
-                             .sampling(vt.kind == ViewTransformerKind::kGkt
-                                           ? SamplingKind::kGkt
-                                           : SamplingKind::kDeformable)
-                             .kernel_h(vt.gkt_kernel[0])
-                             .kernel_w(vt.gkt_kernel[1])
-                             .tsa_heads(vt.tsa_heads)
-                             .tsa_points(vt.tsa_points)
-                             .deform_heads(vt.deform_heads)
-                             .deform_points(vt.deform_points)));
+                             .ffn_dims(e.ffn_dims)
+                             .dropout(e.dropout)
+                             .use_can_bus(e.use_can_bus)
+                             .sampling(gkt ? SamplingKind::kGkt : SamplingKind::kDeformable)
+                             .kernel_h(vt.gkt.kernel[0])
+                             .kernel_w(vt.gkt.kernel[1])
+                             .tsa_heads(e.tsa_heads)
+                             .tsa_points(e.tsa_points)
+                             .deform_heads(vt.bevformer.deform_heads)
+                             .deform_points(vt.bevformer.deform_points)));
   }
-  if (m.temporal_fusion != TemporalFusionKind::kNone) {
+  if (m.fusion.kind != TemporalFusionKind::kNone) {
     fusion = register_module(
         "fusion", TemporalFusion(TemporalFusionOptions(C, options.bev_h(), options.bev_w(), options.pc_range())
-                                     .gru(m.temporal_fusion == TemporalFusionKind::kGru)
-                                     .num_heads(vt.tsa_heads)
-                                     .num_points(vt.tsa_points)
-                                     .dropout(vt.dropout)));
+                                     .gru(m.fusion.kind == TemporalFusionKind::kGru)
+                                     .num_heads(m.fusion.num_heads)
+                                     .num_points(m.fusion.num_points)
+                                     .dropout(m.fusion.dropout)));
   }
   if (m.vppsm.enabled) {
     vppsm = register_module(

@@ -35,7 +35,7 @@ namespace dtcl::models {
 
 struct ForwardOptions {
   /// Previous frame's BEV [B, C, H, W] for the temporal-fusion baselines
-  /// (ignored when model.temporal_fusion is none; undefined = scene start).
+  /// (ignored when model.fusion.kind is none; undefined = scene start).
   torch::Tensor prev_bev;
   /// float [B, 3, 3] SE(2) previous model frame → current model frame.
   torch::Tensor prev2current;

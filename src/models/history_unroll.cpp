@@ -7,7 +7,7 @@ namespace dtcl::models {
 MapPredictions forward_with_history(DTCLMapper& model, const data::Batch& batch,
                                     std::vector<MapPredictions>* history_out,
                                     const ForwardOptions& current_opts) {
-  const bool fusion = model->options().model().temporal_fusion != TemporalFusionKind::kNone;
+  const bool fusion = model->options().model().fusion.kind != TemporalFusionKind::kNone;
   const int64_t K = static_cast<int64_t>(batch.history.size());
   if (history_out != nullptr) history_out->assign(static_cast<size_t>(K), {});
   ForwardOptions fo = current_opts;

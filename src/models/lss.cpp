@@ -183,13 +183,13 @@ LssOutput LssImpl::forward(const torch::Tensor& feats, const LssCameraInputs& ca
   if (v2) {
     TORCH_CHECK(cams.cam_intrinsics.defined() && cams.cam2ego.defined() &&
                     cams.model2ego.defined(),
-                "Lss: lss_geometry maptrv2 expects cam_intrinsics, cam2ego and model2ego, got",
+                "Lss: lss.geometry maptrv2 expects cam_intrinsics, cam2ego and model2ego, got",
                 cams.cam_intrinsics.defined() ? "" : " no cam_intrinsics",
                 cams.cam2ego.defined() ? "" : " no cam2ego",
                 cams.model2ego.defined() ? "" : " no model2ego");
   } else {
     TORCH_CHECK(cams.intrinsics.defined() && cams.cam2model.defined(),
-                "Lss: lss_geometry model_frame expects intrinsics and cam2model");
+                "Lss: lss.geometry model_frame expects intrinsics and cam2model");
   }
   auto cam = (v2 ? lss_camera_vector(cams.cam_intrinsics, cams.img_aug, cams.cam2ego)
                  : lss_camera_vector(cams.intrinsics, cams.img_aug, cams.cam2model))

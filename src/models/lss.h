@@ -5,7 +5,7 @@
 // the voxels, BEVPoolv2), then a downsampling block to the BEV size.
 //
 // Two camera geometries (LssOptions::geometry, config
-// model.view_transformer.lss_geometry):
+// model.view_transformer.lss.geometry):
 //   kModelFrame — rays through K⁻¹ at the network input resolution and
 //     cam2model (each camera through its own ego pose, like the other
 //     encoders' projections); camera vector from the same K and cam2model.

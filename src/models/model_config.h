@@ -87,69 +87,181 @@ struct BackboneConfig {
   }
 };
 
-/// BEV encoder: GKT / BEVFormer spatial cross-attention, or LSS.
-struct ViewTransformerConfig {
-  ViewTransformerKind kind = ViewTransformerKind::kGkt;
-  int num_layers = 1;              ///< encoder layers (gkt / bevformer)
+/// The BEVFormer-style encoder GKT and BEVFormer share: temporal
+/// self-attention, spatial cross-attention over pillar anchors, FFN.
+struct BevEncoderConfig {
+  int num_layers = 1;              ///< encoder layers
   int num_points_in_pillar = 4;    ///< z anchors per BEV cell
   std::vector<double> z_range{-2.0, 2.0};  ///< pillar anchor z range, metres
   int ffn_dims = 512;              ///< FFN hidden width
   double dropout = 0.1;
   bool use_can_bus = true;         ///< add can_bus MLP to the BEV queries
-  std::vector<int> gkt_kernel{3, 5};  ///< GKT taps (rows, cols)
   int tsa_heads = 8;               ///< temporal self-attention heads
   int tsa_points = 4;              ///< temporal self-attention points
-  int deform_heads = 8;            ///< bevformer spatial cross-attention heads
-  int deform_points = 8;           ///< bevformer sampling points per query (split over anchors)
-  /// LSS: depth bins [min, max, step] metres, pooling z range, BEV upsampling factor.
-  std::vector<double> dbound{1.0, 35.0, 0.5};
-  std::vector<double> lss_z_range{-10.0, 10.0};
-  int lss_downsample = 2;
-  int lss_aspp_mid = 96;
-  bool lss_voxel_trunc = false;  ///< MapTRv2's voxel index: truncate toward zero (not floor)
-  LssGeometry lss_geometry = LssGeometry::kModelFrame;  ///< frustum + DepthNet camera inputs
 
   template <class V>
-  void visit(V& v) {
-    v("kind", kind, "gkt | bevformer | lss");
-    v("num_layers", num_layers, "encoder layers (gkt / bevformer)");
+  void visit_encoder(V& v) {
+    v("num_layers", num_layers, "encoder layers");
     v("num_points_in_pillar", num_points_in_pillar, "z anchors per BEV cell");
     v("z_range", z_range, "[zmin, zmax] of the pillar anchors, metres");
     v("ffn_dims", ffn_dims, "encoder FFN hidden width");
     v("dropout", dropout, "encoder dropout");
     v("use_can_bus", use_can_bus, "add the can_bus MLP to the BEV queries");
-    v("gkt_kernel", gkt_kernel, "GKT kernel [rows, cols]");
     v("tsa_heads", tsa_heads, "temporal self-attention heads");
     v("tsa_points", tsa_points, "temporal self-attention sampling points");
-    v("deform_heads", deform_heads, "bevformer cross-attention heads");
-    v("deform_points", deform_points, "bevformer cross-attention points per query");
-    v("dbound", dbound, "LSS depth bins [min, max, step] metres");
-    v("lss_z_range", lss_z_range, "LSS pooling [zmin, zmax] metres");
-    v("lss_downsample", lss_downsample, "LSS pooling grid = BEV x this, then strided conv");
-    v("lss_aspp_mid", lss_aspp_mid, "LSS DepthNet ASPP mid channels");
-    v("lss_voxel_trunc", lss_voxel_trunc,
-      "LSS voxel index truncates toward zero like MapTRv2's .long() (false = floor)");
-    v("lss_geometry", lss_geometry,
-      "LSS camera geometry: model_frame (cam2model with ego motion) | maptrv2 (static "
-      "cam2ego, ego->lidar, original intrinsics)");
   }
-  void validate(const config::Key& k) const {
+  /// Checked only for the chosen kind (ViewTransformerConfig::validate).
+  void check_encoder(const config::Key& k, int embed_dims) const {
     config::require(num_layers >= 1, k / "num_layers", "must be >= 1, got ", num_layers);
     config::require(num_points_in_pillar >= 1, k / "num_points_in_pillar",
                     "must be >= 1, got ", num_points_in_pillar);
     config::require(z_range.size() == 2 && z_range[0] < z_range[1], k / "z_range",
                     "expected [zmin, zmax] with zmin < zmax");
-    config::require(gkt_kernel.size() == 2 && gkt_kernel[0] >= 1 && gkt_kernel[1] >= 1,
-                    k / "gkt_kernel", "expected [rows, cols] >= 1");
+    config::require(dropout >= 0 && dropout < 1, k / "dropout", "expected [0, 1), got ", dropout);
+    config::require(embed_dims % tsa_heads == 0, k / "tsa_heads", "must divide embed_dims (",
+                    embed_dims, "), got ", tsa_heads);
+  }
+};
+
+/// GKT: geometry-guided kernel attention (MapTR's default encoder).
+struct GktConfig : BevEncoderConfig {
+  std::vector<int> kernel{3, 5};  ///< GKT taps (rows, cols)
+
+  template <class V>
+  void visit(V& v) {
+    visit_encoder(v);
+    v("kernel", kernel, "GKT kernel [rows, cols]");
+  }
+  void check(const config::Key& k, int embed_dims) const {
+    check_encoder(k, embed_dims);
+    config::require(kernel.size() == 2 && kernel[0] >= 1 && kernel[1] >= 1, k / "kernel",
+                    "expected [rows, cols] >= 1");
+    config::require(embed_dims % num_points_in_pillar == 0, k / "num_points_in_pillar",
+                    "must divide embed_dims (GKT: one anchor per head), got ",
+                    num_points_in_pillar);
+  }
+};
+
+/// BEVFormer: deformable spatial cross-attention.
+struct BevFormerConfig : BevEncoderConfig {
+  int deform_heads = 8;   ///< spatial cross-attention heads
+  int deform_points = 8;  ///< sampling points per query (split over anchors)
+
+  template <class V>
+  void visit(V& v) {
+    visit_encoder(v);
+    v("deform_heads", deform_heads, "bevformer cross-attention heads");
+    v("deform_points", deform_points, "bevformer cross-attention points per query");
+  }
+  void check(const config::Key& k, int embed_dims) const {
+    check_encoder(k, embed_dims);
     config::require(deform_points % num_points_in_pillar == 0, k / "deform_points",
                     "must be a multiple of num_points_in_pillar (", num_points_in_pillar,
                     "), got ", deform_points);
+    config::require(embed_dims % deform_heads == 0, k / "deform_heads",
+                    "must divide embed_dims (", embed_dims, "), got ", deform_heads);
+  }
+};
+
+/// LSS: lift (depth distribution) - splat (BEV pooling) - shoot.
+struct LssConfig {
+  /// Depth bins [min, max, step] metres.
+  std::vector<double> dbound{1.0, 35.0, 0.5};
+  std::vector<double> z_range{-10.0, 10.0};  ///< pooling z range, metres
+  int downsample = 2;   ///< pooling grid = BEV x this, then a strided conv
+  int aspp_mid = 96;    ///< DepthNet ASPP mid channels
+  bool voxel_trunc = false;  ///< MapTRv2's voxel index: truncate toward zero (not floor)
+  LssGeometry geometry = LssGeometry::kModelFrame;  ///< frustum + DepthNet camera inputs
+
+  template <class V>
+  void visit(V& v) {
+    v("dbound", dbound, "depth bins [min, max, step] metres");
+    v("z_range", z_range, "pooling [zmin, zmax] metres");
+    v("downsample", downsample, "pooling grid = BEV x this, then strided conv");
+    v("aspp_mid", aspp_mid, "DepthNet ASPP mid channels");
+    v("voxel_trunc", voxel_trunc,
+      "voxel index truncates toward zero like MapTRv2's .long() (false = floor)");
+    v("geometry", geometry,
+      "camera geometry: model_frame (cam2model with ego motion) | maptrv2 (static "
+      "cam2ego, ego->lidar, original intrinsics)");
+  }
+  void check(const config::Key& k) const {
     config::require(dbound.size() == 3 && dbound[0] > 0 && dbound[1] > dbound[0] &&
                         dbound[2] > 0, k / "dbound", "expected [min > 0, max > min, step > 0]");
-    config::require(lss_z_range.size() == 2 && lss_z_range[0] < lss_z_range[1],
-                    k / "lss_z_range", "expected [zmin, zmax] with zmin < zmax");
-    config::require(lss_downsample == 1 || lss_downsample == 2, k / "lss_downsample",
-                    "expected 1 or 2, got ", lss_downsample);
+    config::require(z_range.size() == 2 && z_range[0] < z_range[1], k / "z_range",
+                    "expected [zmin, zmax] with zmin < zmax");
+    config::require(downsample == 1 || downsample == 2, k / "downsample", "expected 1 or 2, got ",
+                    downsample);
+  }
+};
+
+/// BEV encoder: one section per kind; only the chosen kind's is read by the
+/// model and validated.
+struct ViewTransformerConfig {
+  ViewTransformerKind kind = ViewTransformerKind::kGkt;
+  GktConfig gkt;
+  BevFormerConfig bevformer;
+  LssConfig lss;
+
+  /// The encoder settings of the chosen BEVFormer-style kind (gkt or bevformer).
+  const BevEncoderConfig& encoder() const {
+    return kind == ViewTransformerKind::kBevFormer ? static_cast<const BevEncoderConfig&>(bevformer)
+                                                   : static_cast<const BevEncoderConfig&>(gkt);
+  }
+
+  template <class V>
+  void visit(V& v) {
+    v("kind", kind, "gkt | bevformer | lss");
+    v("gkt", gkt, "the GKT encoder (kind gkt)");
+    v("bevformer", bevformer, "the BEVFormer encoder (kind bevformer)");
+    v("lss", lss, "the LSS encoder (kind lss)");
+    // The keys of the one-section layout this replaced.
+    for (const char* k : {"num_layers", "num_points_in_pillar", "z_range", "ffn_dims", "dropout",
+                          "use_can_bus", "tsa_heads", "tsa_points"}) {
+      v.moved(k, k == std::string("z_range") ? "gkt.z_range / bevformer.z_range (lss.z_range for LSS pooling)"
+                                             : (std::string("gkt.") + k + " / bevformer." + k).c_str());
+    }
+    v.moved("gkt_kernel", "gkt.kernel");
+    v.moved("deform_heads", "bevformer.deform_heads");
+    v.moved("deform_points", "bevformer.deform_points");
+    v.moved("dbound", "lss.dbound");
+    v.moved("lss_z_range", "lss.z_range");
+    v.moved("lss_downsample", "lss.downsample");
+    v.moved("lss_aspp_mid", "lss.aspp_mid");
+    v.moved("lss_voxel_trunc", "lss.voxel_trunc");
+    v.moved("lss_geometry", "lss.geometry");
+  }
+  /// Validates the chosen kind's section (needs the model's embed_dims:
+  /// ModelConfig::validate calls it).
+  void check(const config::Key& k, int embed_dims) const {
+    switch (kind) {
+      case ViewTransformerKind::kGkt: gkt.check(k / "gkt", embed_dims); break;
+      case ViewTransformerKind::kBevFormer: bevformer.check(k / "bevformer", embed_dims); break;
+      case ViewTransformerKind::kLss: lss.check(k / "lss"); break;
+    }
+  }
+};
+
+/// The temporal-fusion baselines (paper Table V): the previous frame's BEV
+/// fused into the current one by deformable self-attention or a GRU.
+struct FusionConfig {
+  TemporalFusionKind kind = TemporalFusionKind::kNone;
+  int num_heads = 8;    ///< self-attention heads
+  int num_points = 4;   ///< self-attention sampling points
+  double dropout = 0.1;
+
+  template <class V>
+  void visit(V& v) {
+    v("kind", kind, "BEV fusion baseline: none | self_attention | gru");
+    v("num_heads", num_heads, "self_attention heads");
+    v("num_points", num_points, "self_attention sampling points");
+    v("dropout", dropout, "fusion dropout");
+  }
+  void check(const config::Key& k, int embed_dims) const {
+    if (kind == TemporalFusionKind::kNone) return;
+    config::require(embed_dims % num_heads == 0, k / "num_heads", "must divide embed_dims (",
+                    embed_dims, "), got ", num_heads);
+    config::require(num_points >= 1, k / "num_points", "must be >= 1, got ", num_points);
     config::require(dropout >= 0 && dropout < 1, k / "dropout", "expected [0, 1), got ", dropout);
   }
 };
@@ -244,7 +356,7 @@ struct ModelConfig {
   int num_points_per_line = 20;  ///< point queries per instance
   int num_decoder_layers = 6;
   int contrastive_dims = 256;    ///< AIFCL embedding head width (0 = no head)
-  TemporalFusionKind temporal_fusion = TemporalFusionKind::kNone;
+  FusionConfig fusion;
   BackboneConfig backbone;
   int fpn_out_levels = 1;        ///< FPN outputs (extra levels by stride-2 max-pool)
   ViewTransformerConfig view_transformer;
@@ -260,7 +372,8 @@ struct ModelConfig {
     v("num_points_per_line", num_points_per_line, "point queries per instance");
     v("num_decoder_layers", num_decoder_layers, "decoder layers");
     v("contrastive_dims", contrastive_dims, "contrastive embedding dims (0 = no head)");
-    v("temporal_fusion", temporal_fusion, "BEV fusion baseline: none | self_attention | gru");
+    v("fusion", fusion, "temporal-fusion baseline of the BEV");
+    v.moved("temporal_fusion", "fusion.kind");
     v("backbone", backbone, "image backbone");
     v("fpn_out_levels", fpn_out_levels, "FPN output levels");
     v("view_transformer", view_transformer, "BEV encoder");
@@ -284,16 +397,8 @@ struct ModelConfig {
                     backbone.out_indices.size(), "), got ", fpn_out_levels);
     config::require(embed_dims % decoder.num_heads == 0, k / "decoder" / "num_heads",
                     "must divide embed_dims (", embed_dims, "), got ", decoder.num_heads);
-    config::require(embed_dims % view_transformer.tsa_heads == 0,
-                    k / "view_transformer" / "tsa_heads", "must divide embed_dims (",
-                    embed_dims, "), got ", view_transformer.tsa_heads);
-    config::require(embed_dims % view_transformer.deform_heads == 0,
-                    k / "view_transformer" / "deform_heads", "must divide embed_dims (",
-                    embed_dims, "), got ", view_transformer.deform_heads);
-    config::require(embed_dims % view_transformer.num_points_in_pillar == 0,
-                    k / "view_transformer" / "num_points_in_pillar",
-                    "must divide embed_dims (GKT: one anchor per head), got ",
-                    view_transformer.num_points_in_pillar);
+    view_transformer.check(k / "view_transformer", embed_dims);
+    fusion.check(k / "fusion", embed_dims);
     if (view_transformer.kind == ViewTransformerKind::kGkt ||
         view_transformer.kind == ViewTransformerKind::kLss) {
       config::require(fpn_out_levels == 1, k / "fpn_out_levels",

@@ -23,7 +23,7 @@ void predict_samples(models::DTCLMapper& model, const std::vector<data::Sample>&
   data::DataConfig inputs_only = data;
   inputs_only.rasters = false;
   inputs_only.depth = false;
-  if (model->options().model().temporal_fusion == models::TemporalFusionKind::kNone) {
+  if (model->options().model().fusion.kind == models::TemporalFusionKind::kNone) {
     inputs_only.history_frames = 0;
   }
   const data::Batch batch = data::to_device(

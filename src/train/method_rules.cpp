@@ -22,12 +22,12 @@ void check_depth(const ExperimentConfig& c, const config::Key& k) {
           "the depth loss needs the LSS depth output: set model.view_transformer.kind: lss "
           "or loss.depth.enabled: false");
   require(c.data.depth, key, "the depth loss needs LiDAR depth targets: set data.depth: true");
-  const auto& db = c.model.view_transformer.dbound;
+  const auto& db = c.model.view_transformer.lss.dbound;
   const long model_bins = std::lround((db[1] - db[0]) / db[2]);
   const long loss_bins = std::lround((d.dmax - d.dmin) / d.step);
   require(close_to(d.dmin, db[0]) && close_to(d.step, db[2]) && model_bins == loss_bins,
           k / "loss" / "depth", "bins [dmin ", d.dmin, ", dmax ", d.dmax, ", step ", d.step,
-          "] must equal model.view_transformer.dbound [", db[0], ", ", db[1], ", ", db[2], "]");
+          "] must equal model.view_transformer.lss.dbound [", db[0], ", ", db[1], ", ", db[2], "]");
 }
 
 void check_vppsm(const ExperimentConfig& c, const config::Key& k) {
@@ -82,7 +82,7 @@ void check_one2many(const ExperimentConfig& c, const config::Key& k) {
 void check_history(const ExperimentConfig& c, const config::Key& k) {
   require(c.data.history_frames == 0 || training_uses_history(c), k / "data" / "history_frames",
           "is ", c.data.history_frames,
-          " but nothing consumes history frames (loss.aifcl, loss.mcl and model.temporal_fusion "
+          " but nothing consumes history frames (loss.aifcl, loss.mcl and model.fusion.kind "
           "are off): set data.history_frames: 0");
 }
 
@@ -97,7 +97,7 @@ bool losses_read_history(const ExperimentConfig& c) {
 }
 
 bool inference_uses_history(const ExperimentConfig& c) {
-  return c.model.temporal_fusion != TemporalFusionKind::kNone;
+  return c.model.fusion.kind != TemporalFusionKind::kNone;
 }
 
 void check_method_rules(const ExperimentConfig& c, const config::Key& k) {

@@ -37,7 +37,7 @@ torch::Tensor transform(const WeightRule& rule, const torch::Tensor& src, const 
       // Rows are (head, level, tap). MapTR builds its tap offsets with
       // torch.meshgrid(x, y) → tap = kx·kh + ky; ops::gkt_sample reads tap
       // ky·kw + kx. View the taps as [kw][kh] and transpose to [kh][kw].
-      const int64_t kh = m.view_transformer.gkt_kernel[0], kw = m.view_transformer.gkt_kernel[1];
+      const int64_t kh = m.view_transformer.gkt.kernel[0], kw = m.view_transformer.gkt.kernel[1];
       if (src.dim() == 0 || src.size(0) % (kh * kw) != 0) return {};
       std::vector<int64_t> v{src.size(0) / (kh * kw), kw, kh};
       for (int64_t d = 1; d < src.dim(); ++d) v.push_back(src.size(d));
@@ -212,7 +212,7 @@ torch::Tensor to_source_layout(const WeightRule& rule, const torch::Tensor& ours
     }
     case WeightTransform::kGktTapOrder: {
       // Ours (head, level, ky, kx) back to MapTR's (head, level, kx, ky).
-      const int64_t kh = m.view_transformer.gkt_kernel[0], kw = m.view_transformer.gkt_kernel[1];
+      const int64_t kh = m.view_transformer.gkt.kernel[0], kw = m.view_transformer.gkt.kernel[1];
       std::vector<int64_t> v{ours.size(0) / (kh * kw), kh, kw};
       for (int64_t d = 1; d < ours.dim(); ++d) v.push_back(ours.size(d));
       return ours.reshape(v).transpose(1, 2).reshape(ours.sizes());

@@ -27,7 +27,7 @@ void check_model(const ModelConfig& m) {
   net->train();
   auto frame = test_util::make_frame(2, 2, 64, 96);
   ForwardOptions fo;
-  if (m.temporal_fusion != TemporalFusionKind::kNone) {
+  if (m.fusion.kind != TemporalFusionKind::kNone) {
     fo.prev_bev = torch::randn({2, 16, 16, 8});
     fo.prev2current = torch::eye(3).unsqueeze(0).repeat({2, 1, 1});
   }
@@ -70,7 +70,7 @@ TEST(DTCLMapper, TinyBevFormerDecoupledGru) {
   auto m = tiny_config();
   m.view_transformer.kind = ViewTransformerKind::kBevFormer;
   m.decoder.decoupled_self_attention = true;
-  m.temporal_fusion = TemporalFusionKind::kGru;
+  m.fusion.kind = TemporalFusionKind::kGru;
   m.vppsm.point_order = PointOrder::kScore;
   check_model(m);
 }
@@ -78,7 +78,7 @@ TEST(DTCLMapper, TinyBevFormerDecoupledGru) {
 TEST(DTCLMapper, TinyLssSelfAttentionFusion) {
   auto m = tiny_config();
   m.view_transformer.kind = ViewTransformerKind::kLss;
-  m.temporal_fusion = TemporalFusionKind::kSelfAttention;
+  m.fusion.kind = TemporalFusionKind::kSelfAttention;
   check_model(m);
 }
 
@@ -96,11 +96,15 @@ TEST(DTCLMapper, ConfigErrorsNameTheKey) {
   DTCL_EXPECT_THROW_WITH(config::Validator::run(m, config::Key("model")),
                          "model.fpn_out_levels: gkt and lss use one feature level, got 2");
   m = tiny_config();
-  m.view_transformer.deform_points = 6;
-  m.view_transformer.num_points_in_pillar = 4;
-  DTCL_EXPECT_THROW_WITH(
-      config::Validator::run(m, config::Key("model")),
-      "model.view_transformer.deform_points: must be a multiple of num_points_in_pillar (4), got 6");
+  m.view_transformer.kind = ViewTransformerKind::kBevFormer;
+  m.view_transformer.bevformer.deform_points = 6;
+  m.view_transformer.bevformer.num_points_in_pillar = 4;
+  DTCL_EXPECT_THROW_WITH(config::Validator::run(m, config::Key("model")),
+                         "model.view_transformer.bevformer.deform_points: must be a multiple of "
+                         "num_points_in_pillar (4), got 6");
+  // Only the chosen kind is validated: the same bevformer values pass with gkt.
+  m.view_transformer.kind = ViewTransformerKind::kGkt;
+  EXPECT_NO_THROW(config::Validator::run(m, config::Key("model")));
 }
 
 TEST(DTCLMapper, DecodeTopScoresToMetres) {

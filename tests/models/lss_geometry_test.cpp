@@ -1,4 +1,4 @@
-// The LSS camera geometries (model.view_transformer.lss_geometry) on a
+// The LSS camera geometries (model.view_transformer.lss.geometry) on a
 // hand-derived rig: the nuScenes test world's front camera and LIDAR_TOP,
 // with the camera's ego pose 0.5 m ahead of the key frame's (ego motion
 // between the camera and lidar timestamps).
@@ -144,7 +144,7 @@ TEST(LssGeometry, ForwardReadsOnlyItsGeometrysInputs) {
     v2->forward(feats, missing, 48, 80);
     ADD_FAILURE() << "expected a c10::Error";
   } catch (const c10::Error& e) {
-    EXPECT_NE(std::string(e.what()).find("lss_geometry maptrv2 expects cam_intrinsics, cam2ego "
+    EXPECT_NE(std::string(e.what()).find("lss.geometry maptrv2 expects cam_intrinsics, cam2ego "
                                          "and model2ego, got no model2ego"),
               std::string::npos)
         << e.what();
@@ -163,7 +163,7 @@ TEST(LssGeometry, ModelPassesTheBatchFields) {
   };
   torch::manual_seed(0);
   DTCLMapper mf(options(m));
-  m.view_transformer.lss_geometry = LssGeometry::kMapTRv2;
+  m.view_transformer.lss.geometry = LssGeometry::kMapTRv2;
   m.validate(config::Key("model"));
   torch::manual_seed(0);
   DTCLMapper v2(options(m));

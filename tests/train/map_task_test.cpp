@@ -156,7 +156,7 @@ TEST(MapTask, EvaluationForwardsHistoryOnlyForTemporalFusion) {
   model->eval();
   torch::NoGradGuard ng;
   EXPECT_NO_THROW(models::forward_with_history(model, b, nullptr));
-  const ExperimentConfig fused = tiny_config({"model.temporal_fusion=gru"});
+  const ExperimentConfig fused = tiny_config({"model.fusion.kind=gru"});
   MapTask fused_task(fused, torch::kCPU);
   fused_task.load({{1}, 0});
   data::Batch fb = fused_task.batch();

@@ -5,6 +5,8 @@
 #include <string>
 #include <vector>
 
+#include "core/error.h"
+#include "core/io/atomic_file.h"
 #include "test_paths.h"
 #include "train/experiment_config.h"
 #include "train/method_rules.h"
@@ -53,7 +55,7 @@ TEST(MethodRules, DepthLossNeedsLssDepthTargetsAndMatchingBins) {
                          "data.depth: true");
   DTCL_EXPECT_THROW_CONTAINS(load("dtcl_l_nusc", {"loss.depth.step=1.0"}),
                              "loss.depth: bins [dmin 1, dmax 35, step 1] must equal "
-                             "model.view_transformer.dbound [1, 35, 0.5]");
+                             "model.view_transformer.lss.dbound [1, 35, 0.5]");
 }
 
 TEST(MethodRules, VppsmLossNeedsTheModuleAndRasters) {
@@ -104,10 +106,10 @@ TEST(MethodRules, OneToManyLossAndHybridQueriesGoTogether) {
 TEST(MethodRules, HistoryFramesNeedAConsumerAndLayerWeightsTheLayers) {
   DTCL_EXPECT_THROW_WITH(load("maptr_baseline_nusc", {"data.history_frames=1"}),
                          "data.history_frames: is 1 but nothing consumes history frames "
-                         "(loss.aifcl, loss.mcl and model.temporal_fusion are off): set "
+                         "(loss.aifcl, loss.mcl and model.fusion.kind are off): set "
                          "data.history_frames: 0");
   // Temporal fusion consumes history: the baseline with a GRU loads.
-  EXPECT_NO_THROW(load("maptr_baseline_nusc", {"data.history_frames=1", "model.temporal_fusion=gru"}));
+  EXPECT_NO_THROW(load("maptr_baseline_nusc", {"data.history_frames=1", "model.fusion.kind=gru"}));
   DTCL_EXPECT_THROW_WITH(load(kB, {"loss.layer_weights=[1, 1]"}),
                          "loss.layer_weights: expected 6 weights (one per decoder layer, "
                          "model.num_decoder_layers), got 2");
@@ -115,6 +117,29 @@ TEST(MethodRules, HistoryFramesNeedAConsumerAndLayerWeightsTheLayers) {
 
 TEST(MethodRules, TheDeadHybridRepeatKeyIsGone) {
   DTCL_EXPECT_THROW_CONTAINS(load(kB, {"model.hybrid.gt_repeat=6"}), "model.hybrid.gt_repeat");
+}
+
+// The view transformer has one section per kind (only the chosen one is
+// validated) and the temporal fusion its own: the keys of the old layout are
+// errors naming their new place, in a file and in --set.
+TEST(ConfigKeys, MovedKeysNameTheirNewPlace) {
+  DTCL_EXPECT_THROW_WITH(load("dtcl_b_nusc", {"model.view_transformer.gkt_kernel=[3, 3]"}),
+                         "--set model.view_transformer.gkt_kernel: this key moved to "
+                         "model.view_transformer.gkt.kernel");
+  DTCL_EXPECT_THROW_WITH(load("dtcl_b_nusc", {"model.temporal_fusion=gru"}),
+                         "--set model.temporal_fusion: this key moved to model.fusion.kind");
+  const std::string dir = test::make_temp_dir("moved_keys");
+  io::write_file_atomic(dir + "/old.yaml", "_base_: [" + test::source_dir() +
+                                               "/configs/dtcl_l_nusc.yaml]\nmodel:\n"
+                                               "  view_transformer:\n    lss_downsample: 1\n");
+  DTCL_EXPECT_THROW_WITH(load_experiment(dir + "/old.yaml"),
+                         "model.view_transformer.lss_downsample: this key moved to "
+                         "model.view_transformer.lss.downsample");
+  // The new keys load, and another kind's section is not read for LSS.
+  EXPECT_EQ(load("dtcl_l_nusc", {"model.view_transformer.lss.downsample=1"})
+                .model.view_transformer.lss.downsample,
+            1);
+  EXPECT_NO_THROW(load("dtcl_l_nusc", {"model.view_transformer.bevformer.deform_points=7"}));
 }
 
 }  // namespace

@@ -236,7 +236,7 @@ class WeightConvertErrors : public ::testing::Test {
         test::source_dir() + "/configs/maptr_baseline_nusc.yaml",
         {"model.embed_dims=32", "model.backbone.depth=18", "model.backbone.base_width=8",
          "model.num_queries=5", "model.num_points_per_line=4", "model.num_decoder_layers=2",
-         "model.view_transformer.ffn_dims=64", "model.decoder.ffn_dims=64", "data.bev_h=20",
+         "model.view_transformer.gkt.ffn_dims=64", "model.decoder.ffn_dims=64", "data.bev_h=20",
          "data.bev_w=10", "data.num_points=4"});
     model_ = build(rc_);
     for (const auto& kv : model_->named_parameters(true)) add(kv.key(), kv.value());

@@ -99,6 +99,12 @@ void Reader::finish() const {
     const std::string key = it->first.as<std::string>();
     if (std::find(names_.begin(), names_.end(), key) != names_.end()) continue;
     const std::string full = path_.empty() ? key : path_ + "." + key;
+    for (const auto& [old_name, to] : moved_) {
+      if (old_name == key) {
+        throw Error(ErrorKind::kConfig, full,
+                    "this key moved to " + (path_.empty() ? to : path_ + "." + to));
+      }
+    }
     const std::string best = detail::closest(key, names_);
     throw Error(ErrorKind::kConfig, full,
                 "unknown key" +

@@ -161,6 +161,9 @@ class Reader {
     if (!child.IsDefined()) return;
     read_value(child, field, path_.empty() ? std::string(name) : path_ + "." + name);
   }
+  /// A key that moved: its use is an error naming where it went (`to`,
+  /// relative to this section).
+  void moved(const char* name, const char* to) { moved_.emplace_back(name, to); }
 
   /// Rejects keys the section does not declare.
   void finish() const;
@@ -169,6 +172,7 @@ class Reader {
   YAML::Node node_;
   std::string path_;
   std::vector<std::string> names_;
+  std::vector<std::pair<std::string, std::string>> moved_;
 };
 
 template <typename T>
@@ -230,6 +234,7 @@ class Writer {
   void operator()(const char* name, const T& field, const char* = "") {
     node_[name] = to_node(field);
   }
+  void moved(const char*, const char*) {}
 
   template <typename T>
   static YAML::Node to_node(const T& v) {
@@ -287,6 +292,12 @@ class KeyLister {
                              }});
     }
   }
+  /// A moved key: listed with type "moved" and its new place as the doc.
+  void moved(const char* name, const char* to) {
+    const std::string path = prefix_.empty() ? std::string(name) : prefix_ + "." + name;
+    out_.push_back(KeyInfo{path, "moved", prefix_.empty() ? std::string(to) : prefix_ + "." + to,
+                           nullptr});
+  }
 
  private:
   std::vector<KeyInfo>& out_;
@@ -301,6 +312,7 @@ class Validator {
   void operator()(const char* name, const T& field, const char* = "") {
     run(field, key_ / name);
   }
+  void moved(const char*, const char*) {}
   template <typename T>
   static void run(const T& v, const Key& key) {
     if constexpr (detail::is_section<T>::value) {
@@ -345,9 +357,13 @@ void apply_overrides(YAML::Node& tree, const std::vector<std::string>& assignmen
     for (const auto& k : keys) {
       if (k.path == key) info = &k;
     }
+    if (info && info->type == "moved") {
+      throw Error(ErrorKind::kConfig, "--set " + key, "this key moved to " + info->doc);
+    }
     if (!info) {
       std::vector<std::string> paths;
-      for (const auto& k : keys) paths.push_back(k.path);
+      for (const auto& k : keys)
+        if (k.type != "moved") paths.push_back(k.path);
       const std::string best = detail::closest(key, paths);
       throw Error(ErrorKind::kConfig, "--set " + key,
                   "unknown key" +
