@@ -179,6 +179,10 @@ def maptrv2_names(a):
     h = "pts_bbox_head."
     for head in ("seg_head", "pv_seg_head"):
         names += conv2d(h + head + ".0", C, C, 3, False) + conv2d(h + head + ".2", 1, C, 1, True)
+    # SimpleLoss wraps nn.BCEWithLogitsLoss(pos_weight=Tensor([w])): its
+    # pos_weight buffer is saved with the model (weight=None is not).
+    for loss in ("loss_seg", "loss_pv_seg"):
+        names += [(h + loss + ".loss_fn.pos_weight", [1])]
     e = h + "transformer.encoder."
     names += [(e + "dx", [3]), (e + "bx", [3]), (e + "nx", [3])]
     d = e + "depth_net."

@@ -24,6 +24,13 @@ struct MapTargets {
   /// instance_masks[b]: uint8 [M_b + 1, H_bev, W_bev]; channel 0 is empty,
   /// channel k the raster of raster-vector k (model.md §2.4).
   std::vector<at::Tensor> instance_masks;
+  /// MapTRv2's auxiliary segmentation targets (data.aux_seg; undefined when
+  /// off), one channel per class, 1 on the GT lines:
+  /// bev_seg_mask uint8 [B, C, H_bev, W_bev] (row 0 = ymin, col 0 = xmin);
+  /// pv_seg_mask uint8 [B, N, C, H / ds, W / ds] on the perspective feature
+  /// grid of the padded images (ds = data.aux_seg.pv_down_sample).
+  at::Tensor bev_seg_mask;
+  at::Tensor pv_seg_mask;
 };
 
 /// The sensor inputs of one time step for B samples.

@@ -24,6 +24,36 @@ enum class CanBusSource {
 DTCL_CONFIG_ENUM(CanBusSource, {CanBusSource::kAuto, "auto"}, {CanBusSource::kNone, "none"},
                  {CanBusSource::kRequired, "required"})
 
+/// MapTRv2's auxiliary segmentation targets (data/map/aux_seg_targets.h;
+/// the dataset's `aux_seg` with VectorizedLocalMap's drawing constants).
+struct AuxSegDataConfig {
+  bool bev = false;          ///< BEV masks of the GT lines on the bev_h x bev_w canvas
+  bool pv = false;           ///< per-camera masks of the GT lines on the feature grid
+  int bev_thickness = 3;     ///< MapTRv2 VectorizedLocalMap thickness (default 3)
+  int pv_thickness = 1;      ///< MapTRv2 aux_seg pv_thickness
+  int pv_down_sample = 32;   ///< MapTRv2 feat_down_sample: image pixels per feature cell
+  /// Model-frame height the 2-D GT lines are projected at (MapTRv2's
+  /// nuScenes constant -1.6 m in the LiDAR frame; its AV2 lines carry their
+  /// own z, which our 2-D GT does not).
+  double pv_z = -1.6;
+
+  template <class V>
+  void visit(V& v) {
+    v("bev", bev, "produce MapTRv2 BEV segmentation masks");
+    v("pv", pv, "produce MapTRv2 perspective (per-camera) segmentation masks");
+    v("bev_thickness", bev_thickness, "BEV mask line thickness (pixels)");
+    v("pv_thickness", pv_thickness, "perspective mask line thickness (feature cells)");
+    v("pv_down_sample", pv_down_sample, "image pixels per perspective feature cell");
+    v("pv_z", pv_z, "model-frame height of the GT lines projected into the cameras (m)");
+  }
+  void validate(const config::Key& k) const {
+    config::require(bev_thickness >= 1, k / "bev_thickness", "must be >= 1, got ", bev_thickness);
+    config::require(pv_thickness >= 1, k / "pv_thickness", "must be >= 1, got ", pv_thickness);
+    config::require(pv_down_sample >= 1, k / "pv_down_sample", "must be >= 1, got ",
+                    pv_down_sample);
+  }
+};
+
 struct DataConfig {
   DatasetKind dataset = DatasetKind::kNuScenes;
   std::string root;            ///< dataset root directory
@@ -63,6 +93,7 @@ struct DataConfig {
   bool depth = false;          ///< LiDAR depth maps for LSS depth supervision
   double depth_min = 1.0;      ///< metres, inclusive
   double depth_max = 35.0;     ///< metres, exclusive
+  AuxSegDataConfig aux_seg;    ///< MapTRv2 auxiliary segmentation masks
   int max_orderings = 19;      ///< equivalent orderings per instance (padded)
   /// Drop samples with a missing camera, image or sweep (counted in a
   /// warning) instead of failing.
@@ -99,6 +130,7 @@ struct DataConfig {
     v("depth", depth, "produce LiDAR depth maps");
     v("depth_min", depth_min, "minimum depth (m)");
     v("depth_max", depth_max, "maximum depth (m, exclusive)");
+    v("aux_seg", aux_seg, "MapTRv2 auxiliary segmentation targets");
     v("max_orderings", max_orderings, "equivalent orderings per GT instance");
     v("skip_bad_samples", skip_bad_samples, "skip samples with missing files");
   }

@@ -23,10 +23,12 @@ void LossTerms::for_each(
   if (ins_dist.defined()) fn("loss_ins_dist", ins_dist);
   if (o2m_ins_var.defined()) fn("o2m.loss_ins_var", o2m_ins_var);
   if (o2m_ins_dist.defined()) fn("o2m.loss_ins_dist", o2m_ins_dist);
-  if (seg.defined()) fn("loss_seg", seg);
+  if (vppsm_seg.defined()) fn("loss_vppsm_seg", vppsm_seg);
   if (cst.defined()) fn("loss_cst", cst);
   if (mo.defined()) fn("loss_mo", mo);
   if (depth.defined()) fn("loss_depth", depth);
+  if (seg.defined()) fn("loss_seg", seg);
+  if (pv_seg.defined()) fn("loss_pv_seg", pv_seg);
 }
 
 Criterion::Criterion(CriterionOptions opt)

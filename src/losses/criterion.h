@@ -28,10 +28,11 @@
 //   o2m.loss_cls ..., o2m.d<l>.loss_...  one-to-many branch (× one2many.weight)
 //   loss_ins_var, loss_ins_dist          VPPSM discriminative (λc, λd) on Map_inst and H_w(Map_inst)
 //   o2m.loss_ins_var, o2m.loss_ins_dist  the same on the one-to-many instance maps
-//   loss_seg                             VPPSM semantic CE
+//   loss_vppsm_seg                       VPPSM semantic CE
 //   loss_cst                             AIFCL (λa) against every history frame
 //   loss_mo                              MCL (λb), summed over history frames (Eq. 18)
 //   loss_depth                           LSS depth BCE
+//   loss_seg, loss_pv_seg                MapTRv2 BEV / perspective segmentation BCE
 #pragma once
 
 #include <ATen/ATen.h>
@@ -64,11 +65,12 @@ struct CriterionOptions {
 struct LossTerms {
   std::vector<DetectionTerms> layers;      ///< index = decoder layer, last = final
   std::vector<DetectionTerms> o2m_layers;  ///< one-to-many branch, same indexing
-  at::Tensor ins_var, ins_dist, seg;       ///< VPPSM
+  at::Tensor ins_var, ins_dist, vppsm_seg; ///< VPPSM
   at::Tensor o2m_ins_var, o2m_ins_dist;    ///< VPPSM one-to-many instance maps
   at::Tensor cst;                          ///< AIFCL
   at::Tensor mo;                           ///< MCL
   at::Tensor depth;                        ///< LSS depth
+  at::Tensor seg, pv_seg;                  ///< MapTRv2 BEV / perspective segmentation
   at::Tensor total;                        ///< sum of every defined term
   double num_pos = 0;                      ///< normaliser used (after reduce, >= 1)
   /// The one-to-one matching of every decoder layer: matches[l][b].

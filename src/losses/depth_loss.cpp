@@ -24,17 +24,21 @@ at::Tensor depth_targets(const at::Tensor& depth_m, int64_t h, int64_t w, double
   return onehot.permute({0, 1, 4, 2, 3}).contiguous();  // [B, N, D, h, w]
 }
 
-at::Tensor depth_loss(const at::Tensor& probs, const at::Tensor& targets) {
+LossSum depth_loss(const at::Tensor& probs, const at::Tensor& targets, DepthLossForm form) {
   TORCH_CHECK(probs.dim() == 5 && probs.sizes() == targets.sizes(),
               "depth_loss: expected probs and targets [B, N, D, h, w] of equal shape, got ",
               probs.sizes(), " and ", targets.sizes());
   const auto t = targets.to(probs.device(), probs.scalar_type());
-  const auto fg = t.sum(2) > 0;  // [B, N, h, w]
-  const auto fg_d = fg.unsqueeze(2).expand_as(probs);
-  const auto p = probs.masked_select(fg_d).clamp(1e-7, 1 - 1e-7);
-  const auto tt = t.masked_select(fg_d);
+  // all_bins: every bin of a cell with a target; true_bin: the target
+  // elements themselves (MapTRv2's element-wise depth_labels > 0).
+  const auto mask = form == DepthLossForm::kTrueBin
+                        ? t > 0
+                        : (t.sum(2, /*keepdim=*/true) > 0).expand_as(probs);
+  const auto cells = (t.sum(2) > 0).sum().item<double>();
+  const auto p = probs.masked_select(mask);
+  const auto tt = t.masked_select(mask);
   const auto bce = at::binary_cross_entropy(p, tt, {}, at::Reduction::Sum);
-  return bce / fg.sum().clamp_min(1).to(probs.scalar_type());
+  return {bce, form == DepthLossForm::kTrueBin ? mask.sum().item<double>() : cells};
 }
 
 }  // namespace dtcl::losses

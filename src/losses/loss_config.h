@@ -24,6 +24,14 @@ enum class MclVariant { kL1, kDice, kIou };
 DTCL_CONFIG_ENUM(MclVariant, {MclVariant::kL1, "l1"}, {MclVariant::kDice, "dice"},
                  {MclVariant::kIou, "iou"})
 
+/// How the LSS depth BCE is reduced (losses/depth_loss.h).
+enum class DepthLossForm {
+  kAllBins,  ///< every bin of a foreground cell (BEVDepth; spec/model.md §3.3)
+  kTrueBin,  ///< only the true bin of a foreground cell (MapTRv2 get_depth_loss)
+};
+DTCL_CONFIG_ENUM(DepthLossForm, {DepthLossForm::kAllBins, "all_bins"},
+                 {DepthLossForm::kTrueBin, "true_bin"})
+
 /// One-to-many hybrid matching (MapTRv2, decision 6).
 struct OneToManyLossConfig {
   bool enabled = false;  ///< needs model.hybrid.num_queries > 0
@@ -143,10 +151,12 @@ struct DepthLossConfig {
   double dmin = 1.0;     ///< first bin start (m)
   double dmax = 35.0;    ///< last bin end (m)
   double step = 0.5;     ///< bin width (m)
+  DepthLossForm form = DepthLossForm::kAllBins;
 
   template <class V>
   void visit(V& v) {
     v("enabled", enabled, "depth loss on/off (LSS only)");
+    v("form", form, "all_bins (every bin of a foreground cell) | true_bin (MapTRv2: the true bin only)");
     v("weight", weight, "depth loss weight");
     v("dmin", dmin, "depth bins start, metres");
     v("dmax", dmax, "depth bins end, metres");
@@ -156,6 +166,25 @@ struct DepthLossConfig {
     config::require(weight >= 0, k / "weight", "must be >= 0, got ", weight);
     config::require(step > 0, k / "step", "must be > 0, got ", step);
     config::require(dmax > dmin, k / "dmax", "must be > dmin, got ", dmax);
+  }
+};
+
+/// MapTRv2's auxiliary segmentation losses (maptrv2_head.py loss_seg /
+/// loss_pv_seg, SimpleLoss = BCE-with-logits with pos_weight, element mean).
+struct SegLossConfig {
+  bool enabled = false;   ///< needs the model's head (model.aux_seg) and data.aux_seg
+  double weight = 1.0;    ///< loss_weight
+  double pos_weight = 1.0;
+
+  template <class V>
+  void visit(V& v) {
+    v("enabled", enabled, "loss on/off");
+    v("weight", weight, "loss weight");
+    v("pos_weight", pos_weight, "BCE weight of the positive (line) pixels");
+  }
+  void validate(const config::Key& k) const {
+    config::require(weight >= 0, k / "weight", "must be >= 0, got ", weight);
+    config::require(pos_weight > 0, k / "pos_weight", "must be > 0, got ", pos_weight);
   }
 };
 
@@ -176,6 +205,10 @@ struct LossConfig {
   AifclLossConfig aifcl;
   MclLossConfig mcl;
   DepthLossConfig depth;
+  /// MapTRv2 BEV segmentation (maptrv2_nusc_r50_24ep.py: pos_weight 4.0, weight 1.0).
+  SegLossConfig seg{false, 1.0, 4.0};
+  /// MapTRv2 perspective segmentation (pos_weight 1.0, weight 2.0).
+  SegLossConfig pv_seg{false, 2.0, 1.0};
 
   template <class V>
   void visit(V& v) {
@@ -193,6 +226,8 @@ struct LossConfig {
     v("aifcl", aifcl, "contrastive loss");
     v("mcl", mcl, "map-occupancy loss");
     v("depth", depth, "LSS depth supervision");
+    v("seg", seg, "MapTRv2 BEV segmentation BCE (loss_seg)");
+    v("pv_seg", pv_seg, "MapTRv2 perspective segmentation BCE (loss_pv_seg)");
   }
   void validate(const config::Key& k) const {
     config::require(cls_weight >= 0, k / "cls_weight", "must be >= 0, got ", cls_weight);

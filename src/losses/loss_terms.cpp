@@ -4,6 +4,7 @@
 
 #include "core/error.h"
 #include "losses/depth_loss.h"
+#include "losses/seg_loss.h"
 #include "losses/vppsm_loss.h"
 
 namespace dtcl::losses {
@@ -107,7 +108,7 @@ class VppsmTerm : public OptionsTerm {
                   "the batch has no raster targets (data.rasters)");
     instance_terms(p.instance_maps, p.weighted_instance_maps, tg.instance_masks, 1.0,
                    out.ins_var, out.ins_dist);
-    out.seg = semantic_ce_loss(p.semantic_logits, tg.semantic_mask, c.seg_class_weights) *
+    out.vppsm_seg = semantic_ce_loss(p.semantic_logits, tg.semantic_mask, c.seg_class_weights) *
               c.seg_weight;
     if (p.o2m_instance_maps.defined()) {
       instance_terms(p.o2m_instance_maps, p.o2m_weighted_instance_maps, tg.instance_masks,
@@ -229,8 +230,42 @@ class DepthTerm : public OptionsTerm {
                   "the batch has no LiDAR depth targets (data.depth)");
     const int64_t bins = pd.size(2);
     const auto t = depth_targets(in.batch.current.depth, pd.size(3), pd.size(4), c.dmin, c.step, bins);
-    out.depth = depth_loss(pd, t) * c.weight;
+    out.depth = depth_loss(pd, t, c.form).normalized() * c.weight;
   }
+};
+
+// MapTRv2's auxiliary segmentation BCE (losses/seg_loss.h): the BEV term on
+// pred.seg against targets.bev_seg_mask, the perspective one on
+// pred.pv_seg against targets.pv_seg_mask. Only the one-to-one forward has
+// these outputs; MapTRv2's one-to-many loss call gets seg = None.
+class SegTerm : public OptionsTerm {
+ public:
+  SegTerm(const CriterionOptions& o, bool pv) : OptionsTerm(o), pv_(pv) {}
+  const char* section() const override { return pv_ ? "loss.pv_seg" : "loss.seg"; }
+  void add(const StepInputs& in, LossTerms& out) override {
+    const auto& c = pv_ ? opt_.loss.pv_seg : opt_.loss.seg;
+    const auto& logits = pv_ ? in.pred.pv_seg : in.pred.seg;
+    const auto& mask = pv_ ? in.batch.current.targets.pv_seg_mask
+                           : in.batch.current.targets.bev_seg_mask;
+    require_input(logits.defined(), section(),
+                  pv_ ? "the forward produced no perspective segmentation (model.aux_seg.pv, "
+                        "training-mode forward)"
+                      : "the forward produced no BEV segmentation (model.aux_seg.bev, "
+                        "training-mode forward)");
+    require_input(mask.defined(), section(),
+                  pv_ ? "the batch has no perspective segmentation masks (data.aux_seg.pv)"
+                      : "the batch has no BEV segmentation masks (data.aux_seg.bev)");
+    const int64_t class_dim = pv_ ? 2 : 1;
+    const auto t = seg_targets(mask, logits.size(class_dim), class_dim);
+    DTCL_CHECK(t.sizes() == logits.sizes(), ErrorKind::kRuntime, section(), "the masks ",
+               t.sizes(), " do not match the logits ", logits.sizes(),
+               pv_ ? " (data.aux_seg.pv_down_sample must be the stride of the last FPN level)"
+                   : " (data.bev_h x data.bev_w must be the BEV grid)");
+    (pv_ ? out.pv_seg : out.seg) = seg_bce_loss(logits, t, c.pos_weight).normalized() * c.weight;
+  }
+
+ private:
+  bool pv_;
 };
 
 }  // namespace
@@ -257,6 +292,8 @@ std::vector<std::unique_ptr<LossTerm>> make_loss_terms(const CriterionOptions& o
   if (c.aifcl.enabled) terms.push_back(std::make_unique<AifclTerm>(opt, memory));
   if (c.mcl.enabled) terms.push_back(std::make_unique<MclTerm>(opt));
   if (c.depth.enabled) terms.push_back(std::make_unique<DepthTerm>(opt));
+  if (c.seg.enabled) terms.push_back(std::make_unique<SegTerm>(opt, false));
+  if (c.pv_seg.enabled) terms.push_back(std::make_unique<SegTerm>(opt, true));
   return terms;
 }
 

@@ -95,6 +95,14 @@ DTCLMapperImpl::DTCLMapperImpl(const DTCLMapperOptions& options) : options_(opti
                                                       .dropout(m.decoder.dropout)
                                                       .decoupled(m.decoder.decoupled_self_attention)
                                                       .contrastive_dims(m.contrastive_dims)));
+  // Registered last, so that switching them on leaves the parameter order
+  // and the seeded initialisation of every other module unchanged.
+  if (m.aux_seg.bev) {
+    seg_head = register_module("seg_head", SegHead(SegHeadOptions(C, m.aux_seg.classes)));
+  }
+  if (m.aux_seg.pv) {
+    pv_seg_head = register_module("pv_seg_head", SegHead(SegHeadOptions(C, m.aux_seg.classes)));
+  }
 }
 
 MapPredictions DTCLMapperImpl::forward(const data::FrameBatch& frame, const ForwardOptions& opts) {
@@ -125,6 +133,13 @@ MapPredictions DTCLMapperImpl::forward(const data::FrameBatch& frame, const Forw
   }
   if (fusion) bev = fusion->forward(bev, opts.prev_bev, opts.prev2current);
   out.bev = bev;
+  // MapTRv2's auxiliary heads feed only their losses: training mode only.
+  if (is_training() && seg_head) out.seg = seg_head(bev);
+  if (is_training() && pv_seg_head) {
+    const auto& last = feats.back();  // MapTRv2 reads mlvl_feats[-1]
+    out.pv_seg = pv_seg_head(last.flatten(0, 1))
+                     .view({B, N, m.aux_seg.classes, last.size(3), last.size(4)});
+  }
 
   const bool o2m = m.hybrid.num_queries > 0 &&
                    (opts.one_to_many < 0 ? is_training() : opts.one_to_many > 0);

@@ -26,6 +26,7 @@
 #include "models/map_predictions.h"
 #include "models/model_config.h"
 #include "models/resnet.h"
+#include "models/seg_head.h"
 #include "models/temporal_fusion.h"
 #include "models/vppsm.h"
 
@@ -77,6 +78,8 @@ class DTCLMapperImpl : public torch::nn::Module {
   /// VPPSM content queries, one per point query (o2o then o2m).
   torch::nn::Embedding query_embedding{nullptr};
   MapDecoder decoder{nullptr};
+  /// MapTRv2's auxiliary heads (model.aux_seg.bev / .pv), training only.
+  SegHead seg_head{nullptr}, pv_seg_head{nullptr};
 
  private:
   DTCLMapperOptions options_;

@@ -38,6 +38,12 @@ struct MapPredictions {
   at::Tensor depth;
   /// BEV features, float32 [B, C_bev, H_bev, W_bev] (row 0 = ymin).
   at::Tensor bev;
+  /// MapTRv2's auxiliary segmentation logits (model.aux_seg; training-mode
+  /// forwards only, undefined otherwise): BEV float32 [B, S, H_bev, W_bev]
+  /// and perspective float32 [B, N, S, h, w] on the last FPN level's grid
+  /// (S = model.aux_seg.classes).
+  at::Tensor seg;
+  at::Tensor pv_seg;
 };
 
 }  // namespace dtcl::models

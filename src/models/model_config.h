@@ -216,6 +216,26 @@ struct HybridConfig {
   }
 };
 
+/// MapTRv2's auxiliary segmentation heads (maptrv2_head.py, `aux_seg`):
+/// training-only outputs, built only when on, never run at inference.
+struct AuxSegConfig {
+  bool bev = false;  ///< BEV head on the BEV features (MapTRv2 `bev_seg`)
+  bool pv = false;   ///< perspective head on the last FPN level (MapTRv2 `pv_seg`)
+  /// Output channels (MapTRv2 `seg_classes`): 1 = any map element, or one
+  /// per data class (checked against data.classes in train/method_rules).
+  int classes = 1;
+
+  template <class V>
+  void visit(V& v) {
+    v("bev", bev, "BEV segmentation head (training only)");
+    v("pv", pv, "perspective segmentation head on the last FPN level (training only)");
+    v("classes", classes, "segmentation channels: 1 (any element) or one per data class");
+  }
+  void validate(const config::Key& k) const {
+    config::require(classes >= 1, k / "classes", "must be >= 1, got ", classes);
+  }
+};
+
 struct ModelConfig {
   int embed_dims = 256;
   int num_queries = 50;          ///< one-to-one instance queries
@@ -229,6 +249,7 @@ struct ModelConfig {
   DecoderConfig decoder;
   VppsmConfig vppsm;
   HybridConfig hybrid;
+  AuxSegConfig aux_seg;
 
   template <class V>
   void visit(V& v) {
@@ -244,6 +265,7 @@ struct ModelConfig {
     v("decoder", decoder, "map decoder");
     v("vppsm", vppsm, "vector point pre-selection");
     v("hybrid", hybrid, "one-to-many hybrid queries");
+    v("aux_seg", aux_seg, "MapTRv2 auxiliary BEV / perspective segmentation heads");
   }
   void validate(const config::Key& k) const {
     config::require(embed_dims > 0 && embed_dims % 8 == 0, k / "embed_dims",

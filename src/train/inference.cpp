@@ -37,6 +37,8 @@ data::FrameBatch frame_to(const data::FrameBatch& f, const c10::Device& d) {
   o.targets.points = move_all(f.targets.points, d);
   o.targets.semantic_mask = move(f.targets.semantic_mask, d);
   o.targets.instance_masks = move_all(f.targets.instance_masks, d);
+  o.targets.bev_seg_mask = move(f.targets.bev_seg_mask, d);
+  o.targets.pv_seg_mask = move(f.targets.pv_seg_mask, d);
   o.tokens = f.tokens;
   return o;
 }

@@ -128,9 +128,22 @@ const std::vector<WeightRule> kMapTRv2 = {
     {"pts_bbox_head.reg_branches.{n}.{*}", "decoder.reg_branches.{n}.seq.{*}", T::kCopy,
      "as MapTR"},
     {"pts_bbox_head.code_weights", "", T::kDrop, "box-loss weights, training only"},
-    {"pts_bbox_head.seg_head.{*}", "", T::kDrop, "auxiliary BEV segmentation head, training only"},
-    {"pts_bbox_head.pv_seg_head.{*}", "", T::kDrop,
-     "auxiliary perspective segmentation head, training only"},
+    // maptrv2_head.py aux_seg heads: Sequential(Conv3x3 no bias, ReLU,
+    // Conv1x1) = models/seg_head.h conv1 / conv2; built only with
+    // model.aux_seg, so a config without them drops them.
+    {"pts_bbox_head.seg_head.0.{*}", "seg_head.conv1.{*}", T::kCopyIfBuilt,
+     "BEV segmentation head 3x3 conv (training only)"},
+    {"pts_bbox_head.seg_head.2.{*}", "seg_head.conv2.{*}", T::kCopyIfBuilt,
+     "BEV segmentation head 1x1 conv (training only)"},
+    {"pts_bbox_head.pv_seg_head.0.{*}", "pv_seg_head.conv1.{*}", T::kCopyIfBuilt,
+     "perspective segmentation head 3x3 conv (training only)"},
+    {"pts_bbox_head.pv_seg_head.2.{*}", "pv_seg_head.conv2.{*}", T::kCopyIfBuilt,
+     "perspective segmentation head 1x1 conv (training only)"},
+    // mmcv saves the buffers of the head's loss modules: SimpleLoss wraps
+    // nn.BCEWithLogitsLoss, whose pos_weight buffer lands in the state dict
+    // (loss_seg.loss_fn.pos_weight, loss_pv_seg.loss_fn.pos_weight); the
+    // values are the config's loss.seg / loss.pv_seg pos_weight.
+    {"pts_bbox_head.loss_{*}", "", T::kDrop, "loss-module buffers (BCE pos_weight), training only"},
     {"pts_bbox_head.bev_embedding.weight", "", T::kDrop,
      "BEV queries: allocated by the head, unused by the LSS encoder"},
     {"pts_bbox_head.positional_encoding.{*}", "", T::kDrop,

@@ -34,6 +34,8 @@ enum class WeightTransform {
   kConvBiasIntoBn,    ///< a conv bias before a BatchNorm (ours has none): subtracted
                       ///< from the target BN's running_mean, after it is copied
   kDrop,              ///< no target: training-only or unused at inference (the note says why)
+  kCopyIfBuilt,       ///< a training-only module's tensor: copied (as kCopy) when the
+                      ///< config builds its target, dropped when it does not
 };
 
 struct WeightRule {

@@ -1,5 +1,6 @@
 #include "train/method_rules.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "core/geometry/range2d.h"
@@ -40,6 +41,47 @@ void check_vppsm(const ExperimentConfig& c, const config::Key& k) {
   require(c.loss.vppsm.seg_class_weights.size() == need, k / "loss" / "vppsm" / "seg_class_weights",
           "expected ", need, " weights (background first), got ",
           c.loss.vppsm.seg_class_weights.size());
+}
+
+// MapTRv2's auxiliary segmentation: a head, its targets and its loss come
+// together (a head no loss reaches would be untrained parameters).
+void check_aux_seg(const ExperimentConfig& c, const config::Key& k) {
+  const auto& m = c.model.aux_seg;
+  const auto& d = c.data.aux_seg;
+  struct Part {
+    bool loss, head, data;
+    const char *loss_key, *head_key, *data_key;
+  };
+  const Part parts[] = {
+      {c.loss.seg.enabled, m.bev, d.bev, "seg", "bev", "bev"},
+      {c.loss.pv_seg.enabled, m.pv, d.pv, "pv_seg", "pv", "pv"},
+  };
+  for (const Part& p : parts) {
+    const config::Key loss_key = k / "loss" / p.loss_key / "enabled";
+    if (p.loss) {
+      require(p.head, loss_key, "needs its head: set model.aux_seg.", p.head_key, ": true");
+      require(p.data, loss_key, "needs its masks: set data.aux_seg.", p.data_key, ": true");
+    } else {
+      require(!p.head, k / "model" / "aux_seg" / p.head_key,
+              "the head trains only through loss.", p.loss_key, ", which is off: set loss.",
+              p.loss_key, ".enabled: true or model.aux_seg.", p.head_key, ": false");
+    }
+  }
+  if (m.bev || m.pv) {
+    const auto n = static_cast<int>(c.data.classes.size());
+    require(m.classes == 1 || m.classes == n, k / "model" / "aux_seg" / "classes",
+            "expected 1 (any map element) or ", n, " (one per data.classes), got ", m.classes);
+  }
+  if (c.loss.pv_seg.enabled) {
+    // The last FPN level: backbone stage s has stride 4 · 2^s, every extra
+    // FPN level (stride-2 max-pool) doubles it.
+    const auto& oi = c.model.backbone.out_indices;
+    const int extra = c.model.fpn_out_levels - static_cast<int>(oi.size());
+    const int stride = (4 << oi.back()) << std::max(0, extra);
+    require(d.pv_down_sample == stride, k / "data" / "aux_seg" / "pv_down_sample",
+            "must equal the stride of the last FPN level (", stride, " px), got ",
+            d.pv_down_sample);
+  }
 }
 
 void check_aifcl(const ExperimentConfig& c, const config::Key& k) {
@@ -103,6 +145,7 @@ bool inference_uses_history(const ExperimentConfig& c) {
 void check_method_rules(const ExperimentConfig& c, const config::Key& k) {
   check_depth(c, k);
   check_vppsm(c, k);
+  check_aux_seg(c, k);
   check_aifcl(c, k);
   check_mcl(c, k);
   check_one2many(c, k);

@@ -22,6 +22,7 @@ torch::Tensor transform(const WeightRule& rule, const torch::Tensor& src, const 
                         const models::ModelConfig& m) {
   switch (rule.transform) {
     case WeightTransform::kCopy:
+    case WeightTransform::kCopyIfBuilt:
       return src;
     case WeightTransform::kLeadingRows:
       if (src.dim() != dst.dim() || src.dim() == 0 || src.size(0) < dst.size(0)) return {};
@@ -152,6 +153,10 @@ ConvertReport convert_weights(const std::map<std::string, torch::Tensor>& source
       continue;
     }
     auto it = targets.find(target);
+    if (it == targets.end() && rule->transform == WeightTransform::kCopyIfBuilt) {
+      r.dropped.push_back(key);  // a training-only module this config does not build
+      continue;
+    }
     if (it == targets.end()) {
       problem(waived, "unmapped source key " + key + " " + shape_of(src) + ": its target " +
                           target + " is not in the model this config builds");

@@ -5,6 +5,7 @@
 
 #include <ATen/ATen.h>
 
+#include <algorithm>
 #include <atomic>
 #include <filesystem>
 #include <set>
@@ -15,6 +16,7 @@
 #include "data/loader/batch_prefetch.h"
 #include "data/loader/data_loader.h"
 #include "data/loader/load_batch.h"
+#include "data/map/aux_seg_targets.h"
 #include "data/nuscenes/nuscenes_dataset.h"
 #include "nuscenes_world_test_util.h"
 #include "test_paths.h"
@@ -141,6 +143,42 @@ TEST(LoaderBatch, OptionalTargetsAreOffWhenNotConfigured) {
   EXPECT_FALSE(b.current.depth.defined());
   EXPECT_FALSE(b.current.targets.semantic_mask.defined());
   EXPECT_TRUE(b.history.empty());
+}
+
+// MapTRv2's segmentation masks: the BEV canvas of the rasters, the
+// perspective grid of the padded images / 32, each equal to drawing the
+// sample's GT directly with the batch's own projection.
+TEST(LoaderBatch, AuxSegMasksFollowTheGridsAndTheProjection) {
+  World w(2);
+  w.cfg.aux_seg.bev = w.cfg.aux_seg.pv = true;
+  w.cfg.num_workers = 1;
+  auto ds = w.dataset();
+  DataLoader loader(ds, w.cfg, plain());
+  Batch b;
+  ASSERT_TRUE(loader.next(b));
+  const auto& t = b.current.targets;
+  ASSERT_EQ(t.bev_seg_mask.sizes(), (at::IntArrayRef{2, 3, w.cfg.bev_h, w.cfg.bev_w}));
+  ASSERT_EQ(t.pv_seg_mask.sizes(), (at::IntArrayRef{2, 6, 3, 2, 3}));  // 64 x 96 / 32
+  EXPECT_GT(t.bev_seg_mask.sum().item<int64_t>(), 0);
+  const Sample s = ds->sample(0);
+  map::BevSegSpec bs;
+  bs.height = w.cfg.bev_h;
+  bs.width = w.cfg.bev_w;
+  bs.range = Range2d::from_pc_range(w.cfg.pc_range);
+  const auto bev = map::bev_seg_mask(s.gt, bs);
+  EXPECT_TRUE(std::equal(bev.begin(), bev.end(), t.bev_seg_mask[0].contiguous().data_ptr<uint8_t>()));
+  map::PvSegSpec ps;
+  ps.feat_h = 2;
+  ps.feat_w = 3;
+  for (int64_t n = 0; n < 6; ++n) {
+    Eigen::Matrix4d P;
+    const auto m = b.current.model2img[0][n].to(at::kDouble).contiguous();
+    for (int i = 0; i < 16; ++i) P(i / 4, i % 4) = m.data_ptr<double>()[i];
+    const auto pv = map::pv_seg_mask(s.gt, P, ps);
+    const auto got = t.pv_seg_mask[0][n].contiguous();
+    EXPECT_TRUE(std::equal(pv.begin(), pv.end(), got.data_ptr<uint8_t>())) << "camera " << n;
+  }
+  for (const auto& h : b.history) EXPECT_FALSE(h.targets.bev_seg_mask.defined());
 }
 
 std::vector<std::string> tokens_of(DataLoader& l) {

@@ -91,7 +91,8 @@ TEST(Criterion, AssemblesEveryTermAndTheirSum) {
   EXPECT_EQ(crit.sections(), (std::vector<std::string>{"loss", "loss.vppsm", "loss.aifcl", "loss.mcl"}));
   EXPECT_EQ(names(t), (std::vector<std::string>{"d0.loss_cls", "d0.loss_pts", "d0.loss_dir",
                                                 "loss_cls", "loss_pts", "loss_dir", "loss_ins_var",
-                                                "loss_ins_dist", "loss_seg", "loss_cst", "loss_mo"}));
+                                                "loss_ins_dist", "loss_vppsm_seg", "loss_cst",
+                                                "loss_mo"}));
   double sum = 0;
   t.for_each([&](const std::string&, const at::Tensor& v) { sum += v.item<double>(); });
   EXPECT_NEAR(t.total.item<double>(), sum, 1e-5);
@@ -174,9 +175,9 @@ TEST(Criterion, NonFiniteTermIsNamedAndTotalIsNan) {
   auto pred = predictions(1);
   pred.semantic_logits = at::full({1, kC + 1, kH, kW}, std::numeric_limits<float>::quiet_NaN());
   const auto t = crit(pred, kNoHistory, batch());
-  EXPECT_EQ(t.non_finite, "loss_seg");
+  EXPECT_EQ(t.non_finite, "loss_vppsm_seg");
   EXPECT_TRUE(std::isnan(t.total.item<double>()));
-  EXPECT_TRUE(std::isnan(t.seg.item<double>()));
+  EXPECT_TRUE(std::isnan(t.vppsm_seg.item<double>()));
   EXPECT_TRUE(crit(predictions(1), kNoHistory, batch()).non_finite.empty());
 }
 

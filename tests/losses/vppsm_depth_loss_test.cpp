@@ -78,7 +78,7 @@ TEST(DepthLoss, TargetsTakeTheNearestReturnPerPatch) {
   EXPECT_DOUBLE_EQ(t.select(4, 1).sum().item<double>(), 0.0);
   // Uniform probabilities: −ln 0.25 − 3 ln 0.75 on the one foreground cell.
   const auto p = at::full({1, 1, 4, 1, 2}, 0.25).requires_grad_();
-  const auto l = depth_loss(p, t);
+  const auto l = depth_loss(p, t, DepthLossForm::kAllBins).normalized();
   EXPECT_NEAR(l.item<double>(), -std::log(0.25) - 3 * std::log(0.75), 1e-5);
   l.backward();
   EXPECT_DOUBLE_EQ(p.grad().select(4, 1).abs().sum().item<double>(), 0.0);  // background ignored
@@ -86,7 +86,10 @@ TEST(DepthLoss, TargetsTakeTheNearestReturnPerPatch) {
 
 TEST(DepthLoss, AllBackgroundIsZero) {
   const auto t = depth_targets(at::zeros({1, 2, 4, 4}), 2, 2, 1.0, 0.5, 68);
-  EXPECT_DOUBLE_EQ(depth_loss(at::full({1, 2, 68, 2, 2}, 1.0 / 68), t).item<double>(), 0.0);
+  for (auto form : {DepthLossForm::kAllBins, DepthLossForm::kTrueBin}) {
+    EXPECT_DOUBLE_EQ(
+        depth_loss(at::full({1, 2, 68, 2, 2}, 1.0 / 68), t, form).normalized().item<double>(), 0.0);
+  }
 }
 
 }  // namespace

@@ -56,6 +56,50 @@ TEST(MethodRules, DepthLossNeedsLssDepthTargetsAndMatchingBins) {
                              "model.view_transformer.dbound [1, 35, 0.5]");
 }
 
+TEST(MethodRules, MapTRv2ConfigsCarryItsAuxiliarySupervision) {
+  for (const std::string n : {"maptrv2_nusc", "maptrv2_av2"}) {
+    const auto c = load(n);
+    EXPECT_TRUE(c.model.aux_seg.bev && c.model.aux_seg.pv && c.data.aux_seg.bev &&
+                c.data.aux_seg.pv) << n;
+    EXPECT_EQ(c.model.aux_seg.classes, 1) << n;  // seg_classes
+    EXPECT_DOUBLE_EQ(c.loss.seg.pos_weight, 4.0) << n;
+    EXPECT_DOUBLE_EQ(c.loss.seg.weight, 1.0) << n;
+    EXPECT_DOUBLE_EQ(c.loss.pv_seg.pos_weight, 1.0) << n;
+    EXPECT_DOUBLE_EQ(c.loss.pv_seg.weight, 2.0) << n;
+    EXPECT_EQ(c.data.aux_seg.bev_thickness, 3) << n;
+    EXPECT_EQ(c.data.aux_seg.pv_thickness, 1) << n;
+    EXPECT_EQ(c.data.aux_seg.pv_down_sample, 32) << n;
+  }
+  const auto nusc = load("maptrv2_nusc");
+  EXPECT_EQ(nusc.loss.depth.form, losses::DepthLossForm::kTrueBin);
+  EXPECT_DOUBLE_EQ(nusc.loss.depth.weight, 3.0);
+  EXPECT_DOUBLE_EQ(nusc.data.aux_seg.pv_z, -1.6);
+  const auto av2 = load("maptrv2_av2");
+  EXPECT_FALSE(av2.loss.depth.enabled || av2.data.depth);  // no gt_depth in its pipeline
+  EXPECT_EQ(av2.model.view_transformer.lss_z_range, (std::vector<double>{-5.0, 3.0}));
+  EXPECT_EQ(av2.train.schedule.warmup_iters, 200);
+  EXPECT_EQ(av2.data.bev_h, 100);
+  EXPECT_EQ(load("dtcl_l_nusc").loss.depth.form, losses::DepthLossForm::kAllBins);
+}
+
+TEST(MethodRules, AuxSegLossesNeedTheirHeadsAndMasks) {
+  const std::string v2 = "maptrv2_nusc";
+  DTCL_EXPECT_THROW_WITH(load(v2, {"model.aux_seg.bev=false"}),
+                         "loss.seg.enabled: needs its head: set model.aux_seg.bev: true");
+  DTCL_EXPECT_THROW_WITH(load(v2, {"data.aux_seg.pv=false"}),
+                         "loss.pv_seg.enabled: needs its masks: set data.aux_seg.pv: true");
+  DTCL_EXPECT_THROW_WITH(load(v2, {"loss.pv_seg.enabled=false"}),
+                         "model.aux_seg.pv: the head trains only through loss.pv_seg, which is "
+                         "off: set loss.pv_seg.enabled: true or model.aux_seg.pv: false");
+  DTCL_EXPECT_THROW_WITH(load(v2, {"model.aux_seg.classes=2"}),
+                         "model.aux_seg.classes: expected 1 (any map element) or 3 (one per "
+                         "data.classes), got 2");
+  DTCL_EXPECT_THROW_WITH(load(v2, {"data.aux_seg.pv_down_sample=16"}),
+                         "data.aux_seg.pv_down_sample: must equal the stride of the last FPN "
+                         "level (32 px), got 16");
+  EXPECT_NO_THROW(load(v2, {"model.aux_seg.classes=3"}));
+}
+
 TEST(MethodRules, VppsmLossNeedsTheModuleAndRasters) {
   DTCL_EXPECT_THROW_WITH(load(kB, {"model.vppsm.enabled=false"}),
                          "loss.vppsm.enabled: the VPPSM losses need model.vppsm.enabled: true (or "

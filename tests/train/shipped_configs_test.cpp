@@ -67,7 +67,8 @@ std::map<std::string, std::set<std::string>> documented_families() {
 std::string family(const std::string& name) {
   if (name == "o2m.loss_ins_var" || name == "o2m.loss_ins_dist") return "vppsm";
   if (name.rfind("o2m.", 0) == 0) return "one2many";
-  if (name == "loss_ins_var" || name == "loss_ins_dist" || name == "loss_seg") return "vppsm";
+  if (name == "loss_ins_var" || name == "loss_ins_dist" || name == "loss_vppsm_seg") return "vppsm";
+  if (name == "loss_seg" || name == "loss_pv_seg") return "seg";
   if (name == "loss_cst") return "aifcl";
   if (name == "loss_mo") return "mcl";
   if (name == "loss_depth") return "depth";

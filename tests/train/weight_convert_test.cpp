@@ -12,6 +12,7 @@
 #include <torch/serialize.h>
 #include <torch/torch.h>
 
+#include <algorithm>
 #include <fstream>
 #include <sstream>
 
@@ -188,9 +189,10 @@ TEST(WeightConvert, MapTRv2LandsWhereTheTableSays) {
   for (const auto& p : model->named_parameters(true)) ours[p.key()] = p.value();
   for (const auto& b : model->named_buffers(true)) ours[b.key()] = b.value();
   EXPECT_EQ(rep.copied, static_cast<int64_t>(ours.size()));
-  // Dropped: code_weights, 2 x 3 seg-head tensors, dx / bx / nx, 2
-  // positional encodings, level / camera embeddings, 6 can_bus tensors.
-  EXPECT_EQ(rep.dropped.size(), 1u + 6u + 3u + 2u + 2u + 6u);
+  // Dropped: code_weights, the 2 BCE pos_weight buffers, dx / bx / nx, 2
+  // positional encodings, level / camera embeddings, 6 can_bus tensors (the
+  // config builds the seg heads: copied).
+  EXPECT_EQ(rep.dropped.size(), 1u + 2u + 3u + 2u + 2u + 6u);
   const std::string t = "pts_bbox_head.transformer.";
   const std::string d = t + "encoder.depth_net.";
   auto src = [&](const std::string& k) { return sd.at(k); };
@@ -222,6 +224,53 @@ TEST(WeightConvert, MapTRv2LandsWhereTheTableSays) {
                            src(d + "depth_conv.2.bn2.running_var")));
   EXPECT_TRUE(
       torch::equal(ours["lss.downsample.7.weight"], src(t + "encoder.downsample.7.weight")));
+}
+
+// MapTRv2's auxiliary heads land in models/seg_head.h's convs when the
+// config builds them and are dropped when it does not; the pos_weight
+// buffers mmcv saves of the BCE losses are dropped either way, and a key
+// of no rule is still refused.
+TEST(WeightConvert, MapTRv2SegHeadsAndLossBuffers) {
+  const Names names =
+      read_names(test::source_dir() + "/tests/train/data/maptrv2_nusc_r50_names.txt");
+  auto sd = random_source(names, 9);
+  ASSERT_TRUE(sd.count("pts_bbox_head.loss_seg.loss_fn.pos_weight"));
+  sd["pts_bbox_head.loss_seg.loss_fn.pos_weight"] = torch::tensor({4.0f});
+  sd["pts_bbox_head.loss_pv_seg.loss_fn.pos_weight"] = torch::tensor({1.0f});
+  const std::string cfg = test::source_dir() + "/configs/maptrv2_nusc.yaml";
+  auto has = [](const ConvertReport& r, const std::string& k) {
+    return std::find(r.dropped.begin(), r.dropped.end(), k) != r.dropped.end();
+  };
+  {
+    const auto rc = load_experiment(cfg, {});
+    ASSERT_TRUE(rc.config.model.aux_seg.bev && rc.config.model.aux_seg.pv);
+    auto model = build(rc);
+    const auto rep = convert_weights(sd, SourceFormat::kMapTRv2, rc.config.model, *model, {});
+    EXPECT_TRUE(rep.problems.empty());
+    EXPECT_TRUE(torch::equal(model->seg_head->conv1->weight, sd.at("pts_bbox_head.seg_head.0.weight")));
+    EXPECT_TRUE(torch::equal(model->seg_head->conv2->bias, sd.at("pts_bbox_head.seg_head.2.bias")));
+    EXPECT_TRUE(
+        torch::equal(model->pv_seg_head->conv2->weight, sd.at("pts_bbox_head.pv_seg_head.2.weight")));
+    EXPECT_TRUE(has(rep, "pts_bbox_head.loss_seg.loss_fn.pos_weight"));
+    EXPECT_TRUE(has(rep, "pts_bbox_head.loss_pv_seg.loss_fn.pos_weight"));
+    EXPECT_FALSE(has(rep, "pts_bbox_head.seg_head.0.weight"));
+  }
+  {
+    const auto rc = load_experiment(cfg, {"model.aux_seg.bev=false", "model.aux_seg.pv=false",
+                                          "loss.seg.enabled=false", "loss.pv_seg.enabled=false"});
+    auto model = build(rc);
+    EXPECT_FALSE(model->seg_head);
+    const auto rep = convert_weights(sd, SourceFormat::kMapTRv2, rc.config.model, *model, {});
+    EXPECT_TRUE(rep.problems.empty());
+    EXPECT_TRUE(has(rep, "pts_bbox_head.seg_head.0.weight"));
+    EXPECT_TRUE(has(rep, "pts_bbox_head.pv_seg_head.2.bias"));
+    EXPECT_TRUE(has(rep, "pts_bbox_head.loss_seg.loss_fn.pos_weight"));
+    EXPECT_EQ(rep.dropped.size(), 1u + 2u + 6u + 3u + 2u + 2u + 6u);
+    sd["pts_bbox_head.seg_head_extra.weight"] = torch::zeros({1});
+    DTCL_EXPECT_THROW_CONTAINS(
+        convert_weights(sd, SourceFormat::kMapTRv2, rc.config.model, *model, {}),
+        "unmapped source key pts_bbox_head.seg_head_extra.weight");
+  }
 }
 
 // A small MapTR-like model and a source that fills it exactly (names from

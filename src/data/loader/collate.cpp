@@ -11,6 +11,7 @@
 #include "core/random.h"
 #include "data/can_bus.h"
 #include "data/lidar_sweep.h"
+#include "data/map/aux_seg_targets.h"
 #include "data/map/instance_targets.h"
 #include "data/map/raster_targets.h"
 #include "data/pipeline/image_pipeline.h"
@@ -107,6 +108,52 @@ void raster_targets(const std::vector<const std::vector<MapInstance>*>& gts, con
   }
 }
 
+// MapTRv2's auxiliary segmentation masks (data/map/aux_seg_targets.h): the
+// BEV canvas is the raster grid, the perspective grid the padded batch
+// images divided by pv_down_sample.
+void aux_seg_targets(const std::vector<const FrameInfo*>& frames,
+                     const std::vector<const std::vector<MapInstance>*>& gts,
+                     const std::vector<std::vector<pipeline::ImageGeometry>>& geo, int64_t img_h,
+                     int64_t img_w, const DataConfig& cfg, MapTargets& t) {
+  const auto& a = cfg.aux_seg;
+  const int64_t B = static_cast<int64_t>(gts.size());
+  const int C = static_cast<int>(cfg.classes.size());
+  if (a.bev) {
+    map::BevSegSpec spec;
+    spec.height = cfg.bev_h;
+    spec.width = cfg.bev_w;
+    spec.thickness = a.bev_thickness;
+    spec.range = Range2d::from_pc_range(cfg.pc_range);
+    spec.num_classes = C;
+    t.bev_seg_mask = at::empty({B, C, spec.height, spec.width}, at::kByte);
+    const size_t n = static_cast<size_t>(C) * spec.height * spec.width;
+    for (int64_t b = 0; b < B; ++b) {
+      const auto m = map::bev_seg_mask(*gts[static_cast<size_t>(b)], spec);
+      std::memcpy(t.bev_seg_mask.data_ptr<uint8_t>() + b * static_cast<int64_t>(n), m.data(), n);
+    }
+  }
+  if (a.pv) {
+    map::PvSegSpec spec;
+    spec.feat_h = static_cast<int>(img_h / a.pv_down_sample);
+    spec.feat_w = static_cast<int>(img_w / a.pv_down_sample);
+    spec.down_sample = a.pv_down_sample;
+    spec.thickness = a.pv_thickness;
+    spec.z = a.pv_z;
+    spec.num_classes = C;
+    const int64_t N = static_cast<int64_t>(frames[0]->cameras.size());
+    t.pv_seg_mask = at::empty({B, N, C, spec.feat_h, spec.feat_w}, at::kByte);
+    const size_t n = static_cast<size_t>(C) * spec.feat_h * spec.feat_w;
+    for (int64_t b = 0; b < B; ++b)
+      for (int64_t c = 0; c < N; ++c) {
+        const auto bi = static_cast<size_t>(b), ci = static_cast<size_t>(c);
+        const Eigen::Matrix4d P = geo[bi][ci].img_aug * frames[bi]->cameras[ci].model2img;
+        const auto m = map::pv_seg_mask(*gts[bi], P, spec);
+        std::memcpy(t.pv_seg_mask.data_ptr<uint8_t>() + (b * N + c) * static_cast<int64_t>(n),
+                    m.data(), n);
+      }
+  }
+}
+
 // One (sample, camera) job of frame_batch: camera `bn` (= b·N + n) of the
 // batch — its image decoded into fb.images[b][n] (zero padding to the
 // batch's H × W), its matrices, and its depth map when `sweep` is given.
@@ -154,6 +201,7 @@ struct FrameRequest {
   std::vector<uint64_t> seeds;
   bool with_rasters = false;
   bool with_depth = false;
+  bool with_aux_seg = false;
 };
 
 FrameBatch frame_batch(const FrameRequest& req, const DataConfig& cfg, bool training) {
@@ -214,6 +262,7 @@ FrameBatch frame_batch(const FrameRequest& req, const DataConfig& cfg, bool trai
       });
   vector_targets(gts, seeds, cfg, fb.targets);
   if (with_rasters) raster_targets(gts, cfg, fb.targets);
+  if (req.with_aux_seg) aux_seg_targets(frames, gts, geo, H, W, cfg, fb.targets);
   return fb;
 }
 
@@ -254,8 +303,10 @@ Batch collate(const std::vector<Sample>& samples, const std::vector<size_t>& sam
   }
   req.with_rasters = cfg.rasters;
   req.with_depth = cfg.depth;
+  req.with_aux_seg = cfg.aux_seg.bev || cfg.aux_seg.pv;
   out.current = frame_batch(req, cfg, training);
-  req.with_rasters = req.with_depth = false;  // history frames: sensor inputs and vector GT only
+  // History frames: sensor inputs and vector GT only.
+  req.with_rasters = req.with_depth = req.with_aux_seg = false;
   for (size_t k = 0; k < K; ++k) {
     frames.clear();
     prevs.clear();

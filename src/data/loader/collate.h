@@ -5,7 +5,8 @@
 //     original intrinsics, cam2ego, model2ego, can_bus, tokens;
 //     targets.labels / points (every equivalent ordering, padded to
 //     data.max_orderings); rasters (semantic + instance masks) when
-//     data.rasters; depth when data.depth.
+//     data.rasters; depth when data.depth; MapTRv2's
+//     BEV / perspective segmentation masks when data.aux_seg.bev / .pv.
 //   history[k] (the first data.history_frames of each sample's history): the
 //     same sensor tensors and vector GT (no rasters, no depth);
 //     history2current (SE(3), 4×4) and its SE(2) part (3×3).
