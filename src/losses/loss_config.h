@@ -156,7 +156,8 @@ struct DepthLossConfig {
   template <class V>
   void visit(V& v) {
     v("enabled", enabled, "depth loss on/off (LSS only)");
-    v("form", form, "all_bins (every bin of a foreground cell) | true_bin (MapTRv2: the true bin only)");
+    v("form", form,
+      "all_bins (every bin of a foreground cell) | true_bin (MapTRv2: the true bin only)");
     v("weight", weight, "depth loss weight");
     v("dmin", dmin, "depth bins start, metres");
     v("dmax", dmax, "depth bins end, metres");

@@ -14,8 +14,9 @@
 namespace dtcl::losses {
 
 /// Detection first (its one-to-one matching feeds AIFCL), then one-to-many,
-/// VPPSM, AIFCL, MCL, depth and MapTRv2's segmentation terms for the sections that are enabled. `memory`
-/// (the AIFCL negative bank) must outlive the terms.
+/// VPPSM, AIFCL, MCL, depth and MapTRv2's segmentation terms for the
+/// sections that are enabled. `memory` (the AIFCL negative bank) must
+/// outlive the terms.
 std::vector<std::unique_ptr<LossTerm>> make_loss_terms(const CriterionOptions& opt,
                                                        AifclMemory* memory);
 
