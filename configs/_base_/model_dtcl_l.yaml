@@ -12,6 +12,9 @@ model:
       downsample: 2
       aspp_mid: 96
 loss:
-  depth: {enabled: true}
+  # spec/model.md §3.3's reduction: BCE over every bin of a foreground cell.
+  # (MapTRv2's LSSTransform, and DTCLMapper's release copy of it, reduce
+  # over the true bin only: form true_bin, as configs/maptrv2_nusc.yaml.)
+  depth: {enabled: true, form: all_bins}
 data:
   depth: true

@@ -26,6 +26,8 @@ void for_each_tensor(T& t, Fn&& fn, ListFn&& list_fn) {
   list_fn(t.polyline_starts);
   fn(t.semantic_mask);
   list_fn(t.instance_masks);
+  fn(t.bev_seg_mask);
+  fn(t.pv_seg_mask);
 }
 
 /// The same for a frame: its sensor tensors, then its targets.

@@ -39,6 +39,7 @@
 //   loss_cst                             AIFCL (λa) against every history frame
 //   loss_mo                              MCL (λb), summed over history frames (Eq. 18)
 //   loss_depth                           LSS depth BCE
+//   loss_seg, loss_pv_seg                MapTRv2 BEV / perspective segmentation BCE
 #pragma once
 
 #include <ATen/ATen.h>

@@ -46,6 +46,12 @@ struct MapPredictions {
   /// float [B, N, 3, H, W]: the images the backbone received (after
   /// GridMask); only with ForwardOptions::keep_backbone_input.
   at::Tensor backbone_images;
+  /// MapTRv2's auxiliary segmentation logits (model.aux_seg; training-mode
+  /// forwards only, undefined otherwise): BEV float32 [B, S, H_bev, W_bev]
+  /// and perspective float32 [B, N, S, h, w] on the last FPN level's grid
+  /// (S = model.aux_seg.classes).
+  at::Tensor seg;
+  at::Tensor pv_seg;
 };
 
 }  // namespace dtcl::models
