@@ -28,6 +28,7 @@
 #include "models/map_predictions.h"
 #include "models/model_config.h"
 #include "models/resnet.h"
+#include "models/seg_head.h"
 #include "models/temporal_fusion.h"
 #include "models/vppsm.h"
 
@@ -35,7 +36,7 @@ namespace dtcl::models {
 
 struct ForwardOptions {
   /// Previous frame's BEV [B, C, H, W] for the temporal-fusion baselines
-  /// (ignored when model.temporal_fusion is none; undefined = scene start).
+  /// (ignored when model.fusion.kind is none; undefined = scene start).
   torch::Tensor prev_bev;
   /// float [B, 3, 3] SE(2) previous model frame → current model frame.
   torch::Tensor prev2current;
@@ -91,6 +92,8 @@ class DTCLMapperImpl : public torch::nn::Module {
   /// VPPSM content queries, one per point query (o2o then o2m).
   torch::nn::Embedding query_embedding{nullptr};
   MapDecoder decoder{nullptr};
+  /// MapTRv2's auxiliary heads (model.aux_seg.bev / .pv), training only.
+  SegHead seg_head{nullptr}, pv_seg_head{nullptr};
 
  private:
   DTCLMapperOptions options_;

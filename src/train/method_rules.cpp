@@ -1,5 +1,6 @@
 #include "train/method_rules.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "core/geometry/range2d.h"
@@ -22,12 +23,12 @@ void check_depth(const ExperimentConfig& c, const config::Key& k) {
           "the depth loss needs the LSS depth output: set model.view_transformer.kind: lss "
           "or loss.depth.enabled: false");
   require(c.data.depth, key, "the depth loss needs LiDAR depth targets: set data.depth: true");
-  const auto& db = c.model.view_transformer.dbound;
+  const auto& db = c.model.view_transformer.lss.dbound;
   const long model_bins = std::lround((db[1] - db[0]) / db[2]);
   const long loss_bins = std::lround((d.dmax - d.dmin) / d.step);
   require(close_to(d.dmin, db[0]) && close_to(d.step, db[2]) && model_bins == loss_bins,
           k / "loss" / "depth", "bins [dmin ", d.dmin, ", dmax ", d.dmax, ", step ", d.step,
-          "] must equal model.view_transformer.dbound [", db[0], ", ", db[1], ", ", db[2], "]");
+          "] must equal model.view_transformer.lss.dbound [", db[0], ", ", db[1], ", ", db[2], "]");
 }
 
 void check_vppsm(const ExperimentConfig& c, const config::Key& k) {
@@ -40,6 +41,47 @@ void check_vppsm(const ExperimentConfig& c, const config::Key& k) {
   require(c.loss.vppsm.seg_class_weights.size() == need, k / "loss" / "vppsm" / "seg_class_weights",
           "expected ", need, " weights (background first), got ",
           c.loss.vppsm.seg_class_weights.size());
+}
+
+// MapTRv2's auxiliary segmentation: a head, its targets and its loss come
+// together (a head no loss reaches would be untrained parameters).
+void check_aux_seg(const ExperimentConfig& c, const config::Key& k) {
+  const auto& m = c.model.aux_seg;
+  const auto& d = c.data.aux_seg;
+  struct Part {
+    bool loss, head, data;
+    const char *loss_key, *head_key, *data_key;
+  };
+  const Part parts[] = {
+      {c.loss.seg.enabled, m.bev, d.bev, "seg", "bev", "bev"},
+      {c.loss.pv_seg.enabled, m.pv, d.pv, "pv_seg", "pv", "pv"},
+  };
+  for (const Part& p : parts) {
+    const config::Key loss_key = k / "loss" / p.loss_key / "enabled";
+    if (p.loss) {
+      require(p.head, loss_key, "needs its head: set model.aux_seg.", p.head_key, ": true");
+      require(p.data, loss_key, "needs its masks: set data.aux_seg.", p.data_key, ": true");
+    } else {
+      require(!p.head, k / "model" / "aux_seg" / p.head_key,
+              "the head trains only through loss.", p.loss_key, ", which is off: set loss.",
+              p.loss_key, ".enabled: true or model.aux_seg.", p.head_key, ": false");
+    }
+  }
+  if (m.bev || m.pv) {
+    const auto n = static_cast<int>(c.data.classes.size());
+    require(m.classes == 1 || m.classes == n, k / "model" / "aux_seg" / "classes",
+            "expected 1 (any map element) or ", n, " (one per data.classes), got ", m.classes);
+  }
+  if (c.loss.pv_seg.enabled) {
+    // The last FPN level: backbone stage s has stride 4 · 2^s, every extra
+    // FPN level (stride-2 max-pool) doubles it.
+    const auto& oi = c.model.backbone.out_indices;
+    const int extra = c.model.fpn_out_levels - static_cast<int>(oi.size());
+    const int stride = (4 << oi.back()) << std::max(0, extra);
+    require(d.pv_down_sample == stride, k / "data" / "aux_seg" / "pv_down_sample",
+            "must equal the stride of the last FPN level (", stride, " px), got ",
+            d.pv_down_sample);
+  }
 }
 
 void check_aifcl(const ExperimentConfig& c, const config::Key& k) {
@@ -82,7 +124,7 @@ void check_one2many(const ExperimentConfig& c, const config::Key& k) {
 void check_history(const ExperimentConfig& c, const config::Key& k) {
   require(c.data.history_frames == 0 || training_uses_history(c), k / "data" / "history_frames",
           "is ", c.data.history_frames,
-          " but nothing consumes history frames (loss.aifcl, loss.mcl and model.temporal_fusion "
+          " but nothing consumes history frames (loss.aifcl, loss.mcl and model.fusion.kind "
           "are off): set data.history_frames: 0");
 }
 
@@ -97,12 +139,13 @@ bool losses_read_history(const ExperimentConfig& c) {
 }
 
 bool inference_uses_history(const ExperimentConfig& c) {
-  return c.model.temporal_fusion != TemporalFusionKind::kNone;
+  return c.model.fusion.kind != TemporalFusionKind::kNone;
 }
 
 void check_method_rules(const ExperimentConfig& c, const config::Key& k) {
   check_depth(c, k);
   check_vppsm(c, k);
+  check_aux_seg(c, k);
   check_aifcl(c, k);
   check_mcl(c, k);
   check_one2many(c, k);

@@ -70,6 +70,7 @@ std::string family(const std::string& name) {
   if (name.size() > o2m.size() && name.compare(name.size() - o2m.size(), o2m.size(), o2m) == 0)
     return "one2many";
   if (name == "loss_ins_var" || name == "loss_ins_dist" || name == "loss_vppsm_seg") return "vppsm";
+  if (name == "loss_seg" || name == "loss_pv_seg") return "seg";
   if (name == "loss_cst") return "aifcl";
   if (name == "loss_mo") return "mcl";
   if (name == "loss_depth") return "depth";
