@@ -4,11 +4,13 @@
 
 #include <ATen/Parallel.h>
 
+#include <cmath>
 #include <cstdio>
 #include <ostream>
 
 #include "core/stopwatch.h"
 #include "ops/bev_pool.h"
+#include "ops/chunked_attention.h"
 #include "ops/gkt_sample.h"
 #include "ops/linear.h"
 #include "ops/ms_deform_attn.h"
@@ -128,6 +130,26 @@ std::function<at::Tensor(KernelImpl)> linear_workload(int64_t M, int64_t K, int6
   };
 }
 
+/// Self-attention of BH = N·heads sequences of S queries with Dh = 32;
+/// `hybrid_o2o` > 0 blocks attention between the first hybrid_o2o tokens and
+/// the rest (the decoder's one-to-one / one-to-many groups).
+std::function<at::Tensor(KernelImpl)> attention_workload(int64_t BH, int64_t S, int64_t hybrid_o2o) {
+  const int64_t Dh = 32;
+  const at::Tensor q = leaf(at::randn({BH, S, Dh}) / std::sqrt(static_cast<double>(Dh)));
+  const at::Tensor k = leaf(at::randn({BH, S, Dh}));
+  const at::Tensor v = leaf(at::randn({BH, S, Dh}));
+  at::Tensor blocked;
+  if (hybrid_o2o > 0) {
+    const at::Tensor group = at::arange(S, at::kLong) >= hybrid_o2o;
+    blocked = group.unsqueeze(1) != group.unsqueeze(0);
+  }
+  const at::Tensor r = at::randn({BH, S, Dh});
+  return [=](KernelImpl impl) {
+    for (const auto& t : {q, k, v}) t.mutable_grad().reset();
+    return forward_backward(chunked_attention(q, k, v, blocked, 0.0, true, impl), r);
+  };
+}
+
 double time_ms(const KernelWorkload& k, KernelImpl impl, int iters, at::Tensor* out) {
   *out = k.run(impl);  // warm-up
   const Stopwatch timer;
@@ -141,7 +163,8 @@ std::vector<std::string> kernel_benchmark_names() {
   return {"ms_deform_attn_decoder", "ms_deform_attn_tsa", "ms_deform_attn_tsa_tiny",
           "gkt_sample_encoder",
           "bev_pool_lss", "bev_pool_points", "polyline_raster_mcl", "soft_union_mcl",
-          "linear_bev", "linear_decoder"};
+          "linear_bev", "linear_decoder", "attention_joint", "attention_inter_instance",
+          "attention_intra_instance"};
 }
 
 KernelWorkload::KernelWorkload(const std::string& name) : name_(name) {
@@ -178,6 +201,18 @@ KernelWorkload::KernelWorkload(const std::string& name) : name_(name) {
   } else if (name == "linear_decoder") {
     shape_ = "x [1000, 256] (50 instances x 20 points) -> 512";
     run_ = linear_workload(1000, 256, 512);
+  } else if (name == "attention_joint") {
+    // MapTR's joint self-attention over 50 x 20 point queries, 8 heads.
+    shape_ = "BH=8 S=1000 Dh=32 (50 x 20 joint queries)";
+    run_ = attention_workload(8, 1000, 0);
+  } else if (name == "attention_inter_instance") {
+    // MapTRv2's inter-instance attention: one sequence of 50 + 300 instances
+    // per point index, the hybrid groups blocked from each other.
+    shape_ = "BH=20x8 S=350 Dh=32, hybrid mask 50 | 300";
+    run_ = attention_workload(160, 350, 50);
+  } else if (name == "attention_intra_instance") {
+    shape_ = "BH=350x8 S=20 Dh=32 (points of one instance)";
+    run_ = attention_workload(2800, 20, 0);
   } else {
     TORCH_CHECK(false, "KernelWorkload: unknown kernel ", name);
   }

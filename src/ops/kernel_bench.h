@@ -47,7 +47,11 @@ class KernelWorkload {
 /// 6x68x15x25 times context 6x256x15x25 into 200x400, LSS's lift-splat),
 /// bev_pool_points (bev_pool of the same 6x68x15x25 points as an explicit
 /// [N, 256] feature tensor), polyline_raster_mcl (50 polylines x 20 points on
-/// 400x200), soft_union_mcl (the union of 50 such 400x200 occupancies).
+/// 400x200), soft_union_mcl (the union of 50 such 400x200 occupancies),
+/// linear_bev / linear_decoder, attention_joint (chunked_attention over
+/// MapTR's 50 x 20 joint queries, 8 heads x 32 ch), attention_inter_instance
+/// (MapTRv2's 350 instances per point index with the hybrid mask) and
+/// attention_intra_instance (20 points per instance).
 std::vector<std::string> kernel_benchmark_names();
 
 /// For every kernel: one warm-up run per implementation, then `iters` timed

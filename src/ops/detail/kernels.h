@@ -77,3 +77,14 @@ void adamw_update_fast(const at::Tensor& param, const at::Tensor& grad, const at
                        const at::Tensor& exp_avg_sq, const AdamWScalars& s);
 
 }  // namespace dtcl::ops::detail
+
+namespace dtcl::ops::detail {
+
+/// q [BH, S_q, D], k [BH, S_k, D], v [BH, S_k, Dv]; blocked bool [S_q, S_k],
+/// [BH, S_q, S_k] or undefined; dropout_p in [0, 1) (0 = none); block sizes
+/// 0 = chosen. Returns [BH, S_q, Dv].
+at::Tensor chunked_attention_fast(const at::Tensor& q, const at::Tensor& k, const at::Tensor& v,
+                                  const at::Tensor& blocked, double dropout_p,
+                                  int64_t block_queries, int64_t block_keys);
+
+}  // namespace dtcl::ops::detail

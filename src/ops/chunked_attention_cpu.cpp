@@ -1,0 +1,174 @@
+// Fast CPU kernel of the memory-efficient attention (chunked_attention.h).
+//
+// The work is a loop over tiles [BH, query block, key block]; every tile op
+// is one ATen call over all BH at once (bmm into BLAS, the elementwise passes
+// vectorised and spread over the intra-op threads), so no BLAS call runs
+// inside a parallel region. Per query block the forward keeps the running row
+// maximum m, the running sum l of exp(s − m) and the unnormalised output, and
+// rescales the last two by exp(m_old − m_new) when a key block raises the
+// maximum (the online softmax). It saves only the output O, the final shift m
+// and l; the backward recomputes each tile's p = exp(s − m) / l — the same
+// values the forward normalised by — and, with D_i = dO_i · O_i (which equals
+// Σ_j p_ij dP_ij), needs one pass over the keys per query block.
+#include <ATen/ATen.h>
+#include <ATen/record_function.h>
+#include <torch/csrc/autograd/custom_function.h>
+
+#include <algorithm>
+#include <limits>
+
+#include "ops/chunked_attention.h"
+#include "ops/detail/kernels.h"
+
+namespace dtcl::ops::detail {
+namespace {
+
+constexpr double kNegInf = -std::numeric_limits<double>::infinity();
+
+/// Tile sizes of one problem.
+struct Tiling {
+  int64_t queries, keys;
+};
+
+Tiling choose_tiling(const at::Tensor& q, int64_t Sk, int64_t queries, int64_t keys) {
+  const int64_t BH = q.size(0), Sq = q.size(1);
+  Tiling t{};
+  t.keys = std::min(Sk, keys > 0 ? keys : kAttentionKeyBlock);
+  const int64_t per_row = BH * t.keys * static_cast<int64_t>(q.element_size());
+  t.queries = std::min(Sq, queries > 0 ? queries : std::max<int64_t>(1, kAttentionBlockBytes / per_row));
+  return t;
+}
+
+/// The tile [r0, r0 + n) × [c0, c0 + kb) of a [S_q, S_k] or [BH, S_q, S_k]
+/// bool tensor, shaped to broadcast against [BH, n, kb]; undefined stays so.
+at::Tensor tile_of(const at::Tensor& mask, int64_t r0, int64_t n, int64_t c0, int64_t kb) {
+  if (!mask.defined()) return {};
+  if (mask.dim() == 2) return mask.narrow(0, r0, n).narrow(1, c0, kb).unsqueeze(0);
+  return mask.narrow(1, r0, n).narrow(2, c0, kb);
+}
+
+/// Scores of one tile, s = q_blk · k_blkᵀ, −∞ where blocked. [BH, n, kb].
+at::Tensor tile_scores(const at::Tensor& q_blk, const at::Tensor& k_blk, const at::Tensor& blocked) {
+  at::Tensor s = at::bmm(q_blk, k_blk.transpose(1, 2));
+  if (blocked.defined()) s.masked_fill_(blocked, kNegInf);
+  return s;
+}
+
+/// The masks of one call, passed to the autograd function as one non-tensor
+/// argument (either may be undefined, which tensor arguments may not be).
+struct AttentionMasks {
+  at::Tensor blocked;  ///< bool [S_q, S_k] or [BH, S_q, S_k], true = masked
+  at::Tensor keep;     ///< bool [BH, S_q, S_k] dropout keep mask
+};
+
+using torch::autograd::AutogradContext;
+using torch::autograd::variable_list;
+
+struct ChunkedAttentionFunction : torch::autograd::Function<ChunkedAttentionFunction> {
+  /// scale = 1 / (1 − p) of the dropout (used with masks.keep).
+  static at::Tensor forward(AutogradContext* ctx, const at::Tensor& q_in, const at::Tensor& k_in,
+                            const at::Tensor& v_in, const AttentionMasks& masks, double scale,
+                            int64_t block_queries, int64_t block_keys) {
+    const at::Tensor &blocked = masks.blocked, &keep = masks.keep;
+    const at::Tensor q = q_in.contiguous(), k = k_in.contiguous(), v = v_in.contiguous();
+    const int64_t BH = q.size(0), Sq = q.size(1), Sk = k.size(1), Dv = v.size(2);
+    const Tiling t = choose_tiling(q, Sk, block_queries, block_keys);
+    at::Tensor out = at::empty({BH, Sq, Dv}, q.options());
+    at::Tensor shift_all = at::empty({BH, Sq, 1}, q.options());
+    at::Tensor sum_all = at::empty({BH, Sq, 1}, q.options());
+    for (int64_t r0 = 0; r0 < Sq; r0 += t.queries) {
+      const int64_t n = std::min(t.queries, Sq - r0);
+      const at::Tensor q_blk = q.narrow(1, r0, n);
+      at::Tensor m = at::full({BH, n, 1}, kNegInf, q.options());
+      at::Tensor shift, l = at::zeros({BH, n, 1}, q.options());
+      at::Tensor acc = at::zeros({BH, n, Dv}, q.options());
+      for (int64_t c0 = 0; c0 < Sk; c0 += t.keys) {
+        const int64_t kb = std::min(t.keys, Sk - c0);
+        at::Tensor s = tile_scores(q_blk, k.narrow(1, c0, kb), tile_of(blocked, r0, n, c0, kb));
+        const at::Tensor m_new = at::maximum(m, std::get<0>(s.max(-1, /*keepdim=*/true)));
+        // Rows with every key so far blocked keep m = −∞; shifting them by 0
+        // makes their exp 0 instead of exp(−∞ + ∞) = NaN.
+        shift = m_new.masked_fill(m_new == kNegInf, 0.0);
+        const at::Tensor alpha = (m - shift).exp_();  // 0 on the first block
+        s.sub_(shift).exp_();
+        l.mul_(alpha).add_(s.sum(-1, /*keepdim=*/true));
+        if (keep.defined()) s.mul_(tile_of(keep, r0, n, c0, kb));
+        acc.mul_(alpha).baddbmm_(s, v.narrow(1, c0, kb));
+        m = m_new;
+      }
+      at::Tensor o = acc.div_(l);
+      if (keep.defined()) o.mul_(scale);
+      out.narrow(1, r0, n).copy_(o);
+      shift_all.narrow(1, r0, n).copy_(shift);
+      sum_all.narrow(1, r0, n).copy_(l);
+    }
+    ctx->save_for_backward({q, k, v, out, shift_all, sum_all});
+    ctx->saved_data["blocked"] = blocked;
+    ctx->saved_data["keep"] = keep;
+    ctx->saved_data["scale"] = scale;
+    ctx->saved_data["block_queries"] = t.queries;
+    ctx->saved_data["block_keys"] = t.keys;
+    return out;
+  }
+
+  static variable_list backward(AutogradContext* ctx, variable_list grad_outputs) {
+    const auto saved = ctx->get_saved_variables();
+    const at::Tensor &q = saved[0], &k = saved[1], &v = saved[2], &out = saved[3];
+    const at::Tensor &shift_all = saved[4], &sum_all = saved[5];
+    const at::Tensor blocked = ctx->saved_data["blocked"].toTensor();
+    const at::Tensor keep = ctx->saved_data["keep"].toTensor();
+    const double scale = ctx->saved_data["scale"].toDouble();
+    const int64_t tq = ctx->saved_data["block_queries"].toInt();
+    const int64_t tk = ctx->saved_data["block_keys"].toInt();
+    const at::Tensor g = grad_outputs[0].contiguous();
+    const int64_t Sq = q.size(1), Sk = k.size(1);
+    at::Tensor dq = at::empty_like(q), dk = at::zeros_like(k), dv = at::zeros_like(v);
+    for (int64_t r0 = 0; r0 < Sq; r0 += tq) {
+      const int64_t n = std::min(tq, Sq - r0);
+      const at::Tensor q_blk = q.narrow(1, r0, n), g_blk = g.narrow(1, r0, n);
+      const at::Tensor shift = shift_all.narrow(1, r0, n), l = sum_all.narrow(1, r0, n);
+      // D_i = dO_i · O_i = Σ_j p_ij dP_ij, the softmax backward's row term.
+      const at::Tensor d = (g_blk * out.narrow(1, r0, n)).sum(-1, /*keepdim=*/true);
+      at::Tensor dq_blk = dq.narrow(1, r0, n).zero_();
+      for (int64_t c0 = 0; c0 < Sk; c0 += tk) {
+        const int64_t kb = std::min(tk, Sk - c0);
+        const at::Tensor k_blk = k.narrow(1, c0, kb), v_blk = v.narrow(1, c0, kb);
+        at::Tensor p = tile_scores(q_blk, k_blk, tile_of(blocked, r0, n, c0, kb));
+        p.sub_(shift).exp_().div_(l);  // the softmax probabilities
+        const at::Tensor keep_blk = tile_of(keep, r0, n, c0, kb);
+        // Dropped weights pd = p · keep · scale feed the value product.
+        const at::Tensor pd = keep.defined() ? p * keep_blk * scale : p;
+        dv.narrow(1, c0, kb).baddbmm_(pd.transpose(1, 2), g_blk);
+        at::Tensor dp = at::bmm(g_blk, v_blk.transpose(1, 2));
+        if (keep.defined()) dp.mul_(keep_blk).mul_(scale);
+        at::Tensor& ds = dp.sub_(d).mul_(p);  // p ⊙ (dP − D)
+        dq_blk.baddbmm_(ds, k_blk);
+        dk.narrow(1, c0, kb).baddbmm_(ds.transpose(1, 2), q_blk);
+      }
+    }
+    return {dq, dk, dv, at::Tensor(), at::Tensor(), at::Tensor(), at::Tensor()};
+  }
+};
+
+}  // namespace
+
+at::Tensor chunked_attention_fast(const at::Tensor& q, const at::Tensor& k, const at::Tensor& v,
+                                  const at::Tensor& blocked, double dropout_p,
+                                  int64_t block_queries, int64_t block_keys) {
+  RECORD_FUNCTION("dtcl::chunked_attention", std::vector<c10::IValue>({q, k, v}));
+  const int64_t BH = q.size(0), Sq = q.size(1), Sk = k.size(1);
+  if (BH == 0 || Sq == 0 || Sk == 0) {
+    // Nothing to tile: the (empty or zero) result of the plain formula.
+    return at::bmm(at::softmax(at::bmm(q, k.transpose(1, 2)), -1), v);
+  }
+  AttentionMasks masks{blocked, {}};
+  double scale = 1.0;
+  if (dropout_p > 0) {
+    // The draws of at::dropout's noise.bernoulli_(1 − p) over the same shape.
+    masks.keep = at::empty({BH, Sq, Sk}, q.options().dtype(at::kBool)).bernoulli_(1 - dropout_p);
+    scale = 1.0 / (1.0 - dropout_p);
+  }
+  return ChunkedAttentionFunction::apply(q, k, v, masks, scale, block_queries, block_keys);
+}
+
+}  // namespace dtcl::ops::detail
