@@ -1,8 +1,8 @@
 #include "models/decoder_layer.h"
 
 #include <cmath>
-#include <limits>
 
+#include "ops/chunked_attention.h"
 #include "ops/linear.h"
 
 namespace dtcl::models {
@@ -41,7 +41,7 @@ MapDecoderLayerImpl::MapDecoderLayerImpl(const MapDecoderLayerOptions& o) : opti
 
 torch::Tensor multi_head_attention(const nn::MultiheadAttentionImpl& attn, const torch::Tensor& qk,
                                    const torch::Tensor& value, const torch::Tensor& blocked,
-                                   bool training) {
+                                   bool training, ops::KernelImpl impl) {
   const int64_t S = qk.size(0), N = qk.size(1), C = qk.size(2);
   const int64_t H = attn.options.num_heads(), Dh = C / H;
   TORCH_CHECK(value.sizes() == qk.sizes(), "multi_head_attention: expected value ", qk.sizes(),
@@ -57,19 +57,18 @@ torch::Tensor multi_head_attention(const nn::MultiheadAttentionImpl& attn, const
   };
   const auto q = heads(qk_proj.narrow(2, 0, C) * (1.0 / std::sqrt(static_cast<double>(Dh))));
   const auto k = heads(qk_proj.narrow(2, C, C));
-  auto logits = torch::bmm(q, k.transpose(1, 2));  // [N·H, S, S]
-  if (blocked.defined())
-    logits.masked_fill_(blocked.unsqueeze(0), -std::numeric_limits<float>::infinity());
-  auto weights = torch::softmax(logits, -1);
-  weights = torch::dropout(weights, attn.options.dropout(), training);
-  const auto out = torch::bmm(weights, heads(v)).transpose(0, 1).contiguous().view({S, N, C});
+  // [N·H, S, Dh]; the tiled kernel never holds the [N·H, S, S] scores (MapTR-v1's
+  // joint attention over 350 x 20 queries: 1.57 GB per layer).
+  const auto attended =
+      ops::chunked_attention(q, k, heads(v), blocked, attn.options.dropout(), training, impl);
+  const auto out = attended.transpose(0, 1).contiguous().view({S, N, C});
   return ops::linear(out, attn.out_proj->weight, attn.out_proj->bias);
 }
 
 torch::Tensor MapDecoderLayerImpl::attend(nn::MultiheadAttention& attn, const torch::Tensor& x,
                                           const torch::Tensor& pos, const torch::Tensor& mask) {
   auto qk = pos.defined() ? x + pos : x;
-  return x + drop(multi_head_attention(*attn, qk, x, mask, is_training()));
+  return x + drop(multi_head_attention(*attn, qk, x, mask, is_training(), options_.attention_impl()));
 }
 
 torch::Tensor MapDecoderLayerImpl::forward(const torch::Tensor& query,

@@ -14,6 +14,7 @@
 
 #include "models/blocks.h"
 #include "models/deformable_attention.h"
+#include "ops/kernel_impl.h"
 
 namespace dtcl::models {
 
@@ -27,6 +28,9 @@ struct MapDecoderLayerOptions {
   TORCH_ARG(bool, decoupled) = false;
   /// Points per instance (the decoupled attention needs the grouping).
   TORCH_ARG(int64_t, points_per_instance) = 20;
+  /// The self-attentions' ops::chunked_attention: kAuto = the tiled kernel
+  /// on CPU, kReference = the plain formula.
+  TORCH_ARG(ops::KernelImpl, attention_impl) = ops::KernelImpl::kAuto;
 };
 
 /// Query grouping for the hybrid block-diagonal mask: instances [0, o2o) form
@@ -45,10 +49,12 @@ torch::Tensor hybrid_attention_mask(const QueryGroups& g, int64_t rep, const tor
 /// same tensor `qk` ([S, N, C]) and `value` is [S, N, C]: the projections
 /// through ops::linear, `blocked` (bool [S, S], true = masked; may be
 /// undefined) set to -inf before the softmax, attention dropout when
-/// `training`. → [S, N, C].
+/// `training`; the attention itself through ops::chunked_attention with
+/// `impl` (kReference: the plain [N·H, S, S] formula). → [S, N, C].
 torch::Tensor multi_head_attention(const torch::nn::MultiheadAttentionImpl& attn,
                                    const torch::Tensor& qk, const torch::Tensor& value,
-                                   const torch::Tensor& blocked, bool training);
+                                   const torch::Tensor& blocked, bool training,
+                                   ops::KernelImpl impl = ops::KernelImpl::kAuto);
 
 class MapDecoderLayerImpl : public torch::nn::Module {
  public:

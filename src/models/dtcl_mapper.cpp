@@ -26,7 +26,8 @@ DTCLMapperImpl::DTCLMapperImpl(const DTCLMapperOptions& options) : options_(opti
                                                     .base_width(m.backbone.base_width)
                                                     .out_indices(m.backbone.out_indices)
                                                     .frozen_stages(m.backbone.frozen_stages)
-                                                    .norm_eval(m.backbone.norm_eval)));
+                                                    .norm_eval(m.backbone.norm_eval)
+                                                    .fold_frozen_batchnorm(m.backbone.fold_frozen_batchnorm)));
   neck = register_module("neck", Fpn(FpnOptions(backbone->out_channels(), C)
                                          .num_outs(m.fpn_out_levels)));
   if (vt.kind == ViewTransformerKind::kLss) {
@@ -94,6 +95,9 @@ DTCLMapperImpl::DTCLMapperImpl(const DTCLMapperOptions& options) : options_(opti
                                                       .ffn_dims(m.decoder.ffn_dims)
                                                       .dropout(m.decoder.dropout)
                                                       .decoupled(m.decoder.decoupled_self_attention)
+                                                      .attention_impl(m.decoder.memory_efficient_attention
+                                                                ? ops::KernelImpl::kAuto
+                                                                : ops::KernelImpl::kReference)
                                                       .contrastive_dims(m.contrastive_dims)));
 }
 

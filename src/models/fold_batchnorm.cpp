@@ -1,6 +1,35 @@
 #include "models/fold_batchnorm.h"
 
 namespace dtcl::models {
+namespace {
+
+/// The conv's numeric padding after the checks every fold makes.
+c10::IntArrayRef checked_padding(const torch::nn::Conv2dImpl& conv,
+                                 const torch::nn::BatchNorm2dImpl& bn) {
+  const auto& geometry = conv.options;
+  TORCH_CHECK(c10::holds_alternative<torch::enumtype::kZeros>(geometry.padding_mode()),
+              "fold_conv_bn: expected a zero-padded conv");
+  const auto* pad = c10::get_if<torch::ExpandingArray<2>>(&geometry.padding());
+  TORCH_CHECK(pad != nullptr, "fold_conv_bn: expected numeric padding (not 'same' / 'valid')");
+  TORCH_CHECK(bn.running_mean.defined() && bn.running_var.defined(),
+              "fold_conv_bn: the BatchNorm has no running statistics");
+  TORCH_CHECK(bn.options.num_features() == geometry.out_channels(), "fold_conv_bn: BatchNorm of ",
+              bn.options.num_features(), " channels after a conv of ", geometry.out_channels());
+  return c10::IntArrayRef(*pad);
+}
+
+/// Straight to oneDNN on the CPU: at::conv2d sends non-strided 1x1 convs
+/// to the slower THNN path when one thread runs (libtorch 1.13's heuristic).
+torch::Tensor run_conv(const torch::Tensor& x, const torch::Tensor& w, const torch::Tensor& b,
+                       c10::IntArrayRef stride, c10::IntArrayRef padding,
+                       c10::IntArrayRef dilation, int64_t groups) {
+  if (x.is_cpu() && at::hasMKLDNN()) {
+    return at::mkldnn_convolution(x, w, b, padding, stride, dilation, groups);
+  }
+  return at::conv2d(x, w, b, stride, padding, dilation, groups);
+}
+
+}  // namespace
 
 FoldedConv::FoldedConv(torch::Tensor weight, torch::Tensor bias, std::vector<int64_t> stride,
                        std::vector<int64_t> padding, std::vector<int64_t> dilation, int64_t groups)
@@ -13,26 +42,37 @@ FoldedConv::FoldedConv(torch::Tensor weight, torch::Tensor bias, std::vector<int
 
 torch::Tensor FoldedConv::forward(const torch::Tensor& x) const {
   TORCH_CHECK(weight_.defined(), "FoldedConv: forward of an empty (default-constructed) conv");
-  // Straight to oneDNN on the CPU: at::conv2d sends non-strided 1x1 convs
-  // to the slower THNN path when one thread runs (libtorch 1.13's heuristic).
-  if (x.is_cpu() && at::hasMKLDNN()) {
-    return at::mkldnn_convolution(x, weight_, bias_, padding_, stride_, dilation_, groups_);
-  }
-  return at::conv2d(x, weight_, bias_, stride_, padding_, dilation_, groups_);
+  return run_conv(x, weight_, bias_, stride_, padding_, dilation_, groups_);
+}
+
+bool frozen_batchnorm(const torch::nn::BatchNorm2dImpl& bn) {
+  if (bn.is_training()) return false;
+  return !bn.options.affine() || !(bn.weight.requires_grad() || bn.bias.requires_grad());
+}
+
+torch::Tensor conv_bn_folded(const torch::nn::Conv2dImpl& conv, const torch::nn::BatchNorm2dImpl& bn,
+                             const torch::Tensor& x) {
+  const c10::IntArrayRef pad = checked_padding(conv, bn);
+  const auto& geometry = conv.options;
+  const int64_t out = geometry.out_channels();
+  // The same float32 terms eval-mode batch_norm computes, per channel.
+  auto scale = torch::rsqrt(bn.running_var + bn.options.eps());
+  if (bn.options.affine()) scale = scale * bn.weight;
+  auto bias = conv.bias.defined() ? conv.bias - bn.running_mean : -bn.running_mean;
+  bias = bias * scale;
+  if (bn.options.affine()) bias = bias + bn.bias;
+  const auto format = x.is_contiguous(torch::MemoryFormat::ChannelsLast) && x.size(1) > 1
+                          ? torch::MemoryFormat::ChannelsLast
+                          : torch::MemoryFormat::Contiguous;
+  const auto weight = (conv.weight * scale.view({out, 1, 1, 1})).contiguous(format);
+  return run_conv(x, weight, bias, geometry.stride(), pad, geometry.dilation(), geometry.groups());
 }
 
 FoldedConv fold_conv_bn(const torch::nn::Conv2dImpl& conv, const torch::nn::BatchNorm2dImpl& bn,
                         const FoldOptions& options) {
+  const c10::IntArrayRef pad = checked_padding(conv, bn);
   const auto& geometry = conv.options;
-  TORCH_CHECK(c10::holds_alternative<torch::enumtype::kZeros>(geometry.padding_mode()),
-              "fold_conv_bn: expected a zero-padded conv");
-  const auto* pad = c10::get_if<torch::ExpandingArray<2>>(&geometry.padding());
-  TORCH_CHECK(pad != nullptr, "fold_conv_bn: expected numeric padding (not 'same' / 'valid')");
-  TORCH_CHECK(bn.running_mean.defined() && bn.running_var.defined(),
-              "fold_conv_bn: the BatchNorm has no running statistics");
   const int64_t out = geometry.out_channels();
-  TORCH_CHECK(bn.options.num_features() == out, "fold_conv_bn: BatchNorm of ",
-              bn.options.num_features(), " channels after a conv of ", out);
   torch::NoGradGuard ng;
   const auto f64 = [](const torch::Tensor& t) { return t.detach().to(torch::kDouble); };
   auto scale = torch::rsqrt(f64(bn.running_var) + bn.options.eps());
@@ -44,7 +84,7 @@ FoldedConv fold_conv_bn(const torch::nn::Conv2dImpl& conv, const torch::nn::Batc
   const auto format =
       options.channels_last ? torch::MemoryFormat::ChannelsLast : torch::MemoryFormat::Contiguous;
   return FoldedConv(weight.to(options.dtype).contiguous(format), bias.to(options.dtype),
-                    c10::IntArrayRef(geometry.stride()).vec(), c10::IntArrayRef(*pad).vec(),
+                    c10::IntArrayRef(geometry.stride()).vec(), pad.vec(),
                     c10::IntArrayRef(geometry.dilation()).vec(), geometry.groups());
 }
 

@@ -1,4 +1,6 @@
-// Frozen BatchNorm folded into the convolution before it, for inference.
+// Frozen BatchNorm folded into the convolution before it, for inference
+// (a snapshot, FoldedConv) and for training (conv_bn_folded, recomputed in
+// every forward so that gradients reach the conv weight).
 //
 // In eval mode a BatchNorm2d is the per-channel affine map
 //   y = (x − μ) · s + β,   s = γ / √(σ² + ε)
@@ -44,6 +46,21 @@ class FoldedConv {
   std::vector<int64_t> stride_, padding_, dilation_;
   int64_t groups_ = 1;
 };
+
+/// conv → bn (running statistics) as one convolution whose W' = W · s and
+/// b' = (b − μ) · s + β are computed in this call from the modules' current
+/// tensors, in float32 and inside the autograd graph: the gradient reaches
+/// the conv weight (and a trainable BN's γ, β) as through the unfolded pair,
+/// to float rounding. Training with a frozen BN (mmdet's norm_eval) runs its
+/// backbone this way. x [N, C_in, H, W] float32 (channels-last runs oneDNN's
+/// NHWC kernels; the weight follows x's layout) → [N, C_out, H', W'] in x's
+/// layout. Same checks as fold_conv_bn.
+torch::Tensor conv_bn_folded(const torch::nn::Conv2dImpl& conv, const torch::nn::BatchNorm2dImpl& bn,
+                             const torch::Tensor& x);
+
+/// True when `bn` is frozen: in eval mode (running statistics) with no
+/// trainable affine parameters — the BNs conv_bn_folded stands in for.
+bool frozen_batchnorm(const torch::nn::BatchNorm2dImpl& bn);
 
 /// W' and b' of `conv` followed by `bn` with its running statistics (the
 /// BN's training flag is not consulted: the caller folds only eval-mode

@@ -20,6 +20,7 @@ MapDecoderImpl::MapDecoderImpl(const MapDecoderOptions& o) : options_(o) {
                                           .ffn_dims(o.ffn_dims())
                                           .dropout(o.dropout())
                                           .decoupled(o.decoupled())
+                                          .attention_impl(o.attention_impl())
                                           .points_per_instance(o.points_per_instance())));
     cls_branches->push_back(Mlp(MlpOptions({C, C, C, o.num_classes()}).layer_norm(true)));
     reg_branches->push_back(Mlp(MlpOptions({C, C, C, 2})));

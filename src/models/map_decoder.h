@@ -26,6 +26,8 @@ struct MapDecoderOptions {
   TORCH_ARG(int64_t, ffn_dims) = 512;
   TORCH_ARG(double, dropout) = 0.1;
   TORCH_ARG(bool, decoupled) = false;
+  /// The self-attention kernel (MapDecoderLayerOptions::attention_impl).
+  TORCH_ARG(ops::KernelImpl, attention_impl) = ops::KernelImpl::kAuto;
   /// Contrastive embedding width; 0 = no head.
   TORCH_ARG(int64_t, contrastive_dims) = 256;
 };

@@ -60,6 +60,11 @@ struct BackboneConfig {
   std::string pretrained;
   int frozen_stages = 1;    ///< -1 none, 0 stem, k stem + layer1..k
   bool norm_eval = true;    ///< BatchNorm always uses running stats, affine frozen
+  /// Frozen BatchNorms (eval mode, affine not trainable) folded into their
+  /// convs in every forward, the network channels-last
+  /// (ResNetOptions::fold_frozen_batchnorm): with norm_eval the training
+  /// forward runs as the inference one does, gradients into the conv weights.
+  bool fold_frozen_batchnorm = true;
   std::vector<int> out_indices{3};  ///< stages fed to the FPN (0 = layer1)
 
   template <class V>
@@ -69,6 +74,8 @@ struct BackboneConfig {
     v("pretrained", pretrained, "torchvision .pth state dict (none = random init)");
     v("frozen_stages", frozen_stages, "-1 none, 0 stem, k = stem + layer1..k");
     v("norm_eval", norm_eval, "BatchNorm in eval mode with frozen affine");
+    v("fold_frozen_batchnorm", fold_frozen_batchnorm,
+      "fold frozen BatchNorms into their convs in every forward (false = conv then BN)");
     v("out_indices", out_indices, "stages fed to the FPN (0 = layer1)");
   }
   void validate(const config::Key& k) const {
@@ -161,6 +168,10 @@ struct DecoderConfig {
   int ffn_dims = 512;
   double dropout = 0.1;
   bool decoupled_self_attention = false;  ///< MapTRv2 inter-instance + intra-instance attention
+  /// Self-attention in query / key tiles with an online softmax
+  /// (ops::chunked_attention); false = the plain formula, which holds the
+  /// [batch·heads, S, S] scores (1.57 GB per layer for 7000 joint queries).
+  bool memory_efficient_attention = true;
 
   template <class V>
   void visit(V& v) {
@@ -170,6 +181,8 @@ struct DecoderConfig {
     v("dropout", dropout, "decoder dropout");
     v("decoupled_self_attention", decoupled_self_attention,
       "MapTRv2 decoupled instance / point self-attention");
+    v("memory_efficient_attention", memory_efficient_attention,
+      "tiled online-softmax self-attention (false = the plain [S, S] formula)");
   }
   void validate(const config::Key& k) const {
     config::require(num_heads >= 1, k / "num_heads", "must be >= 1, got ", num_heads);

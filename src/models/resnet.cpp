@@ -62,7 +62,9 @@ void ResNetBlockImpl::fold_batchnorm(const FoldOptions& options) {
 
 torch::Tensor ResNetBlockImpl::conv_bn(size_t i, const torch::Tensor& x) {
   if (!folded_.empty()) return folded_[i].forward(x);
-  return pairs_[i].second(pairs_[i].first(x));
+  auto& [c, bn] = pairs_[i];
+  if (fold_frozen_ && frozen_batchnorm(*bn)) return conv_bn_folded(*c, *bn, x);
+  return bn->forward(c->forward(x));
 }
 
 torch::Tensor ResNetBlockImpl::forward(const torch::Tensor& x) {
@@ -95,6 +97,7 @@ ResNetImpl::ResNetImpl(const ResNetOptions& options) : options_(options) {
     nn::Sequential stage;
     for (int b = 0; b < blocks[s]; ++b) {
       ResNetBlock block(in_ch, width, (b == 0 && s > 0) ? 2 : 1, bottleneck);
+      block->set_fold_frozen_batchnorm(options.fold_frozen_batchnorm());
       in_ch = block->out_channels();
       stage->push_back(block);
     }
@@ -183,12 +186,19 @@ std::vector<torch::Tensor> ResNetImpl::forward(const torch::Tensor& x) {
   TORCH_CHECK(x.dim() == 4 && x.size(1) == options_.in_channels(),
               "ResNet: expected [N, ", options_.in_channels(), ", H, W], got ", x.sizes());
   const bool fold = folded();
+  // The per-forward fold of frozen BNs, channels-last from the stem on
+  // (oneDNN's NHWC kernels, forward and backward, are the faster ones here).
+  const bool fold_frozen = !fold && options_.fold_frozen_batchnorm() && frozen_batchnorm(*bn1);
   torch::Tensor y;
   if (fold) {
     y = x.to(fold_options_.dtype)
             .contiguous(fold_options_.channels_last ? torch::MemoryFormat::ChannelsLast
                                                     : torch::MemoryFormat::Contiguous);
     y = folded_stem_.forward(y).relu_();
+  } else if (fold_frozen) {
+    const auto format =
+        x.is_cpu() ? torch::MemoryFormat::ChannelsLast : torch::MemoryFormat::Contiguous;
+    y = conv_bn_folded(*conv1, *bn1, x.contiguous(format)).relu_();
   } else {
     y = torch::relu(bn1(conv1(x)));
   }
@@ -201,7 +211,7 @@ std::vector<torch::Tensor> ResNetImpl::forward(const torch::Tensor& x) {
   for (int s = 0; s < static_cast<int>(layers.size()) && next < idx.size(); ++s) {
     y = layers[s]->forward(y);
     if (idx[next] == s) {
-      out.push_back(fold ? y.to(torch::kFloat).contiguous() : y);
+      out.push_back(fold ? y.to(torch::kFloat).contiguous() : fold_frozen ? y.contiguous() : y);
       ++next;
     }
   }

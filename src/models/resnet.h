@@ -45,6 +45,15 @@ struct ResNetOptions {
   TORCH_ARG(bool, with_maxpool) = true;
   /// Number of stages built (1..4); VPPSM's trunk uses 3.
   TORCH_ARG(int, num_stages) = 4;
+  /// Without a snapshot fold (fold_batchnorm), every conv whose BatchNorm is
+  /// frozen (eval mode, affine not trainable: frozen_batchnorm) runs as one
+  /// convolution with the BN folded in, recomputed from the current weights
+  /// in each forward so gradients reach the conv weight
+  /// (models/fold_batchnorm.h, conv_bn_folded); with the stem's BN frozen
+  /// the network runs channels-last on the CPU. With norm_eval (MapTR's
+  /// frozen BN) that is the whole training forward; it equals the unfolded
+  /// network to float rounding, values and gradients.
+  TORCH_ARG(bool, fold_frozen_batchnorm) = false;
 };
 
 /// One residual block (BasicBlock when `bottleneck` is false). Parameter
@@ -60,6 +69,8 @@ class ResNetBlockImpl : public torch::nn::Module {
   /// the folded convs on inputs of options.dtype / memory format.
   void fold_batchnorm(const FoldOptions& options);
   void unfold_batchnorm() { folded_.clear(); }
+  /// ResNetOptions::fold_frozen_batchnorm for this block's pairs (the frozen ones).
+  void set_fold_frozen_batchnorm(bool on) { fold_frozen_ = on; }
 
   torch::nn::Conv2d conv1{nullptr}, conv2{nullptr}, conv3{nullptr};
   torch::nn::BatchNorm2d bn1{nullptr}, bn2{nullptr}, bn3{nullptr};
@@ -74,6 +85,7 @@ class ResNetBlockImpl : public torch::nn::Module {
   int64_t out_channels_;
   std::vector<std::pair<torch::nn::Conv2d, torch::nn::BatchNorm2d>> pairs_;
   std::vector<FoldedConv> folded_;  ///< one per pair once folded, else empty
+  bool fold_frozen_ = false;          ///< fold frozen BNs in every forward
 };
 TORCH_MODULE(ResNetBlock);
 

@@ -4,6 +4,10 @@
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
+#include <map>
+#include <string>
+#include <vector>
+
 #include "core/cpu_features.h"
 #include "core/error.h"
 #include "data/data_config.h"
@@ -124,6 +128,100 @@ TEST(FoldBatchNorm, TrainModeDropsTheFoldAndFoldNeedsEvalMode) {
   EXPECT_TRUE(net->folded());
   net->train();
   EXPECT_FALSE(net->folded());
+}
+
+/// MapTR's backbone in training (train mode, norm_eval, frozen stem +
+/// layer1): a forward + backward of sum(out · r).
+struct TrainStep {
+  std::vector<torch::Tensor> out;
+  std::map<std::string, torch::Tensor> grads;  ///< by parameter name; undefined if none
+};
+
+TrainStep train_step(ResNet& net, const torch::Tensor& x) {
+  net->train();
+  TrainStep s;
+  s.out = net->forward(x);
+  torch::Tensor loss = torch::zeros({});
+  for (const auto& y : s.out) {
+    loss = loss + (y * torch::arange(y.numel(), y.options()).view(y.sizes()).cos()).sum();
+  }
+  loss.backward();
+  for (const auto& p : net->named_parameters()) {
+    s.grads[p.key()] = p.value().grad().defined() ? p.value().grad().clone() : torch::Tensor();
+  }
+  return s;
+}
+
+class FrozenBnTraining : public ::testing::TestWithParam<int> {};
+
+// The training fold of frozen BNs: the same parameters (names, shapes), the
+// same outputs and gradients as conv then BN, to float rounding; a stage that
+// is not frozen gets none of its gradients dropped or invented.
+TEST_P(FrozenBnTraining, FoldedForwardAndGradientsMatchConvThenBn) {
+  const int frozen_stages = GetParam();
+  const auto opts = [&](bool fold) {
+    return ResNetOptions(18).base_width(8).out_indices({1, 3}).norm_eval(true)
+        .frozen_stages(frozen_stages).fold_frozen_batchnorm(fold);
+  };
+  torch::manual_seed(5);
+  ResNet plain(opts(false));
+  randomise_batchnorms(*plain);
+  ResNet folded(opts(true));
+  {
+    torch::NoGradGuard ng;
+    const auto src = plain->named_parameters();
+    const auto dst = folded->named_parameters();
+    ASSERT_EQ(src.keys(), dst.keys());
+    for (const auto& p : src) {
+      ASSERT_EQ(dst[p.key()].sizes(), p.value().sizes()) << p.key();
+      dst[p.key()].copy_(p.value());
+    }
+    for (const auto& b : plain->named_buffers()) folded->named_buffers()[b.key()].copy_(b.value());
+  }
+  const auto x = torch::randn({2, 3, 64, 96});
+  const TrainStep ref = train_step(plain, x);
+  const TrainStep got = train_step(folded, x);
+  ASSERT_EQ(got.out.size(), ref.out.size());
+  for (size_t i = 0; i < ref.out.size(); ++i) {
+    EXPECT_TRUE(got.out[i].is_contiguous());
+    EXPECT_LT(max_rel_diff(got.out[i], ref.out[i]), 1e-5) << "output " << i;
+  }
+  int trained = 0;
+  for (const auto& [name, g] : ref.grads) {
+    ASSERT_EQ(got.grads.at(name).defined(), g.defined()) << name;
+    if (!g.defined()) continue;
+    ++trained;
+    EXPECT_LT(max_rel_diff(got.grads.at(name), g), 1e-4) << name;
+  }
+  // Frozen BN affine parameters have no gradient; the conv weights after the
+  // frozen stages do (layer2.0.conv1 .. layer4).
+  EXPECT_GT(trained, 10);
+  EXPECT_FALSE(ref.grads.at("layer4.0.bn1.weight").defined());
+  EXPECT_TRUE(ref.grads.at("layer4.0.conv1.weight").defined());
+  // Running statistics stay untouched by either (norm_eval).
+  EXPECT_TRUE(torch::equal(folded->named_buffers()["layer3.1.bn2.running_mean"],
+                           plain->named_buffers()["layer3.1.bn2.running_mean"]));
+}
+
+INSTANTIATE_TEST_SUITE_P(FrozenStages, FrozenBnTraining, ::testing::Values(-1, 1));
+
+// A BN that trains (norm_eval off) is left as conv then BN: batch statistics,
+// running statistics updated — the option changes nothing there.
+TEST(FrozenBnTraining, TrainingBatchNormIsNotFolded) {
+  torch::manual_seed(6);
+  ResNet a(ResNetOptions(18).base_width(8).fold_frozen_batchnorm(true));
+  ResNet b(ResNetOptions(18).base_width(8).fold_frozen_batchnorm(false));
+  {
+    torch::NoGradGuard ng;
+    const auto src = b->named_parameters();
+    for (const auto& p : a->named_parameters()) p.value().copy_(src[p.key()]);
+  }
+  const auto x = torch::randn({2, 3, 64, 96});
+  const TrainStep ta = train_step(a, x);
+  const TrainStep tb = train_step(b, x);
+  EXPECT_TRUE(torch::equal(ta.out[0], tb.out[0]));
+  EXPECT_TRUE(torch::equal(a->named_buffers()["layer1.0.bn1.running_mean"],
+                           b->named_buffers()["layer1.0.bn1.running_mean"]));
 }
 
 ModelConfig tiny_vppsm_config() { return test_util::tiny_model_config(); }
