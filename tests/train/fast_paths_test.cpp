@@ -1,0 +1,98 @@
+// The training fast paths change no loss: a few optimiser steps of
+// configs/dtcl_tiny_synth.yaml on a small synthetic world with the
+// memory-efficient attention and the frozen-BN fold on, then off, give the
+// same losses to float rounding — in MapTR's frozen-backbone setting
+// (norm_eval, frozen stem + layer1), with the decoder's attention dropout, and
+// with the joint self-attention over one-to-one + one-to-many queries (VPPSM
+// on). The steps are SGD so that each loss also pins the previous gradients.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "data/synth/synth_dataset.h"
+#include "synth_test_options.h"
+#include "test_paths.h"
+#include "train/map_task.h"
+
+namespace dtcl::train {
+namespace {
+
+const std::string& world_root() {
+  static const std::string root = [] {
+    const data::synth::SynthOptions o = test::synth_test_options("fast_paths_ds", 2, 3, 0);
+    data::synth::generate_dataset(o);
+    return o.out;
+  }();
+  return root;
+}
+
+constexpr int kSteps = 3;
+
+/// The total loss of kSteps SGD steps on samples 0, 1, 2 (each with its
+/// history frame), the model and dropout seeded alike for every call.
+std::vector<double> step_losses(std::vector<std::string> sets, bool fast) {
+  sets.push_back(std::string("model.decoder.memory_efficient_attention=") + (fast ? "true" : "false"));
+  sets.push_back(std::string("model.backbone.fold_frozen_batchnorm=") + (fast ? "true" : "false"));
+  sets.push_back("data.batch_size=1");
+  const ExperimentConfig cfg = load_experiment(world_root() + "/config.yaml", sets).config;
+  torch::manual_seed(11);
+  MapTask task(cfg, torch::kCPU);
+  DistEnv env;
+  Distributed single(env, std::chrono::seconds(10));
+  task.model().train();
+  torch::optim::SGD opt(task.model().parameters(), torch::optim::SGDOptions(0.05));
+  std::vector<double> losses;
+  for (int step = 0; step < kSteps; ++step) {
+    task.load({{step}, 0});
+    LossTerms t = task.forward_loss(single);
+    losses.push_back(t.total.item<double>());
+    opt.zero_grad();
+    t.total.backward();
+    opt.step();
+  }
+  return losses;
+}
+
+void expect_same_losses(const std::vector<std::string>& sets) {
+  const std::vector<double> fast = step_losses(sets, true);
+  const std::vector<double> plain = step_losses(sets, false);
+  ASSERT_EQ(fast.size(), plain.size());
+  for (size_t i = 0; i < fast.size(); ++i) {
+    ASSERT_TRUE(std::isfinite(plain[i])) << "step " << i;
+    EXPECT_NEAR(fast[i], plain[i], 1e-5 * std::abs(plain[i])) << "step " << i;
+  }
+  // The steps train: the losses are not all one value.
+  EXPECT_NE(plain.front(), plain.back());
+}
+
+// MapTR's setting: frozen BN (norm_eval), frozen stem + layer1, learned
+// queries. With VPPSM on, its top-k point pre-selection is discontinuous: a
+// BEV changed by float rounding can flip a near-tie and pick other points,
+// so the comparison of the backbone fold runs without it (with it the step-0
+// loss still agrees to 3e-6 and the step-0 gradients differ by ~1e-3 where a
+// tie flipped).
+const std::vector<std::string> kMapTRBackbone{
+    "model.backbone.norm_eval=true", "model.backbone.frozen_stages=1",
+    "model.vppsm.enabled=false", "loss.vppsm.enabled=false"};
+
+std::vector<std::string> with(std::vector<std::string> a, const std::vector<std::string>& b) {
+  a.insert(a.end(), b.begin(), b.end());
+  return a;
+}
+
+TEST(FastPaths, FrozenBackboneLossesMatchThePlainPaths) { expect_same_losses(kMapTRBackbone); }
+
+TEST(FastPaths, AttentionDropoutDrawsTheSameMasks) {
+  expect_same_losses(with(kMapTRBackbone, {"model.decoder.dropout=0.1"}));
+}
+
+TEST(FastPaths, JointHybridAttentionLossesMatchThePlainFormula) {
+  expect_same_losses({"model.decoder.decoupled_self_attention=false",
+                      "model.hybrid.num_queries=20", "loss.one2many.enabled=true",
+                      "loss.one2many.repeats=2"});
+}
+
+}  // namespace
+}  // namespace dtcl::train
