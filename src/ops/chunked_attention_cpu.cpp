@@ -9,7 +9,9 @@
 // maximum (the online softmax). It saves only the output O, the final shift m
 // and l; the backward recomputes each tile's p = exp(s − m) / l — the same
 // values the forward normalised by — and, with D_i = dO_i · O_i (which equals
-// Σ_j p_ij dP_ij), needs one pass over the keys per query block.
+// Σ_j p_ij dP_ij), needs one pass over the keys per query block. A problem of
+// a single tile (MapTR's 1000 joint queries, the decoupled attentions) keeps
+// its p instead: at most one tile of memory, no second score product.
 #include <ATen/ATen.h>
 #include <ATen/record_function.h>
 #include <torch/csrc/autograd/custom_function.h>
@@ -73,6 +75,11 @@ struct ChunkedAttentionFunction : torch::autograd::Function<ChunkedAttentionFunc
     const at::Tensor q = q_in.contiguous(), k = k_in.contiguous(), v = v_in.contiguous();
     const int64_t BH = q.size(0), Sq = q.size(1), Sk = k.size(1), Dv = v.size(2);
     const Tiling t = choose_tiling(q, Sk, block_queries, block_keys);
+    // A problem of one tile keeps its probabilities (one tile of memory at
+    // most) instead of recomputing them in backward: the same values, since
+    // the recomputation repeats the forward's operations bit for bit.
+    const bool one_tile = t.queries == Sq && t.keys == Sk;
+    at::Tensor probs;
     at::Tensor out = at::empty({BH, Sq, Dv}, q.options());
     at::Tensor shift_all = at::empty({BH, Sq, 1}, q.options());
     at::Tensor sum_all = at::empty({BH, Sq, 1}, q.options());
@@ -92,6 +99,7 @@ struct ChunkedAttentionFunction : torch::autograd::Function<ChunkedAttentionFunc
         const at::Tensor alpha = (m - shift).exp_();  // 0 on the first block
         s.sub_(shift).exp_();
         l.mul_(alpha).add_(s.sum(-1, /*keepdim=*/true));
+        if (one_tile) probs = s / l;
         if (keep.defined()) s.mul_(tile_of(keep, r0, n, c0, kb));
         acc.mul_(alpha).baddbmm_(s, v.narrow(1, c0, kb));
         m = m_new;
@@ -105,6 +113,7 @@ struct ChunkedAttentionFunction : torch::autograd::Function<ChunkedAttentionFunc
     ctx->save_for_backward({q, k, v, out, shift_all, sum_all});
     ctx->saved_data["blocked"] = blocked;
     ctx->saved_data["keep"] = keep;
+    ctx->saved_data["probs"] = probs;
     ctx->saved_data["scale"] = scale;
     ctx->saved_data["block_queries"] = t.queries;
     ctx->saved_data["block_keys"] = t.keys;
@@ -117,6 +126,7 @@ struct ChunkedAttentionFunction : torch::autograd::Function<ChunkedAttentionFunc
     const at::Tensor &shift_all = saved[4], &sum_all = saved[5];
     const at::Tensor blocked = ctx->saved_data["blocked"].toTensor();
     const at::Tensor keep = ctx->saved_data["keep"].toTensor();
+    const at::Tensor probs = ctx->saved_data["probs"].toTensor();
     const double scale = ctx->saved_data["scale"].toDouble();
     const int64_t tq = ctx->saved_data["block_queries"].toInt();
     const int64_t tk = ctx->saved_data["block_keys"].toInt();
@@ -133,8 +143,11 @@ struct ChunkedAttentionFunction : torch::autograd::Function<ChunkedAttentionFunc
       for (int64_t c0 = 0; c0 < Sk; c0 += tk) {
         const int64_t kb = std::min(tk, Sk - c0);
         const at::Tensor k_blk = k.narrow(1, c0, kb), v_blk = v.narrow(1, c0, kb);
-        at::Tensor p = tile_scores(q_blk, k_blk, tile_of(blocked, r0, n, c0, kb));
-        p.sub_(shift).exp_().div_(l);  // the softmax probabilities
+        at::Tensor p = probs;  // the softmax probabilities
+        if (!p.defined()) {
+          p = tile_scores(q_blk, k_blk, tile_of(blocked, r0, n, c0, kb));
+          p.sub_(shift).exp_().div_(l);
+        }
         const at::Tensor keep_blk = tile_of(keep, r0, n, c0, kb);
         // Dropped weights pd = p · keep · scale feed the value product.
         const at::Tensor pd = keep.defined() ? p * keep_blk * scale : p;
