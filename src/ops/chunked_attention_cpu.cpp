@@ -70,7 +70,7 @@ struct ChunkedAttentionFunction : torch::autograd::Function<ChunkedAttentionFunc
   /// scale = 1 / (1 − p) of the dropout (used with masks.keep).
   static at::Tensor forward(AutogradContext* ctx, const at::Tensor& q_in, const at::Tensor& k_in,
                             const at::Tensor& v_in, const AttentionMasks& masks, double scale,
-                            int64_t block_queries, int64_t block_keys) {
+                            int64_t block_queries, int64_t block_keys, bool needs_grad) {
     const at::Tensor &blocked = masks.blocked, &keep = masks.keep;
     const at::Tensor q = q_in.contiguous(), k = k_in.contiguous(), v = v_in.contiguous();
     const int64_t BH = q.size(0), Sq = q.size(1), Sk = k.size(1), Dv = v.size(2);
@@ -78,7 +78,7 @@ struct ChunkedAttentionFunction : torch::autograd::Function<ChunkedAttentionFunc
     // A problem of one tile keeps its probabilities (one tile of memory at
     // most) instead of recomputing them in backward: the same values, since
     // the recomputation repeats the forward's operations bit for bit.
-    const bool one_tile = t.queries == Sq && t.keys == Sk;
+    const bool one_tile = needs_grad && t.queries == Sq && t.keys == Sk;
     at::Tensor probs;
     at::Tensor out = at::empty({BH, Sq, Dv}, q.options());
     at::Tensor shift_all = at::empty({BH, Sq, 1}, q.options());
@@ -159,7 +159,7 @@ struct ChunkedAttentionFunction : torch::autograd::Function<ChunkedAttentionFunc
         dk.narrow(1, c0, kb).baddbmm_(ds.transpose(1, 2), q_blk);
       }
     }
-    return {dq, dk, dv, at::Tensor(), at::Tensor(), at::Tensor(), at::Tensor()};
+    return {dq, dk, dv, at::Tensor(), at::Tensor(), at::Tensor(), at::Tensor(), at::Tensor()};
   }
 };
 
@@ -181,7 +181,11 @@ at::Tensor chunked_attention_fast(const at::Tensor& q, const at::Tensor& k, cons
     masks.keep = at::empty({BH, Sq, Sk}, q.options().dtype(at::kBool)).bernoulli_(1 - dropout_p);
     scale = 1.0 / (1.0 - dropout_p);
   }
-  return ChunkedAttentionFunction::apply(q, k, v, masks, scale, block_queries, block_keys);
+  // Inference and the history frames (no graph) keep nothing for backward.
+  const bool needs_grad =
+      at::GradMode::is_enabled() && (q.requires_grad() || k.requires_grad() || v.requires_grad());
+  return ChunkedAttentionFunction::apply(q, k, v, masks, scale, block_queries, block_keys,
+                                         needs_grad);
 }
 
 }  // namespace dtcl::ops::detail
