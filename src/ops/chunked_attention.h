@@ -38,7 +38,7 @@ namespace dtcl::ops {
 
 /// Bytes of one [BH, query block, key block] float tile of the fast kernel
 /// (its working set is a few such tiles).
-constexpr int64_t kAttentionBlockBytes = int64_t{32} << 20;
+constexpr int64_t kAttentionBlockBytes = int64_t{128} << 20;
 /// Keys per block: the online softmax spans the key blocks of longer rows.
 constexpr int64_t kAttentionKeyBlock = 4096;
 
