@@ -208,6 +208,7 @@ torch::Tensor to_source_layout(const WeightRule& rule, const torch::Tensor& ours
                                const models::ModelConfig& m) {
   switch (rule.transform) {
     case WeightTransform::kCopy:
+    case WeightTransform::kCopyIfBuilt:
       return ours;
     case WeightTransform::kLeadingRows: {
       if (ours.dim() == 0 || ours.size(0) >= kMapTRLevelEmbedRows) return ours;

@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "data/synth/synth_dataset.h"
+#include "synth/synth_dataset.h"
 #include "synth_test_options.h"
 #include "test_paths.h"
 #include "train/map_task.h"
@@ -21,8 +21,8 @@ namespace {
 
 const std::string& world_root() {
   static const std::string root = [] {
-    const data::synth::SynthOptions o = test::synth_test_options("fast_paths_ds", 2, 3, 0);
-    data::synth::generate_dataset(o);
+    const synth::SynthOptions o = test::synth_test_options("fast_paths_ds", 2, 3, 0);
+    synth::generate_dataset(o);
     return o.out;
   }();
   return root;
@@ -39,14 +39,11 @@ std::vector<double> step_losses(std::vector<std::string> sets, bool fast) {
   const ExperimentConfig cfg = load_experiment(world_root() + "/config.yaml", sets).config;
   torch::manual_seed(11);
   MapTask task(cfg, torch::kCPU);
-  DistEnv env;
-  Distributed single(env, std::chrono::seconds(10));
   task.model().train();
   torch::optim::SGD opt(task.model().parameters(), torch::optim::SGDOptions(0.05));
   std::vector<double> losses;
   for (int step = 0; step < kSteps; ++step) {
-    task.load({{step}, 0});
-    LossTerms t = task.forward_loss(single);
+    LossTerms t = forward_single(task, {{step}, 0});
     losses.push_back(t.total.item<double>());
     opt.zero_grad();
     t.total.backward();
