@@ -44,6 +44,9 @@ model:
     num_points: 4
     ffn_dims: 128
     dropout: 0.0
+    # The plain attention formula: the demo's measured trajectory (the tiled
+    # kernel rounds differently; at these sizes it saves no memory).
+    memory_efficient_attention: false
   vppsm:
     trunk_width: 16
     head_channels: 32
