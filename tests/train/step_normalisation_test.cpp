@@ -27,7 +27,10 @@ const std::string& world() {
 }
 
 // MapTR's terms (one-to-one and one-to-many detection) on a frozen-BN tiny
-// model with nothing random: no dropout, jitter or GridMask.
+// model with nothing random: no dropout, jitter or GridMask. The fast paths
+// (the training-time BN fold through channels-last convolutions, the tiled
+// attention) pick kernels by batch size, which rounds batch 4 and batch 1
+// differently at ~1e-5; the normaliser is checked on the plain formulas.
 ExperimentConfig config(int batch) {
   return load_experiment(world() + "/config.yaml",
                          {"data.batch_size=" + std::to_string(batch), "model.num_queries=8",
@@ -37,7 +40,9 @@ ExperimentConfig config(int batch) {
                           "loss.mcl.enabled=false", "model.contrastive_dims=0",
                           "data.history_frames=0", "data.rasters=false",
                           "model.hybrid.num_queries=6", "loss.one2many.enabled=true",
-                          "loss.one2many.repeats=2", "data.filter_empty_gt=false"})
+                          "loss.one2many.repeats=2", "data.filter_empty_gt=false",
+                          "model.backbone.fold_frozen_batchnorm=false",
+                          "model.decoder.memory_efficient_attention=false"})
       .config;
 }
 
