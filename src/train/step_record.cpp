@@ -121,23 +121,21 @@ void StepRecorder::add_forward(const data::Batch& batch, const models::MapPredic
             "(one-to-many query, ordering) matched to each repeated GT instance r*G + g");
     }
   }
-  auto keep = [&](const std::string& name, const at::Tensor& t, int64_t batch_dim,
-                  const std::string& what) { keep_pred(name, t, batch_dim, what); };
-  keep("pred_cls", pred.cls_logits, 1, "class logits of every decoder layer [L, B, Q, C]");
-  keep("pred_pts", pred.points, 1, "points of every decoder layer, normalised to [0, 1] over the range");
-  keep("pred_cls_one2many", pred.o2m_cls_logits, 1, "one-to-many class logits [L, B, Q', C]");
-  keep("pred_pts_one2many", pred.o2m_points, 1, "one-to-many points, normalised");
-  keep("pred_depth", pred.depth, 0, "LSS depth distribution [B, N, D, h, w]");
-  keep("dtcl_embeddings", pred.embeddings, 0, "AIFCL instance embeddings of the last layer [B, Q, D]");
-  keep("dtcl_instance_maps", pred.instance_maps, 0, "VPPSM instance maps");
-  keep("dtcl_semantic_logits", pred.semantic_logits, 0, "VPPSM semantic logits");
+  keep_pred("pred_cls", pred.cls_logits, 1, "class logits of every decoder layer [L, B, Q, C]");
+  keep_pred("pred_pts", pred.points, 1, "points of every decoder layer, normalised to [0, 1] over the range");
+  keep_pred("pred_cls_one2many", pred.o2m_cls_logits, 1, "one-to-many class logits [L, B, Q', C]");
+  keep_pred("pred_pts_one2many", pred.o2m_points, 1, "one-to-many points, normalised");
+  keep_pred("pred_depth", pred.depth, 0, "LSS depth distribution [B, N, D, h, w]");
+  keep_pred("dtcl_embeddings", pred.embeddings, 0, "AIFCL instance embeddings of the last layer [B, Q, D]");
+  keep_pred("dtcl_instance_maps", pred.instance_maps, 0, "VPPSM instance maps");
+  keep_pred("dtcl_semantic_logits", pred.semantic_logits, 0, "VPPSM semantic logits");
   for (size_t k = 0; k < history.size(); ++k) {
     const std::string h = "dtcl_history" + std::to_string(k) + "_";
-    keep(h + "cls", history[k].cls_logits[-1], 0, "history frame k: last-layer logits (no grad)");
-    keep(h + "pts", history[k].points[-1], 0, "history frame k: last-layer points, normalised");
-    keep(h + "embeddings", history[k].embeddings, 0, "history frame k: AIFCL embeddings");
+    keep_pred(h + "cls", history[k].cls_logits[-1], 0, "history frame k: last-layer logits (no grad)");
+    keep_pred(h + "pts", history[k].points[-1], 0, "history frame k: last-layer points, normalised");
+    keep_pred(h + "embeddings", history[k].embeddings, 0, "history frame k: AIFCL embeddings");
   }
-  keep("dtcl_history2current_se2", batch.history2current_se2, 0,
+  keep_pred("dtcl_history2current_se2", batch.history2current_se2, 0,
        "SE(2) of each history model frame into the current one [B, K, 3, 3]");
   add_dtcl_terms(pred, out, s0);
   num_pos_ = out.norm.num_pos;
