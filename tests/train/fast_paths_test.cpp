@@ -19,14 +19,7 @@
 namespace dtcl::train {
 namespace {
 
-const std::string& world_root() {
-  static const std::string root = [] {
-    const synth::SynthOptions o = test::synth_test_options("fast_paths_ds", 2, 3, 0);
-    synth::generate_dataset(o);
-    return o.out;
-  }();
-  return root;
-}
+const std::string& world_root() { return test::synth_world("fast_paths_ds", 2, 3, 0); }
 
 constexpr int kSteps = 3;
 

@@ -22,14 +22,7 @@ namespace {
 namespace fs = std::filesystem;
 
 // Two scenes of two key frames, shared by the tests of this file.
-const std::string& dataset_root() {
-  static const std::string root = [] {
-    const synth::SynthOptions o = test::synth_test_options("map_task_ds", 2, 2, 0);
-    synth::generate_dataset(o);
-    return o.out;
-  }();
-  return root;
-}
+const std::string& dataset_root() { return test::synth_world("map_task_ds", 2, 2, 0); }
 
 ExperimentConfig tiny_config(std::vector<std::string> extra = {}) {
   std::vector<std::string> sets{"data.batch_size=1", "model.num_queries=8",

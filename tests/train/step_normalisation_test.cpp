@@ -17,14 +17,7 @@
 namespace dtcl::train {
 namespace {
 
-const std::string& world() {
-  static const std::string root = [] {
-    const synth::SynthOptions o = test::synth_test_options("step_norm_ds", 4, 3, 3);
-    synth::generate_dataset(o);
-    return o.out;
-  }();
-  return root;
-}
+const std::string& world() { return test::synth_world("step_norm_ds", 4, 3, 3); }
 
 // MapTR's terms (one-to-one and one-to-many detection) on a frozen-BN tiny
 // model with nothing random: no dropout, jitter or GridMask. The fast paths

@@ -22,14 +22,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-const std::string& world() {
-  static const std::string root = [] {
-    const synth::SynthOptions o = test::synth_test_options("step_record_ds", 4, 3, 5);
-    synth::generate_dataset(o);
-    return o.out;
-  }();
-  return root;
-}
+const std::string& world() { return test::synth_world("step_record_ds", 4, 3, 5); }
 
 ResolvedConfig config() {
   return load_experiment(world() + "/config.yaml",
