@@ -20,7 +20,8 @@
 namespace {
 
 std::vector<std::string> camera_names(const uint8_t* data, size_t size) {
-  const nlohmann::json j = nlohmann::json::parse(data, data + size, nullptr, /*allow_exceptions=*/false);
+  const nlohmann::json j =
+      nlohmann::json::parse(data, data + size, nullptr, /*allow_exceptions=*/false);
   std::vector<std::string> names;
   if (j.is_object() && j.contains("cameras") && j["cameras"].is_array()) {
     for (const auto& c : j["cameras"]) {

@@ -2,8 +2,9 @@
 // token graph it resolves.
 //
 // Input: NUL-separated parts (fuzz_input.h), one per table in load order:
-// sensor, calibrated_sensor, ego_pose, log, scene, sample, sample_data. Every input must load or raise dtcl::Error; a loaded database must
-// answer every query of the public API without reading out of bounds.
+// sensor, calibrated_sensor, ego_pose, log, scene, sample, sample_data. Every input must load or
+// raise dtcl::Error; a loaded database must answer every query of the public API without reading
+// out of bounds.
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -15,8 +16,8 @@
 
 namespace {
 
-constexpr std::array<const char*, 7> kTables = {"sensor", "calibrated_sensor", "ego_pose", "log",
-                                                "scene",  "sample",            "sample_data"};
+constexpr std::array<const char*, 7> kTables = {
+    "sensor", "calibrated_sensor", "ego_pose", "log", "scene", "sample", "sample_data"};
 
 void walk(const dtcl::data::nusc::NuScenesDb& db) {
   using dtcl::data::nusc::kNone;

@@ -12,10 +12,12 @@
 
 namespace dtcl::test {
 
-inline std::string tiny_synth_base_config() { return source_dir() + "/configs/dtcl_tiny_synth.yaml"; }
+inline std::string tiny_synth_base_config() {
+  return source_dir() + "/configs/dtcl_tiny_synth.yaml";
+}
 
 inline synth::SynthOptions synth_test_options(const std::string& tag, int scenes, int frames,
-                                                    uint64_t seed) {
+                                              uint64_t seed) {
   synth::SynthOptions o;
   o.out = make_temp_dir(tag);
   o.scenes = scenes;

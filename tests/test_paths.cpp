@@ -40,9 +40,9 @@ std::string missing_fixture(const std::string& path) {
 
 std::string make_temp_dir(const std::string& tag) {
   static std::atomic<int> counter{0};
-  const fs::path p = fs::temp_directory_path() /
-                     ("dtcl_test_" + tag + "_" + std::to_string(::getpid()) + "_" +
-                      std::to_string(counter++));
+  const fs::path p =
+      fs::temp_directory_path() /
+      ("dtcl_test_" + tag + "_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
   fs::remove_all(p);
   fs::create_directories(p);
   return p.string();

@@ -23,38 +23,37 @@ std::string make_temp_dir(const std::string& tag);
 /// Ends the current test with one failure (missing_fixture's message) when
 /// the fixture `path` does not exist; a test that reads ../shared/fixtures
 /// starts with it, so a clone without the fixtures neither throws nor crashes.
-#define DTCL_REQUIRE_FIXTURE(path)                                        \
-  do {                                                                    \
-    const std::string missing_ = ::dtcl::test::missing_fixture(path);     \
-    if (!missing_.empty()) GTEST_FAIL() << missing_;                      \
+#define DTCL_REQUIRE_FIXTURE(path)                                    \
+  do {                                                                \
+    const std::string missing_ = ::dtcl::test::missing_fixture(path); \
+    if (!missing_.empty()) GTEST_FAIL() << missing_;                  \
   } while (0)
 
 /// Asserts that `stmt` throws dtcl::Error whose what() equals `text`.
-#define DTCL_EXPECT_THROW_WITH(stmt, text)                                  \
-  do {                                                                      \
-    bool thrown_ = false;                                                   \
-    try {                                                                   \
-      stmt;                                                                 \
-    } catch (const ::dtcl::Error& e_) {                                     \
-      thrown_ = true;                                                       \
-      EXPECT_EQ(std::string(e_.what()), std::string(text));                 \
-    }                                                                       \
-    EXPECT_TRUE(thrown_) << "expected dtcl::Error: " << (text);             \
+#define DTCL_EXPECT_THROW_WITH(stmt, text)                      \
+  do {                                                          \
+    bool thrown_ = false;                                       \
+    try {                                                       \
+      stmt;                                                     \
+    } catch (const ::dtcl::Error& e_) {                         \
+      thrown_ = true;                                           \
+      EXPECT_EQ(std::string(e_.what()), std::string(text));     \
+    }                                                           \
+    EXPECT_TRUE(thrown_) << "expected dtcl::Error: " << (text); \
   } while (0)
 
 /// Asserts that `stmt` throws `type` (e.g. ::dtcl::Error, c10::Error) whose
 /// what() contains `sub`.
-#define DTCL_EXPECT_THROW_TYPE_CONTAINS(stmt, type, sub)                        \
-  do {                                                                          \
-    bool thrown_ = false;                                                       \
-    try {                                                                       \
-      stmt;                                                                     \
-    } catch (const type& e_) {                                                  \
-      thrown_ = true;                                                           \
-      EXPECT_NE(std::string(e_.what()).find(sub), std::string::npos)            \
-          << "message: " << e_.what();                                          \
-    }                                                                           \
-    EXPECT_TRUE(thrown_) << "expected " #type " containing: " << (sub);         \
+#define DTCL_EXPECT_THROW_TYPE_CONTAINS(stmt, type, sub)                                          \
+  do {                                                                                            \
+    bool thrown_ = false;                                                                         \
+    try {                                                                                         \
+      stmt;                                                                                       \
+    } catch (const type& e_) {                                                                    \
+      thrown_ = true;                                                                             \
+      EXPECT_NE(std::string(e_.what()).find(sub), std::string::npos) << "message: " << e_.what(); \
+    }                                                                                             \
+    EXPECT_TRUE(thrown_) << "expected " #type " containing: " << (sub);                           \
   } while (0)
 
 /// Asserts that `stmt` throws dtcl::Error whose what() contains `sub`.

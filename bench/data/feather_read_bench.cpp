@@ -23,8 +23,10 @@ std::string sweep_path() {
   // file's path, which ccache may make relative, or from the working dir).
   std::vector<std::string> bases;
   if (const char* shared = std::getenv("DTCL_SHARED_DIR")) bases.push_back(shared);
-  bases.push_back((std::filesystem::path(__FILE__).parent_path().parent_path().parent_path()
-                       .parent_path() / "shared").string());
+  bases.push_back(
+      (std::filesystem::path(__FILE__).parent_path().parent_path().parent_path().parent_path() /
+       "shared")
+          .string());
   for (const char* up : {"../shared", "../../shared", "../../../shared"}) bases.push_back(up);
   for (const std::string& b : bases) {
     if (std::filesystem::exists(b + rel)) return b + rel;

@@ -6,10 +6,10 @@
 //   ./build/bin/dtcl_bench_eval --benchmark_filter=NuscVal
 #include <benchmark/benchmark.h>
 
+#include <unistd.h>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
-#include <unistd.h>
 
 #include "eval/chamfer.h"
 #include "eval/chamfer_ap.h"
@@ -41,8 +41,7 @@ void BM_EvalNuscVal(benchmark::State& state) {
   state.counters["exact_pairs"] = static_cast<double>(r.counters.pairs_exact);
   state.counters["geos_pairs"] = static_cast<double>(r.counters.gate_geos);
 }
-BENCHMARK(BM_EvalNuscVal)->Arg(1)->Arg(0)->Unit(benchmark::kSecond)->Iterations(1)
-    ->UseRealTime();
+BENCHMARK(BM_EvalNuscVal)->Arg(1)->Arg(0)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
 
 // End to end, as `dtcl eval --results --gt` runs: read both JSON files,
 // pair by token, evaluate with all cores.

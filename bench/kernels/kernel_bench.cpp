@@ -133,7 +133,8 @@ std::function<at::Tensor(KernelImpl)> linear_workload(int64_t M, int64_t K, int6
 /// Self-attention of BH = N·heads sequences of S queries with Dh = 32;
 /// `hybrid_o2o` > 0 blocks attention between the first hybrid_o2o tokens and
 /// the rest (the decoder's one-to-one / one-to-many groups).
-std::function<at::Tensor(KernelImpl)> attention_workload(int64_t BH, int64_t S, int64_t hybrid_o2o) {
+std::function<at::Tensor(KernelImpl)> attention_workload(int64_t BH, int64_t S,
+                                                         int64_t hybrid_o2o) {
   const int64_t Dh = 32;
   const at::Tensor q = leaf(at::randn({BH, S, Dh}) / std::sqrt(static_cast<double>(Dh)));
   const at::Tensor k = leaf(at::randn({BH, S, Dh}));
@@ -160,10 +161,10 @@ double time_ms(const KernelWorkload& k, KernelImpl impl, int iters, at::Tensor* 
 }  // namespace
 
 std::vector<std::string> kernel_benchmark_names() {
-  return {"ms_deform_attn_decoder", "ms_deform_attn_tsa", "ms_deform_attn_tsa_tiny",
-          "gkt_sample_encoder",
-          "bev_pool_lss", "bev_pool_points", "polyline_raster_mcl", "soft_union_mcl",
-          "linear_bev", "linear_decoder", "attention_joint", "attention_inter_instance",
+  return {"ms_deform_attn_decoder",  "ms_deform_attn_tsa", "ms_deform_attn_tsa_tiny",
+          "gkt_sample_encoder",      "bev_pool_lss",       "bev_pool_points",
+          "polyline_raster_mcl",     "soft_union_mcl",     "linear_bev",
+          "linear_decoder",          "attention_joint",    "attention_inter_instance",
           "attention_intra_instance"};
 }
 
@@ -231,8 +232,8 @@ void run_kernel_benchmarks(std::ostream& out, int iters) {
     const double diff = (fast_out - ref_out).abs().max().item<double>();
     char line[256];
     std::snprintf(line, sizeof(line),
-                  "%s: fast %.1f ms, reference %.1f ms, speedup %.1fx, max|diff| %.1e", name.c_str(),
-                  fast, ref, ref / fast, diff);
+                  "%s: fast %.1f ms, reference %.1f ms, speedup %.1fx, max|diff| %.1e",
+                  name.c_str(), fast, ref, ref / fast, diff);
     out << line << '\n' << std::flush;
   }
 }

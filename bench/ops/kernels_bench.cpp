@@ -27,8 +27,9 @@ int register_all() {
   if (const char* t = std::getenv("DTCL_THREADS")) at::set_num_threads(std::atoi(t));
   for (const std::string& name : dtcl::ops::kernel_benchmark_names()) {
     for (auto impl : {dtcl::ops::KernelImpl::kFast, dtcl::ops::KernelImpl::kReference}) {
-      benchmark::RegisterBenchmark((name + "/" + dtcl::ops::to_string(impl)).c_str(),
-                                   [name, impl](benchmark::State& s) { bench_kernel(s, name, impl); })
+      benchmark::RegisterBenchmark(
+          (name + "/" + dtcl::ops::to_string(impl)).c_str(),
+          [name, impl](benchmark::State& s) { bench_kernel(s, name, impl); })
           ->Unit(benchmark::kMillisecond)
           ->Iterations(3);
     }

@@ -16,7 +16,6 @@
 namespace dtcl::synth {
 namespace {
 
-
 struct Fixture {
   World world = build_world(0, 4);
   ScenePlan scene = plan_scene(world, 0, 0, 10);

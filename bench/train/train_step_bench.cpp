@@ -71,14 +71,22 @@ int run(int argc, char** argv) {
       DTCL_CHECK(i + 1 < argc, dtcl::ErrorKind::kUsage, a, "expects a value");
       return argv[++i];
     };
-    if (a == "--iters") iters = std::stoi(next());
-    else if (a == "--warmup") warmup = std::stoi(next());
-    else if (a == "--set") sets.push_back(next());
-    else if (a == "--profile") profile = next();
-    else if (a == "--weights") weights = next();
-    else if (a == "--op-shapes") op_shapes = std::stoi(next());
-    else if (!a.empty() && a[0] == '-') DTCL_FAIL(dtcl::ErrorKind::kUsage, a, "unknown option");
-    else config = a;
+    if (a == "--iters")
+      iters = std::stoi(next());
+    else if (a == "--warmup")
+      warmup = std::stoi(next());
+    else if (a == "--set")
+      sets.push_back(next());
+    else if (a == "--profile")
+      profile = next();
+    else if (a == "--weights")
+      weights = next();
+    else if (a == "--op-shapes")
+      op_shapes = std::stoi(next());
+    else if (!a.empty() && a[0] == '-')
+      DTCL_FAIL(dtcl::ErrorKind::kUsage, a, "unknown option");
+    else
+      config = a;
   }
   DTCL_CHECK(!config.empty(), dtcl::ErrorKind::kUsage, "dtcl_bench_train",
              "usage: dtcl_bench_train CONFIG [--iters N] [--warmup N] [--set K=V] [--weights CKPT] "
@@ -95,8 +103,8 @@ int run(int argc, char** argv) {
   auto& model = task.mapper();
   if (!weights.empty()) dtcl::train::load_model_weights(weights, *model);
   model->train();
-  const auto groups = dtcl::train::make_param_groups(*model, cfg.train.optimizer,
-                                                     cfg.train.optimizer.lr);
+  const auto groups =
+      dtcl::train::make_param_groups(*model, cfg.train.optimizer, cfg.train.optimizer.lr);
   auto opt = dtcl::train::build_adamw(groups, cfg.train.optimizer);
   const int64_t n = task.num_train_samples();
   const int64_t B = cfg.data.batch_size;
@@ -134,9 +142,10 @@ int run(int argc, char** argv) {
     opt->step();
     ph.step = t.lap();
     if (it >= warmup) sum += ph;
-    std::printf("  iter %d%s: %.3f s (load %.3f, forward %.3f, loss %.3f, backward %.3f, step %.3f)\n",
-                it, it < warmup ? " (warm-up)" : "", ph.total(), ph.load, ph.forward, ph.loss,
-                ph.backward, ph.step);
+    std::printf(
+        "  iter %d%s: %.3f s (load %.3f, forward %.3f, loss %.3f, backward %.3f, step %.3f)\n", it,
+        it < warmup ? " (warm-up)" : "", ph.total(), ph.load, ph.forward, ph.loss, ph.backward,
+        ph.step);
   }
   prof.reset();
   if (ops) {
@@ -148,10 +157,11 @@ int run(int argc, char** argv) {
   std::printf("%s: threads %d, batch %lld, history %lld, %d timed iterations after %d warm-up\n",
               cfg.name.c_str(), at::get_num_threads(), static_cast<long long>(B),
               static_cast<long long>(cfg.data.history_frames), iters, warmup);
-  std::printf("  %.3f s/iter: load %.3f (data-wait share %.1f%%), forward %.3f, loss %.3f, "
-              "backward %.3f, optimizer %.3f\n",
-              sum.total() * k, sum.load * k, 100.0 * sum.load / sum.total(), sum.forward * k,
-              sum.loss * k, sum.backward * k, sum.step * k);
+  std::printf(
+      "  %.3f s/iter: load %.3f (data-wait share %.1f%%), forward %.3f, loss %.3f, "
+      "backward %.3f, optimizer %.3f\n",
+      sum.total() * k, sum.load * k, 100.0 * sum.load / sum.total(), sum.forward * k, sum.loss * k,
+      sum.backward * k, sum.step * k);
   std::printf("  peak RSS %.0f MiB\n", peak_rss_mib());
   if (!profile.empty()) std::printf("  profile: %s\n", profile.c_str());
   return 0;

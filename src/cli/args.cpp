@@ -18,8 +18,8 @@ ArgParser::ArgParser(std::string command, std::string summary)
 void ArgParser::positional(const std::string& name, const std::string& help, bool required) {
   positionals_.push_back({name, help, required});
 }
-void ArgParser::option(const std::string& name, const std::string& metavar,
-                       const std::string& help, const std::string& default_value) {
+void ArgParser::option(const std::string& name, const std::string& metavar, const std::string& help,
+                       const std::string& default_value) {
   specs_.push_back({name, metavar, help, default_value, Kind::kOption});
 }
 void ArgParser::multi(const std::string& name, const std::string& metavar,
@@ -62,8 +62,8 @@ bool ArgParser::parse(const std::vector<std::string>& args) {
         // Options are short and share the "--" prefix: a fixed bound of 3 edits.
         const std::string best = config::detail::closest(a, names, 3);
         DTCL_FAIL(ErrorKind::kUsage, a, "unknown option for 'dtcl ", command_, "'",
-                  best.empty() ? std::string() : " (did you mean " + best + "?)",
-                  "; see dtcl ", command_, " --help");
+                  best.empty() ? std::string() : " (did you mean " + best + "?)", "; see dtcl ",
+                  command_, " --help");
       }
       if (s->kind == Kind::kFlag) {
         DTCL_CHECK(!inline_value, ErrorKind::kUsage, a, "is a flag and takes no value");
@@ -86,8 +86,7 @@ bool ArgParser::parse(const std::vector<std::string>& args) {
   }
   size_t required = 0;
   for (const auto& p : positionals_) required += p.required ? 1 : 0;
-  DTCL_CHECK(pos_values_.size() >= required, ErrorKind::kUsage, command_,
-             "missing argument ",
+  DTCL_CHECK(pos_values_.size() >= required, ErrorKind::kUsage, command_, "missing argument ",
              positionals_[std::min(pos_values_.size(), positionals_.size() - 1)].name,
              "; see dtcl ", command_, " --help");
   DTCL_CHECK(pos_values_.size() <= positionals_.size(), ErrorKind::kUsage, command_,
@@ -117,8 +116,8 @@ namespace {
 // The whole of `v` parsed by `parse` (std::stoi-like: value, characters used),
 // else a usage error naming the option and what was `expected`.
 template <typename Parse>
-auto parse_whole(const std::string& name, const std::string& v, Parse parse,
-                 const char* expected) -> decltype(parse(v, nullptr)) {
+auto parse_whole(const std::string& name, const std::string& v, Parse parse, const char* expected)
+    -> decltype(parse(v, nullptr)) {
   try {
     size_t pos = 0;
     const auto r = parse(v, &pos);
@@ -159,7 +158,8 @@ std::string ArgParser::pos(size_t i) const {
 std::string ArgParser::help() const {
   std::ostringstream os;
   os << "usage: dtcl " << command_;
-  for (const auto& p : positionals_) os << (p.required ? " " : " [") << p.name << (p.required ? "" : "]");
+  for (const auto& p : positionals_)
+    os << (p.required ? " " : " [") << p.name << (p.required ? "" : "]");
   os << " [options]\n\n" << summary_ << "\n";
   if (!positionals_.empty()) {
     os << "\narguments:\n";

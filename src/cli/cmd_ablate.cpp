@@ -9,7 +9,9 @@
 namespace dtcl::cli {
 
 int run_ablate(const Args& args) {
-  ArgParser p("ablate", "Train and evaluate a grid of named config variants; write Markdown and JSON tables.");
+  ArgParser p(
+      "ablate",
+      "Train and evaluate a grid of named config variants; write Markdown and JSON tables.");
   p.positional("CONFIG", "base config file");
   p.option("--grid", "FILE", "ablation grid YAML (configs/ablation/...)");
   p.option("--work-dir", "DIR", "output directory");
@@ -25,8 +27,8 @@ int run_ablate(const Args& args) {
   }
   // Each variant writes its evaluation results under its own work dir's
   // training run; the grid tables are the product here.
-  const auto rows = train::run_ablation(p.pos(0), p.all("--set"), grid, work_dir,
-                                        train::make_map_task);
+  const auto rows =
+      train::run_ablation(p.pos(0), p.all("--set"), grid, work_dir, train::make_map_task);
   for (const auto& r : rows) {
     std::cout << "ablate: " << r.variant << ": " << r.result.dump() << "\n";
   }

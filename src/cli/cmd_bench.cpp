@@ -60,11 +60,15 @@ Timing time_calls(int warmup, int iters, Fn&& fn) {
 /// channels-last fp32) or "bf16" (folded channels-last bf16).
 models::InferenceOptions parse_variant(const std::string& v) {
   models::InferenceOptions o;
-  if (v == "unfolded") o.fold_batchnorm = false;
-  else if (v == "nchw") o.channels_last = false;
-  else if (v == "bf16") o.precision = models::Precision::kBf16;
-  else DTCL_CHECK(v == "cl", ErrorKind::kUsage, "--variants",
-                  "expected unfolded, nchw, cl or bf16, got '", v, "'");
+  if (v == "unfolded")
+    o.fold_batchnorm = false;
+  else if (v == "nchw")
+    o.channels_last = false;
+  else if (v == "bf16")
+    o.precision = models::Precision::kBf16;
+  else
+    DTCL_CHECK(v == "cl", ErrorKind::kUsage, "--variants",
+               "expected unfolded, nchw, cl or bf16, got '", v, "'");
   return o;
 }
 
@@ -91,9 +95,9 @@ void print_variants(models::DTCLMapper& model, const data::FrameBatch& frame,
     const Timing t = summarise(ms[v]);
     if (v == 0) base = t.min_ms;
     std::cout << std::setprecision(1) << "    " << names[v] << " (" << models::describe(opts[v])
-              << "): min " << t.min_ms << " ms, median " << t.median_ms << " ms, mean "
-              << t.mean_ms << " ms; min " << std::setprecision(2) << base / t.min_ms
-              << "x faster than " << names[0] << "\n";
+              << "): min " << t.min_ms << " ms, median " << t.median_ms << " ms, mean " << t.mean_ms
+              << " ms; min " << std::setprecision(2) << base / t.min_ms << "x faster than "
+              << names[0] << "\n";
   }
 }
 
@@ -102,7 +106,8 @@ void print_variants(models::DTCLMapper& model, const data::FrameBatch& frame,
 /// best of `iters` after one warm-up, in the given dtype / memory format.
 double single_conv_gflops(torch::ScalarType dtype, bool channels_last, int iters,
                           const c10::Device& device) {
-  const auto fmt = channels_last ? torch::MemoryFormat::ChannelsLast : torch::MemoryFormat::Contiguous;
+  const auto fmt =
+      channels_last ? torch::MemoryFormat::ChannelsLast : torch::MemoryFormat::Contiguous;
   const auto opt = torch::TensorOptions().dtype(dtype).device(device);
   const auto x = torch::randn({6, 256, 60, 100}, opt).contiguous(fmt);
   const auto w = (torch::randn({256, 256, 3, 3}, opt) * 0.02).contiguous(fmt);
@@ -122,8 +127,8 @@ void print_profile(models::DTCLMapper& model, const data::FrameBatch& frame, dou
     OpProfile prof;
     model->forward(frame, {}).points.sum().item<float>();
     prof.stop();
-    std::cout << "  one profiled forward: " << prof.recorded_ms()
-              << " ms in recorded ops; top " << top << " by self time:\n";
+    std::cout << "  one profiled forward: " << prof.recorded_ms() << " ms in recorded ops; top "
+              << top << " by self time:\n";
     print_op_table(std::cout, prof.by_self_time(), top, prof.recorded_ms());
   }
   const auto images = frame.images.flatten(0, 1);
@@ -153,8 +158,8 @@ void print_profile(models::DTCLMapper& model, const data::FrameBatch& frame, dou
 /// score (sigmoid of the one-to-one logits) and of a last-layer point in
 /// metres. Leaves the model prepared as `inference`.
 void print_precision_check(models::DTCLMapper& model, const data::FrameBatch& frame,
-                           const models::InferenceOptions& inference,
-                           const std::vector<double>& pc, const c10::Device& device) {
+                           const models::InferenceOptions& inference, const std::vector<double>& pc,
+                           const c10::Device& device) {
   const auto pred = model->forward(frame, {});
   models::InferenceOptions fp32 = inference;
   fp32.precision = models::Precision::kFp32;
@@ -179,8 +184,9 @@ int run_bench(const Args& args) {
   p.positional("CKPT", "model weights saved with torch::save (random weights if omitted)", false);
   p.flag("--kernels", "benchmark each custom kernel against its reference");
   p.flag("--params-only", "build the model, print its parameter counts and stop (no forward)");
-  p.flag("--profile", "also print the top operators of a forward by self time, the backbone's "
-                      "share and GFLOP/s, and one large convolution's GFLOP/s");
+  p.flag("--profile",
+         "also print the top operators of a forward by self time, the backbone's "
+         "share and GFLOP/s, and one large convolution's GFLOP/s");
   p.option("--top", "N", "operators listed by --profile", "20");
   p.option("--variants", "V1,V2,..",
            "also time these inference variants round-robin: unfolded, nchw, cl, bf16");
@@ -220,13 +226,13 @@ int run_bench(const Args& args) {
   std::cout << runtime_summary() << "; kernels: " << ops::kernel_threads() << " threads\n";
   const Timing t = time_calls(warmup, iters, [&] { return model->forward(frame, {}).points; });
   std::cout << std::fixed << std::setprecision(1) << cfg.name << ": device " << device.str()
-            << ", threads " << at::get_num_threads() << ", batch " << batch << ", cameras "
-            << cams << " x " << img_h << "x" << img_w << ", warm-up " << warmup << ", iters "
-            << iters << ", " << models::describe(inference) << "\n  parameters " << params
-            << " (" << trainable << " trainable)"
+            << ", threads " << at::get_num_threads() << ", batch " << batch << ", cameras " << cams
+            << " x " << img_h << "x" << img_w << ", warm-up " << warmup << ", iters " << iters
+            << ", " << models::describe(inference) << "\n  parameters " << params << " ("
+            << trainable << " trainable)"
             << "\n  model-only latency mean " << t.mean_ms << " ms, median " << t.median_ms
-            << " ms, min " << t.min_ms << " ms, FPS " << std::setprecision(2) << 1000.0 * static_cast<double>(batch) / t.mean_ms
-            << "\n";
+            << " ms, min " << t.min_ms << " ms, FPS " << std::setprecision(2)
+            << 1000.0 * static_cast<double>(batch) / t.mean_ms << "\n";
   if (p.has("--variants")) {
     print_variants(model, frame, p.get_list("--variants"), warmup, iters, device);
     models::prepare_inference(*model, inference, device);

@@ -35,9 +35,9 @@ int run_convert_results(const Args& args) {
   }
   size_t n = 0;
   for (const auto& v : r.vectors) n += v.size();
-  std::cout << "wrote " << p.get("--out") << " (" << to << "): " << r.tokens.size()
-            << " samples, " << n << " vectors"
-            << (eval::turns_to_ego_axes(results_range(p)) ? ", axes turned" : "") << "\n";
+  std::cout << "wrote " << p.get("--out") << " (" << to << "): " << r.tokens.size() << " samples, "
+            << n << " vectors" << (eval::turns_to_ego_axes(results_range(p)) ? ", axes turned" : "")
+            << "\n";
   return 0;
 }
 

@@ -4,8 +4,8 @@
 #include "cli/commands.h"
 #include "core/error.h"
 #include "models/state_dict_io.h"
-#include "train/experiment_config.h"
 #include "train/converted_checkpoint.h"
+#include "train/experiment_config.h"
 
 namespace dtcl::cli {
 

@@ -12,8 +12,8 @@
 
 #include "cli/args.h"
 #include "cli/commands.h"
-#include "cli/repository_root.h"
 #include "cli/prepare_splits.h"
+#include "cli/repository_root.h"
 #include "core/device.h"
 #include "core/error.h"
 #include "core/io/atomic_file.h"
@@ -21,9 +21,9 @@
 #include "core/stopwatch.h"
 #include "data/dataset_factory.h"
 #include "data/nuscenes/nuscenes_dataset.h"
-#include "synth/synth_dataset.h"
 #include "eval/map_json.h"
 #include "predict/predict.h"
+#include "synth/synth_dataset.h"
 #include "train/checkpoint.h"
 #include "train/map_task.h"
 #include "train/run_training.h"
@@ -61,10 +61,11 @@ void ensure_dataset(const std::string& dir, int scenes) {
     if (fs::exists(splits)) {
       const auto n = data::nusc::split_scenes(splits, "train", "").size() +
                      data::nusc::split_scenes(splits, "val", "").size();
-      DTCL_CHECK(static_cast<int>(n) == scenes, ErrorKind::kUsage, dir,
-                 "holds a world of ", n, " scenes, the demo asks for ", scenes,
-                 " (--scenes): pass --scenes ", n, " to train on it, or another --data "
-                 "directory (or remove this one) to synthesise ", scenes, " scenes");
+      DTCL_CHECK(static_cast<int>(n) == scenes, ErrorKind::kUsage, dir, "holds a world of ", n,
+                 " scenes, the demo asks for ", scenes, " (--scenes): pass --scenes ", n,
+                 " to train on it, or another --data "
+                 "directory (or remove this one) to synthesise ",
+                 scenes, " scenes");
     }
     std::cout << "demo: using the dataset in " << dir << std::endl;
     return;
@@ -83,8 +84,8 @@ void ensure_dataset(const std::string& dir, int scenes) {
             << st.val_scenes << " scenes) in " << st.seconds << " s" << std::endl;
 }
 
-Scored score(models::DTCLMapper& model, const data::Dataset& val, const train::ExperimentConfig& cfg,
-             const c10::Device& device) {
+Scored score(models::DTCLMapper& model, const data::Dataset& val,
+             const train::ExperimentConfig& cfg, const c10::Device& device) {
   Scored s;
   s.pred = predict::predict_split(model, val, cfg.data, device);
   s.eval = predict::evaluate_predictions(s.pred, cfg.data, cfg.eval);
@@ -138,7 +139,7 @@ Scored score_trained(const train::ResolvedConfig& rc, const train::TrainResult& 
   model->to(device);
   Scored s = score(model, val, cfg, device);
   predict::write_results_json(paths.results(), s.pred, cfg.data.classes, rc.hash,
-                            predict::split_hash(val.name(), s.pred.tokens), ckpt);
+                              predict::split_hash(val.name(), s.pred.tokens), ckpt);
   nlohmann::json metrics = eval::metrics_to_json(s.eval, predict::eval_options(cfg.data, cfg.eval));
   metrics["untrained_mAP"] = untrained.eval.map;
   metrics["fps"] = s.pred.fps();
@@ -175,8 +176,17 @@ std::string draw_scene(const data::Dataset& val, const train::ExperimentConfig& 
   const std::string scene = val.sample(0).current.scene;
   std::string classes;
   for (const std::string& c : cfg.data.classes) classes += (classes.empty() ? "" : ",") + c;
-  Args a = {paths.data + "/config.yaml", "--results", paths.results(), "--classes", classes,
-            "--scene", scene, "--out", paths.scene, "--video", paths.scene + "/" + scene + ".avi"};
+  Args a = {paths.data + "/config.yaml",
+            "--results",
+            paths.results(),
+            "--classes",
+            classes,
+            "--scene",
+            scene,
+            "--out",
+            paths.scene,
+            "--video",
+            paths.scene + "/" + scene + ".avi"};
   for (const std::string& s : sets) {
     a.push_back("--set");
     a.push_back(s);
@@ -199,7 +209,8 @@ void print_summary(const train::TrainResult& tr, const train::TrainConfig& tc, c
                    const Scored& after, size_t pictures, const std::string& scene,
                    const DemoPaths& paths, double demo_seconds) {
   const int64_t steps = std::max(tr.end_iter, tr.start_iter);
-  std::string how = tr.start_iter > 0 ? " (resumed at step " + std::to_string(tr.start_iter) + ")" : "";
+  std::string how =
+      tr.start_iter > 0 ? " (resumed at step " + std::to_string(tr.start_iter) + ")" : "";
   if (stopped_by_budget(tr, tc)) {
     how += " -- STOPPED by the time budget of " + format_duration(60.0 * tc.time_budget_minutes) +
            " before the end of the schedule: this score is not the demo's reproducible number";
@@ -211,7 +222,8 @@ void print_summary(const train::TrainResult& tr, const train::TrainConfig& tc, c
     how += ", the whole schedule";
   }
   std::cout << "\ndemo: ---------------------------------------- summary\n"
-            << "demo: training      " << steps << " of " << tr.total_iters << " steps" << how << "\n"
+            << "demo: training      " << steps << " of " << tr.total_iters << " steps" << how
+            << "\n"
             << "demo: training time " << format_duration(tr.wall_seconds) << "; whole demo "
             << format_duration(demo_seconds) << "\n"
             << "demo: val AP        untrained -> trained (" << after.pred.tokens.size()
@@ -219,9 +231,8 @@ void print_summary(const train::TrainResult& tr, const train::TrainConfig& tc, c
   for (size_t c = 0; c < after.eval.class_names.size(); ++c) {
     std::cout << ap_row(after.eval.class_names[c], before.eval.ap_mean[c], after.eval.ap_mean[c]);
   }
-  std::cout << ap_row("mAP", before.eval.map, after.eval.map)
-            << "demo: pictures      " << paths.pictures << "/ (" << pictures
-            << " PNG, prediction beside GT)\n"
+  std::cout << ap_row("mAP", before.eval.map, after.eval.map) << "demo: pictures      "
+            << paths.pictures << "/ (" << pictures << " PNG, prediction beside GT)\n"
             << "demo: scene map     " << paths.scene << "/scene_" << scene
             << "_merged.png (prediction beside GT)\n"
             << "demo: scene video   " << paths.scene << "/" << scene << ".avi\n"
@@ -233,7 +244,9 @@ void print_summary(const train::TrainResult& tr, const train::TrainConfig& tc, c
 
 int run_demo(const Args& args) {
   const Stopwatch demo_time;
-  ArgParser p("demo", "Synthesise the built-in dataset if absent, train the tiny config's schedule, evaluate, draw.");
+  ArgParser p("demo",
+              "Synthesise the built-in dataset if absent, train the tiny config's schedule, "
+              "evaluate, draw.");
   p.option("--work-dir", "DIR", "output directory", "work_dirs/demo");
   p.option("--data", "DIR", "synthetic dataset directory", "data/synth_demo");
   p.option("--minutes", "M",

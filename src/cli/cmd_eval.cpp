@@ -5,18 +5,18 @@
 #include "cli/commands.h"
 #include "cli/inference_flags.h"
 #include "cli/results_input.h"
+#include "core/device.h"
 #include "core/error.h"
 #include "core/io/atomic_file.h"
 #include "core/log.h"
-#include "eval/chamfer_ap.h"
-#include "eval/map_json.h"
-#include "eval/consistency/cmap.h"
-#include "eval/consistency/cmap_input.h"
-#include "eval/synthetic_input.h"
-#include "core/device.h"
 #include "core/stopwatch.h"
 #include "data/dataset.h"
 #include "data/dataset_factory.h"
+#include "eval/chamfer_ap.h"
+#include "eval/consistency/cmap.h"
+#include "eval/consistency/cmap_input.h"
+#include "eval/map_json.h"
+#include "eval/synthetic_input.h"
 #include "predict/predict.h"
 #include "train/checkpoint.h"
 #include "train/experiment_config.h"
@@ -77,7 +77,6 @@ void write_synthetic(int num_samples, const std::string& gt_path, const std::str
   log::info("wrote ", num_samples, " synthetic samples to ", gt_path, " and ", res_path);
 }
 
-
 // `dtcl eval CONFIG CKPT`: the checkpoint's predictions on the config's
 // val split (data.val_split, or --split), scored with the config's
 // thresholds (or --thresholds); --write-results keeps the
@@ -118,14 +117,16 @@ int eval_checkpoint(const ArgParser& p) {
       cs[i].preds = pred.preds[i];
     }
     const std::vector<double>& pc = cfg.data.pc_range;
-    const eval::CmapOptions co = cmap_options(p, cfg.data.classes, {pc[0], pc[1], pc[2], pc[3]}, cs);
+    const eval::CmapOptions co =
+        cmap_options(p, cfg.data.classes, {pc[0], pc[1], pc[2], pc[3]}, cs);
     const eval::CmapResult cr = eval::evaluate_cmap(cs, co);
     std::cout << eval::format_cmap_table(cr) << eval::format_map_beside_cmap(r, cr);
     consistency = eval::cmap_to_json(cr, co);
   }
   const std::string ds_hash = predict::split_hash(ds->name(), pred.tokens);
   if (p.has("--write-results")) {
-    predict::write_results_json(p.get("--write-results"), pred, cfg.data.classes, rc.hash, ds_hash, p.pos(1));
+    predict::write_results_json(p.get("--write-results"), pred, cfg.data.classes, rc.hash, ds_hash,
+                                p.pos(1));
     log::info("results written to ", p.get("--write-results"));
   }
   if (p.has("--out")) {
@@ -159,8 +160,9 @@ int run_eval(const Args& args) {
   p.flag("--consistency",
          "also compute MapTracker's consistency-aware mAP (C-mAP; the GT or results file must "
          "carry each sample's scene_token and model2global pose)");
-  p.option("--score-thr", "S",
-           "--consistency: score threshold of the predictions linked into tracks (MapTracker: 0.4)");
+  p.option(
+      "--score-thr", "S",
+      "--consistency: score threshold of the predictions linked into tracks (MapTracker: 0.4)");
   p.option("--synthetic", "N",
            "first write a deterministic nuScenes-like GT/results pair of N samples to "
            "--gt/--results (the benchmark input)");
@@ -180,8 +182,8 @@ int run_eval(const Args& args) {
 
   eval::EvalOptions opt;
   opt.class_names = results_classes(p);
-  opt.thresholds = p.has("--thresholds") ? parse_thresholds(p)
-                                         : eval::threshold_preset(p.get("--preset"));
+  opt.thresholds =
+      p.has("--thresholds") ? parse_thresholds(p) : eval::threshold_preset(p.get("--preset"));
   opt.keep_presampled_predictions = p.has("--maptrv2");
   if (p.has("--threads")) opt.num_threads = p.get_int("--threads");
   opt.validate();
@@ -206,9 +208,9 @@ int run_eval(const Args& args) {
   const double read_s = read_time.seconds();
   const eval::EvalResult r = eval::evaluate(samples, opt);
   std::cout << eval::format_table(r);
-  std::cout << "read " << read_s << " s, evaluate " << r.seconds << " s; "
-            << r.counters.pairs_exact << " exact Chamfer pairs of " << r.counters.pairs << ", "
-            << r.counters.gate_geos << " GEOS gate decisions\n";
+  std::cout << "read " << read_s << " s, evaluate " << r.seconds << " s; " << r.counters.pairs_exact
+            << " exact Chamfer pairs of " << r.counters.pairs << ", " << r.counters.gate_geos
+            << " GEOS gate decisions\n";
   nlohmann::json consistency;
   if (p.has("--consistency")) {
     const eval::CmapOptions co = cmap_options(p, opt.class_names, results_range(p), cmap_samples);
@@ -217,7 +219,8 @@ int run_eval(const Args& args) {
     consistency = eval::cmap_to_json(cr, co);
   }
   if (r.counters.ignored_labels > 0) {
-    log::warn(r.counters.ignored_labels, " vectors have a class outside --classes and were ignored");
+    log::warn(r.counters.ignored_labels,
+              " vectors have a class outside --classes and were ignored");
   }
   if (p.has("--out")) {
     nlohmann::json m = eval::metrics_to_json(r, opt);

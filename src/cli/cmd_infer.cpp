@@ -90,7 +90,8 @@ int run_infer(const Args& args) {
   predict::SplitPredictions sp;
   models::MapPredictions raw_pred;
   data::FrameBatch raw_frame;
-  predict::predict_samples(model, {sample}, {index}, cfg.data, device, sp, 50, &raw_pred, &raw_frame);
+  predict::predict_samples(model, {sample}, {index}, cfg.data, device, sp, 50, &raw_pred,
+                           &raw_frame);
   if (p.has("--raw-out")) {
     io::write_file_atomic(p.get("--raw-out"),
                           predict::raw_predictions_json(raw_pred, cfg.data.pc_range).dump() + "\n");
@@ -103,12 +104,11 @@ int run_infer(const Args& args) {
   io::make_dirs(out);
   const std::string& token = sp.tokens[0];
   predict::write_results_json(out + "/results.json", sp, cfg.data.classes, rc.hash,
-                            predict::split_hash(dataset_name, sp.tokens), p.pos(1));
+                              predict::split_hash(dataset_name, sp.tokens), p.pos(1));
   const std::string pic = out + "/" + token + ".png";
-  const cv::Mat img =
-      vis::draw_sample_panel(sample.current, sp.preds[0], raw ? nullptr : &sp.gts[0],
-                             vis::BevView::from_range(cfg.data.pc_range),
-                             p.get_double("--score-thr"));
+  const cv::Mat img = vis::draw_sample_panel(
+      sample.current, sp.preds[0], raw ? nullptr : &sp.gts[0],
+      vis::BevView::from_range(cfg.data.pc_range), p.get_double("--score-thr"));
   DTCL_CHECK(cv::imwrite(pic, img), ErrorKind::kIo, pic, "cannot write the picture");
   std::cout << "infer: " << sp.preds[0].size() << " vectors; results " << out
             << "/results.json; picture " << pic << "\n";

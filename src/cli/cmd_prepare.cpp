@@ -9,7 +9,8 @@
 namespace dtcl::cli {
 
 int run_prepare(const Args& args) {
-  ArgParser p("prepare", "Build the cached per-split index (samples, calibration, GT) of a dataset.");
+  ArgParser p("prepare",
+              "Build the cached per-split index (samples, calibration, GT) of a dataset.");
   p.positional("CONFIG", "config file");
   p.option("--split", "NAME", "split to prepare (default: train and val)");
   p.flag("--force", "rebuild even if a matching cache exists");
@@ -19,8 +20,10 @@ int run_prepare(const Args& args) {
   const auto rc = train::load_experiment(p.pos(0), p.all("--set"));
   const data::DataConfig& cfg = rc.config.data;
   std::vector<std::string> splits;
-  if (p.has("--split")) splits.push_back(p.get("--split"));
-  else splits = {cfg.train_split, cfg.val_split};
+  if (p.has("--split"))
+    splits.push_back(p.get("--split"));
+  else
+    splits = {cfg.train_split, cfg.val_split};
   prepare_splits(cfg, splits, p.has("--force") ? PrepareMode::kRebuild : PrepareMode::kKeepReady);
   return 0;
 }

@@ -22,14 +22,14 @@ int run_synth(const Args& args) {
   p.option("--out", "DIR", "output dataset root");
   p.option("--format", "nuscenes|av2", "dataset layout to write", "nuscenes");
   p.option("--scenes", "N", "number of scenes", "8");
-  p.option("--frames", "N", "key frames per scene (2 Hz); av2: lidar sweeps per log (10 Hz)",
-           "10");
+  p.option("--frames", "N", "key frames per scene (2 Hz); av2: lidar sweeps per log (10 Hz)", "10");
   p.option("--seed", "S", "random seed", "0");
   p.option("--size", "tiny|small|full",
            "image size: 384x216, 800x450 or 1600x900 (av2: 384x291, 1024x775 or 2048x1550)",
            "tiny");
   p.option("--base-config", "FILE",
-           "config that DIR/config.yaml inherits (default <repo>/configs/dtcl_tiny_synth.yaml)", "");
+           "config that DIR/config.yaml inherits (default <repo>/configs/dtcl_tiny_synth.yaml)",
+           "");
   p.option("--threads", "N", "render threads (0 = all cores)", "0");
   p.flag("--preview", "also write DIR/preview.png, a contact sheet of one frame");
   p.flag("--quiet", "print warnings and errors only (CI)");

@@ -77,8 +77,8 @@ int run_train(const Args& args) {
   // A resumed run takes every weight from its checkpoint; the ImageNet file
   // is still loaded when present, for a `--resume auto` that finds nothing.
   const std::string weights = models::resolve_pretrained_path(rc.config.model.backbone.pretrained);
-  mo.load_pretrained = !loads && (!resume || (!weights.empty() &&
-                                              std::filesystem::is_regular_file(weights)));
+  mo.load_pretrained =
+      !loads && (!resume || (!weights.empty() && std::filesystem::is_regular_file(weights)));
   const train::TrainResult r = train::run_training(rc, o, train::map_task_factory(mo));
   const char* rank = std::getenv("RANK");
   if (rank == nullptr || std::string(rank) == "0") {

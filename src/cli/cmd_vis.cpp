@@ -62,8 +62,11 @@ struct VisItem {
 class Drawer {
  public:
   Drawer(const ArgParser& p, vis::BevView view, int num_classes)
-      : out_(p.get("--out")), thr_(p.get_double("--score-thr")), view_(view),
-        num_classes_(num_classes), camera_width_(p.get_int("--camera-width")) {
+      : out_(p.get("--out")),
+        thr_(p.get_double("--score-thr")),
+        view_(view),
+        num_classes_(num_classes),
+        camera_width_(p.get_int("--camera-width")) {
     DTCL_CHECK(camera_width_ > 0, ErrorKind::kUsage, "--camera-width",
                "expected a positive pixel count, got ", camera_width_);
   }
@@ -76,13 +79,15 @@ class Drawer {
     const std::vector<MapInstance> gts = it.gts();
     const cv::Mat bev = vis::draw_pred_beside_gt(it.result->preds, gts, view_, thr_);
     write_png(out_ + "/vis_" + token + "_bev.png", bev);
-    write_png(out_ + "/vis_" + token + "_raster.png",
-              beside(vis::raster_picture(vis::rasterize(it.result->preds, num_classes_, view_, thr_)),
-                     vis::raster_picture(vis::rasterize(as_scored(gts), num_classes_, view_, 0.0))));
+    write_png(
+        out_ + "/vis_" + token + "_raster.png",
+        beside(vis::raster_picture(vis::rasterize(it.result->preds, num_classes_, view_, thr_)),
+               vis::raster_picture(vis::rasterize(as_scored(gts), num_classes_, view_, 0.0))));
     if (!it.sample) return want_frame ? bev : cv::Mat();
     const data::FrameInfo& f = it.sample->current;
-    write_png(out_ + "/vis_" + token + "_cameras.png",
-              vis::draw_on_cameras(f, it.result->preds, vis::ground_height(f), thr_, camera_width_));
+    write_png(
+        out_ + "/vis_" + token + "_cameras.png",
+        vis::draw_on_cameras(f, it.result->preds, vis::ground_height(f), thr_, camera_width_));
     return want_frame ? vis::draw_sample_panel(f, it.result->preds, &gts, view_, thr_) : cv::Mat();
   }
 
@@ -110,8 +115,10 @@ class Drawer {
 };
 
 void declare_vis_options(ArgParser& p) {
-  p.positional("CONFIG", "config file: dataset samples for camera overlays and scene merging", false);
-  add_results_options(p, "GT JSON to draw beside the predictions (default with CONFIG: the dataset's)");
+  p.positional("CONFIG", "config file: dataset samples for camera overlays and scene merging",
+               false);
+  add_results_options(
+      p, "GT JSON to draw beside the predictions (default with CONFIG: the dataset's)");
   p.option("--split", "NAME", "with CONFIG: split holding the samples (default data.val_split)");
   p.option("--out", "DIR", "output directory", "vis_out");
   p.option("--score-thr", "S", "hide predictions below this score", "0.3");
@@ -127,7 +134,8 @@ void declare_vis_options(ArgParser& p) {
 }  // namespace
 
 int run_vis(const Args& args) {
-  ArgParser p("vis", "Draw predictions beside GT, camera projections, rasters, merged scene maps, videos.");
+  ArgParser p(
+      "vis", "Draw predictions beside GT, camera projections, rasters, merged scene maps, videos.");
   declare_vis_options(p);
   if (!p.parse(args)) return 0;
   apply_common_options(p);
@@ -197,7 +205,8 @@ int run_vis(const Args& args) {
   if (p.has("--scene")) drawer.merge(items, p.get("--scene"));
   if (p.has("--video")) vis::write_video(frames, p.get("--video"), p.get_double("--fps"));
   std::cout << "drew " << items.size() << " sample(s) into " << out;
-  if (p.has("--scene")) std::cout << "; merged map " << out << "/scene_" << p.get("--scene") << "_merged.png";
+  if (p.has("--scene"))
+    std::cout << "; merged map " << out << "/scene_" << p.get("--scene") << "_merged.png";
   if (p.has("--video")) std::cout << "; video " << p.get("--video");
   std::cout << "\n";
   return 0;

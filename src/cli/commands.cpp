@@ -25,7 +25,8 @@ const std::vector<Command>& commands() {
        run_convert_weights},
       {"convert-results",
        "convert a results file between MapTR / dtcl JSON and StreamMapNet / MapTracker "
-       "submission_vector.json", run_convert_results},
+       "submission_vector.json",
+       run_convert_results},
   };
   return table;
 }

@@ -5,9 +5,9 @@
 
 #include "core/error.h"
 #include "core/progress.h"
-#include "data/gt_export.h"
 #include "data/dataset.h"
 #include "data/dataset_factory.h"
+#include "data/gt_export.h"
 #include "data/prepare_cache.h"
 
 namespace dtcl::cli {
@@ -19,7 +19,8 @@ void prepare_splits(data::DataConfig cfg, const std::vector<std::string>& splits
     data::PrepareCache cache(cfg, split);
     const auto st = cache.status();
     if (st == data::PrepareCache::Status::kReady && mode != PrepareMode::kRebuild) {
-      std::cout << split << ": cache up to date (" << cache.dir() << ", key " << cache.key() << ")\n";
+      std::cout << split << ": cache up to date (" << cache.dir() << ", key " << cache.key()
+                << ")\n";
       continue;
     }
     if (mode == PrepareMode::kKeepReady && st == data::PrepareCache::Status::kStale)

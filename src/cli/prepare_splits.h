@@ -23,7 +23,6 @@ enum class PrepareMode {
 /// sample and per-class instance counts, the time and the directory.
 /// kKeepReady throws dtcl::Error(kData, DIR, ...) for a stale or partial
 /// cache, naming --force.
-void prepare_splits(data::DataConfig cfg, const std::vector<std::string>& splits,
-                    PrepareMode mode);
+void prepare_splits(data::DataConfig cfg, const std::vector<std::string>& splits, PrepareMode mode);
 
 }  // namespace dtcl::cli

@@ -15,10 +15,12 @@ void add_results_options(ArgParser& p, const std::string& gt_help) {
   p.option("--classes", "A,B,..", "class names by label index", "divider,ped_crossing,boundary");
   p.option("--results-format", "NAME",
            "maptr (MapTR / dtcl results JSON) or submission (StreamMapNet / MapTracker "
-           "submission_vector.json)", "maptr");
+           "submission_vector.json)",
+           "maptr");
   p.option("--range", "XMIN,YMIN,XMAX,YMAX",
            "range of our coordinates in metres (longer along y: x right / y forward, turned to "
-           "MapTracker's x forward / y left for C-mAP and submission files)", "-15,-30,15,30");
+           "MapTracker's x forward / y left for C-mAP and submission files)",
+           "-15,-30,15,30");
 }
 
 std::array<double, 4> results_range(const ArgParser& p) {

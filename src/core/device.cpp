@@ -9,8 +9,8 @@ namespace dtcl {
 c10::Device parse_device(const std::string& text) {
   if (text == "cpu") return c10::Device(c10::kCPU);
   if (text.rfind("cuda", 0) == 0) {
-    DTCL_CHECK(torch::cuda::is_available(), ErrorKind::kUsage, "--device",
-               "'", text, "' requested but this libtorch has no CUDA device available");
+    DTCL_CHECK(torch::cuda::is_available(), ErrorKind::kUsage, "--device", "'", text,
+               "' requested but this libtorch has no CUDA device available");
     int index = 0;
     if (text.size() > 4) {
       DTCL_CHECK(text[4] == ':' && text.size() > 5, ErrorKind::kUsage, "--device",

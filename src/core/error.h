@@ -17,11 +17,11 @@
 namespace dtcl {
 
 enum class ErrorKind {
-  kConfig,  ///< a config file, key or value; `where` is the key path or file
-  kData,    ///< dataset content; `where` is the file path or token
-  kIo,      ///< file system or device I/O; `where` is the path
-  kUsage,   ///< command-line usage; `where` is the option
-  kRuntime, ///< anything else detected at run time (non-finite loss, timeout)
+  kConfig,   ///< a config file, key or value; `where` is the key path or file
+  kData,     ///< dataset content; `where` is the file path or token
+  kIo,       ///< file system or device I/O; `where` is the path
+  kUsage,    ///< command-line usage; `where` is the option
+  kRuntime,  ///< anything else detected at run time (non-finite loss, timeout)
 };
 
 const char* error_kind_name(ErrorKind kind);
@@ -54,12 +54,11 @@ std::string str_cat(Args&&... args) {
 }  // namespace dtcl
 
 /// Throws dtcl::Error(kind, where, message...) when `cond` is false.
-#define DTCL_CHECK(cond, kind, where, ...)                          \
-  do {                                                              \
-    if (!(cond)) {                                                  \
-      throw ::dtcl::Error((kind), (where),                          \
-                          ::dtcl::detail::str_cat(__VA_ARGS__));    \
-    }                                                               \
+#define DTCL_CHECK(cond, kind, where, ...)                                        \
+  do {                                                                            \
+    if (!(cond)) {                                                                \
+      throw ::dtcl::Error((kind), (where), ::dtcl::detail::str_cat(__VA_ARGS__)); \
+    }                                                                             \
   } while (0)
 
 /// Unconditionally throws dtcl::Error(kind, where, message...).

@@ -13,9 +13,7 @@ Hasher& Hasher::update(const void* data, size_t n) {
   return *this;
 }
 
-Hasher& Hasher::update(std::string_view bytes) {
-  return update(bytes.data(), bytes.size());
-}
+Hasher& Hasher::update(std::string_view bytes) { return update(bytes.data(), bytes.size()); }
 
 std::string Hasher::hex() const {
   char buf[17];

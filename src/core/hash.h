@@ -13,7 +13,9 @@ class Hasher {
   Hasher& update(std::string_view bytes);
   Hasher& update(const void* data, size_t n);
   template <typename T>
-  Hasher& update_pod(const T& v) { return update(&v, sizeof(T)); }
+  Hasher& update_pod(const T& v) {
+    return update(&v, sizeof(T));
+  }
   uint64_t digest() const { return h_; }
   /// 16 lowercase hex digits.
   std::string hex() const;

@@ -13,7 +13,8 @@ void advise_huge_pages(void* p, size_t bytes) {
   const uintptr_t begin = (start + kHuge - 1) & ~(kHuge - 1);
   const uintptr_t end = (start + bytes) & ~(kHuge - 1);
   // The advice is a hint: a kernel without THP refuses it, which is fine.
-  if (p != nullptr && end > begin) (void)madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
+  if (p != nullptr && end > begin)
+    (void)madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
 #else
   (void)p;
   (void)bytes;

@@ -62,8 +62,8 @@ double macs_of_convolution(const at::RecordFunction& fn) {
   const auto in = fn.inputs();
   if (in.size() < 9 || !in[0].isTensor() || !in[1].isTensor()) return 0;
   if (in[6].isBool() && in[6].toBool()) return 0;
-  return conv_macs(in[0].toTensor().sizes().vec(), in[1].toTensor().sizes().vec(),
-                   int_list(in[3]), int_list(in[4]), int_list(in[5]));
+  return conv_macs(in[0].toTensor().sizes().vec(), in[1].toTensor().sizes().vec(), int_list(in[3]),
+                   int_list(in[4]), int_list(in[5]));
 }
 
 /// aten::mkldnn_convolution(input, weight, bias, padding, stride, dilation,
@@ -71,8 +71,8 @@ double macs_of_convolution(const at::RecordFunction& fn) {
 double macs_of_mkldnn_convolution(const at::RecordFunction& fn) {
   const auto in = fn.inputs();
   if (in.size() < 7 || !in[0].isTensor() || !in[1].isTensor()) return 0;
-  return conv_macs(in[0].toTensor().sizes().vec(), in[1].toTensor().sizes().vec(),
-                   int_list(in[4]), int_list(in[3]), int_list(in[5]));
+  return conv_macs(in[0].toTensor().sizes().vec(), in[1].toTensor().sizes().vec(), int_list(in[4]),
+                   int_list(in[3]), int_list(in[5]));
 }
 
 std::unique_ptr<at::ObserverContext> on_start(const at::RecordFunction& fn) {
@@ -140,8 +140,8 @@ OpProfile::OpProfile() : state_(std::make_unique<State>()) {
   OpProfile::State* none = nullptr;
   TORCH_CHECK(g_active.compare_exchange_strong(none, state_.get()),
               "OpProfile: another profile is recording");
-  handle_ = at::addThreadLocalCallback(
-      at::RecordFunctionCallback(&on_start, &on_end).needsInputs(true));
+  handle_ =
+      at::addThreadLocalCallback(at::RecordFunctionCallback(&on_start, &on_end).needsInputs(true));
 }
 
 OpProfile::~OpProfile() { stop(); }
@@ -155,7 +155,8 @@ void OpProfile::stop() {
 
 std::vector<OpStat> OpProfile::by_self_time() const {
   auto v = state_->stats;
-  std::sort(v.begin(), v.end(), [](const OpStat& a, const OpStat& b) { return a.self_ms > b.self_ms; });
+  std::sort(v.begin(), v.end(),
+            [](const OpStat& a, const OpStat& b) { return a.self_ms > b.self_ms; });
   return v;
 }
 
@@ -167,8 +168,7 @@ double OpProfile::recorded_ms() const {
 
 double OpProfile::conv_macs() const { return state_->macs; }
 
-void print_op_table(std::ostream& os, const std::vector<OpStat>& stats, int top,
-                    double total_ms) {
+void print_op_table(std::ostream& os, const std::vector<OpStat>& stats, int top, double total_ms) {
   char line[96];
   std::snprintf(line, sizeof line, "  %9s %6s %9s %6s  %s\n", "self ms", "self%", "total ms",
                 "calls", "op [input shapes]");

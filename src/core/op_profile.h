@@ -62,7 +62,6 @@ class OpProfile {
 
 /// The `top` rows of `stats` as "self ms, share of `total_ms`, total ms,
 /// calls, name, shapes".
-void print_op_table(std::ostream& os, const std::vector<OpStat>& stats, int top,
-                    double total_ms);
+void print_op_table(std::ostream& os, const std::vector<OpStat>& stats, int top, double total_ms);
 
 }  // namespace dtcl

@@ -29,8 +29,7 @@ Progress::Progress(std::string label, int64_t total, std::string unit)
       start_(std::chrono::steady_clock::now()),
       last_draw_(start_) {
   const char* env = std::getenv("DTCL_PROGRESS");
-  interactive_ = log::verbose() &&
-                 ((env && std::string(env) == "1") || isatty(STDERR_FILENO));
+  interactive_ = log::verbose() && ((env && std::string(env) == "1") || isatty(STDERR_FILENO));
 }
 
 Progress::~Progress() {
@@ -38,8 +37,7 @@ Progress::~Progress() {
 }
 
 double Progress::elapsed_seconds() const {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_)
-      .count();
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
 }
 
 void Progress::advance(int64_t n) {
@@ -68,11 +66,10 @@ void Progress::draw(bool final) {
   const int filled = int(frac * width + 0.5);
   std::string bar(filled > width ? width : filled, '#');
   bar.resize(width, '.');
-  std::fprintf(stderr, "\r%s [%s] %lld/%lld %.2f %s/s %s %s %s\x1b[K%s",
-               label_.c_str(), bar.c_str(), (long long)d, (long long)total_, rate,
-               unit_.c_str(), final ? "in" : "eta",
-               final ? format_duration(el).c_str() : eta.c_str(), postfix_.c_str(),
-               final ? "\n" : "");
+  std::fprintf(stderr, "\r%s [%s] %lld/%lld %.2f %s/s %s %s %s\x1b[K%s", label_.c_str(),
+               bar.c_str(), (long long)d, (long long)total_, rate, unit_.c_str(),
+               final ? "in" : "eta", final ? format_duration(el).c_str() : eta.c_str(),
+               postfix_.c_str(), final ? "\n" : "");
   std::fflush(stderr);
 }
 
@@ -84,8 +81,8 @@ void Progress::finish() {
     draw(true);
   } else if (log::verbose()) {
     const double el = elapsed_seconds();
-    log::info(label_, ": ", done_.load(), " ", unit_, " in ", format_duration(el),
-              " (", el > 0 ? done_.load() / el : 0.0, " ", unit_, "/s) ", postfix_);
+    log::info(label_, ": ", done_.load(), " ", unit_, " in ", format_duration(el), " (",
+              el > 0 ? done_.load() / el : 0.0, " ", unit_, "/s) ", postfix_);
   }
 }
 

@@ -28,8 +28,10 @@ std::string loaded_blas() {
     if (line.find("openblas-openmp") != std::string::npos ||
         line.find("openblas0-openmp") != std::string::npos)
       return "openblas-openmp";
-    if (line.find("libopenblas") != std::string::npos) found = "openblas";
-    else if (line.find("libmkl") != std::string::npos) found = "mkl";
+    if (line.find("libopenblas") != std::string::npos)
+      found = "openblas";
+    else if (line.find("libmkl") != std::string::npos)
+      found = "mkl";
     else if (found == "unknown" && line.find("/blas/libblas") != std::string::npos)
       found = "reference-blas";
   }
@@ -51,8 +53,8 @@ std::string loaded_allocator() {
 std::string runtime_summary() {
   std::ostringstream os;
   os << "threads: intra-op " << at::get_num_threads() << ", inter-op "
-     << at::get_num_interop_threads() << ", cores " << core_count()
-     << "; BLAS: " << loaded_blas() << "; allocator: " << loaded_allocator();
+     << at::get_num_interop_threads() << ", cores " << core_count() << "; BLAS: " << loaded_blas()
+     << "; allocator: " << loaded_allocator();
   return os.str();
 }
 

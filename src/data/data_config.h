@@ -35,11 +35,11 @@ DTCL_CONFIG_ENUM(SplitScheme, {SplitScheme::kOriginal, "original"},
 /// MapTRv2's auxiliary segmentation targets (data/map/aux_seg_targets.h;
 /// the dataset's `aux_seg` with VectorizedLocalMap's drawing constants).
 struct AuxSegDataConfig {
-  bool bev = false;          ///< BEV masks of the GT lines on the bev_h x bev_w canvas
-  bool pv = false;           ///< per-camera masks of the GT lines on the feature grid
-  int bev_thickness = 3;     ///< MapTRv2 VectorizedLocalMap thickness (default 3)
-  int pv_thickness = 1;      ///< MapTRv2 aux_seg pv_thickness
-  int pv_down_sample = 32;   ///< MapTRv2 feat_down_sample: image pixels per feature cell
+  bool bev = false;         ///< BEV masks of the GT lines on the bev_h x bev_w canvas
+  bool pv = false;          ///< per-camera masks of the GT lines on the feature grid
+  int bev_thickness = 3;    ///< MapTRv2 VectorizedLocalMap thickness (default 3)
+  int pv_thickness = 1;     ///< MapTRv2 aux_seg pv_thickness
+  int pv_down_sample = 32;  ///< MapTRv2 feat_down_sample: image pixels per feature cell
   /// Model-frame height the 2-D GT lines are projected at (MapTRv2's
   /// nuScenes constant -1.6 m in the LiDAR frame; its AV2 lines carry their
   /// own z, which our 2-D GT does not).
@@ -64,14 +64,14 @@ struct AuxSegDataConfig {
 
 struct DataConfig {
   DatasetKind dataset = DatasetKind::kNuScenes;
-  std::string root;            ///< dataset root directory
+  std::string root;  ///< dataset root directory
   std::string version = "v1.0-trainval";
-  std::string splits_file;     ///< JSON of scene-name splits; empty = built in
+  std::string splits_file;  ///< JSON of scene-name splits; empty = built in
   /// The built-in scene lists the split names select (splits_file empty).
   SplitScheme split_scheme = SplitScheme::kOriginal;
   std::string train_split = "train";
   std::string val_split = "val";
-  std::string cache_dir;       ///< `dtcl prepare` output; empty = <root>/.dtcl_cache
+  std::string cache_dir;  ///< `dtcl prepare` output; empty = <root>/.dtcl_cache
   /// nuScenes can_bus[7:16] source (CanBusSource); scenes without pose
   /// messages (blacklisted / no file) get zeros either way, as in MapTR.
   CanBusSource can_bus = CanBusSource::kAuto;
@@ -81,30 +81,30 @@ struct DataConfig {
   /// Model-frame range [xmin, ymin, xmax, ymax] in metres.
   std::vector<double> pc_range{-15.0, -30.0, 15.0, 30.0};
   std::vector<std::string> classes{"divider", "ped_crossing", "boundary"};
-  int num_points = 20;         ///< fixed points per GT instance
-  int history_frames = 1;      ///< previous key frames per sample
+  int num_points = 20;     ///< fixed points per GT instance
+  int history_frames = 1;  ///< previous key frames per sample
   int batch_size = 1;
   int num_workers = 2;
-  Av2Config av2;               ///< Argoverse 2 specifics
+  Av2Config av2;  ///< Argoverse 2 specifics
   // ---- cameras and image pipeline (data/pipeline) ----
   /// Camera channels in view order; empty = the dataset's default order
   /// (nuScenes: MapTR's 6 cameras).
   std::vector<std::string> cameras;
-  double image_scale = 0.5;    ///< resize factor of every camera image
-  int pad_divisor = 32;        ///< pad bottom/right to a multiple of this
+  double image_scale = 0.5;  ///< resize factor of every camera image
+  int pad_divisor = 32;      ///< pad bottom/right to a multiple of this
   std::vector<double> img_mean{123.675, 116.28, 103.53};  ///< RGB, 0-255
   std::vector<double> img_std{58.395, 57.12, 57.375};     ///< RGB
-  bool photometric_aug = true; ///< photometric distortion in training
+  bool photometric_aug = true;                            ///< photometric distortion in training
   // ---- optional targets (cost: produced only when on) ----
-  bool rasters = true;         ///< VPPSM instance / semantic BEV masks
-  int bev_h = 200;             ///< raster rows (along y)
-  int bev_w = 100;             ///< raster columns (along x)
-  int raster_thickness = 3;    ///< polyline thickness in raster pixels
-  bool depth = false;          ///< LiDAR depth maps for LSS depth supervision
-  double depth_min = 1.0;      ///< metres, inclusive
-  double depth_max = 35.0;     ///< metres, exclusive
-  AuxSegDataConfig aux_seg;    ///< MapTRv2 auxiliary segmentation masks
-  int max_orderings = 19;      ///< equivalent orderings per instance (padded)
+  bool rasters = true;       ///< VPPSM instance / semantic BEV masks
+  int bev_h = 200;           ///< raster rows (along y)
+  int bev_w = 100;           ///< raster columns (along x)
+  int raster_thickness = 3;  ///< polyline thickness in raster pixels
+  bool depth = false;        ///< LiDAR depth maps for LSS depth supervision
+  double depth_min = 1.0;    ///< metres, inclusive
+  double depth_max = 35.0;   ///< metres, exclusive
+  AuxSegDataConfig aux_seg;  ///< MapTRv2 auxiliary segmentation masks
+  int max_orderings = 19;    ///< equivalent orderings per instance (padded)
   /// Drop samples with a missing camera, image or sweep (counted in a
   /// warning) instead of failing.
   bool skip_bad_samples = false;
@@ -123,7 +123,8 @@ struct DataConfig {
     v("train_split", train_split, "split used for training");
     v("val_split", val_split, "split used for evaluation");
     v("cache_dir", cache_dir, "prepare cache directory");
-    v("can_bus", can_bus, "nuScenes can_bus[7:16] from the CAN-bus expansion: auto | none | required");
+    v("can_bus", can_bus,
+      "nuScenes can_bus[7:16] from the CAN-bus expansion: auto | none | required");
     v("can_bus_dir", can_bus_dir, "CAN-bus expansion folder (empty = <root>/can_bus)");
     v("pc_range", pc_range, "[xmin, ymin, xmax, ymax] metres");
     v("classes", classes, "map class names, in label order");
@@ -153,12 +154,14 @@ struct DataConfig {
 
   void validate(const config::Key& k) const {
     config::require(can_bus != CanBusSource::kRequired || dataset == DatasetKind::kNuScenes,
-                    k / "can_bus", "'required' needs dataset nuscenes (the CAN-bus expansion is "
+                    k / "can_bus",
+                    "'required' needs dataset nuscenes (the CAN-bus expansion is "
                     "nuScenes only), got dataset av2");
     config::require(split_scheme == SplitScheme::kOriginal || splits_file.empty(),
                     k / "split_scheme",
                     "geographic selects built-in scene lists; it cannot be combined with "
-                    "data.splits_file (", splits_file, ")");
+                    "data.splits_file (",
+                    splits_file, ")");
     config::require(split_scheme == SplitScheme::kOriginal || dataset == DatasetKind::kNuScenes,
                     k / "split_scheme",
                     "geographic is available for nuscenes only: StreamMapNet's Argoverse 2 log "
@@ -166,8 +169,8 @@ struct DataConfig {
                     "(data/splits/README.md)");
     config::require(pc_range.size() == 4, k / "pc_range",
                     "expected 4 values [xmin, ymin, xmax, ymax], got ", pc_range.size());
-    config::require(pc_range[0] < pc_range[2] && pc_range[1] < pc_range[3],
-                    k / "pc_range", "expected xmin < xmax and ymin < ymax");
+    config::require(pc_range[0] < pc_range[2] && pc_range[1] < pc_range[3], k / "pc_range",
+                    "expected xmin < xmax and ymin < ymax");
     config::require(!classes.empty(), k / "classes", "needs at least one class");
     config::require(num_points >= 2, k / "num_points", "must be >= 2, got ", num_points);
     config::require(history_frames >= 0, k / "history_frames", "must be >= 0, got ",
@@ -179,16 +182,14 @@ struct DataConfig {
     config::require(pad_divisor >= 1, k / "pad_divisor", "must be >= 1, got ", pad_divisor);
     config::require(img_mean.size() == 3, k / "img_mean", "expected 3 values, got ",
                     img_mean.size());
-    config::require(img_std.size() == 3, k / "img_std", "expected 3 values, got ",
-                    img_std.size());
+    config::require(img_std.size() == 3, k / "img_std", "expected 3 values, got ", img_std.size());
     for (double s : img_std) config::require(s > 0.0, k / "img_std", "must be > 0, got ", s);
     config::require(bev_h >= 1 && bev_w >= 1, k / "bev_h", "raster size must be >= 1");
     config::require(raster_thickness >= 1, k / "raster_thickness", "must be >= 1, got ",
                     raster_thickness);
     config::require(depth_min >= 0.0 && depth_min < depth_max, k / "depth_min",
                     "expected 0 <= depth_min < depth_max");
-    config::require(max_orderings >= 2, k / "max_orderings", "must be >= 2, got ",
-                    max_orderings);
+    config::require(max_orderings >= 2, k / "max_orderings", "must be >= 2, got ", max_orderings);
   }
 };
 

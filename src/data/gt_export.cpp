@@ -27,9 +27,10 @@ std::string gt_annotations_json(const std::vector<SampleGt>& gts,
     for (const MapInstance& inst : s.gt) {
       nlohmann::json pts = nlohmann::json::array();
       for (const Point2& p : inst.points) pts.push_back({p.x, p.y});
-      const std::string cls = inst.label >= 0 && static_cast<size_t>(inst.label) < class_names.size()
-                                  ? class_names[static_cast<size_t>(inst.label)]
-                                  : std::string("unknown");
+      const std::string cls =
+          inst.label >= 0 && static_cast<size_t>(inst.label) < class_names.size()
+              ? class_names[static_cast<size_t>(inst.label)]
+              : std::string("unknown");
       vectors.push_back({{"pts", pts},
                          {"pts_num", static_cast<int64_t>(inst.points.size())},
                          {"cls_name", cls},
@@ -51,7 +52,8 @@ std::vector<int64_t> count_per_class(const std::vector<SampleGt>& gts, size_t nu
   std::vector<int64_t> n(num_classes, 0);
   for (const SampleGt& s : gts)
     for (const MapInstance& inst : s.gt)
-      if (inst.label >= 0 && static_cast<size_t>(inst.label) < num_classes) ++n[static_cast<size_t>(inst.label)];
+      if (inst.label >= 0 && static_cast<size_t>(inst.label) < num_classes)
+        ++n[static_cast<size_t>(inst.label)];
   return n;
 }
 

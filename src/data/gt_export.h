@@ -24,7 +24,7 @@ namespace dtcl::data {
 struct SampleGt {
   std::string token;
   std::vector<MapInstance> gt;
-  std::string scene;  ///< FrameInfo::scene
+  std::string scene;   ///< FrameInfo::scene
   Pose3 model2global;  ///< ego2global · model2ego
 };
 

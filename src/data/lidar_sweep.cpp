@@ -7,8 +7,7 @@ namespace dtcl::data {
 
 std::vector<pipeline::LidarPoint> read_lidar_sweep(const FrameInfo& frame) {
   switch (frame.lidar_format) {
-    case LidarFormat::kNuscPcdBin:
-      return pipeline::read_pcd_bin(frame.lidar_path);
+    case LidarFormat::kNuscPcdBin: return pipeline::read_pcd_bin(frame.lidar_path);
     case LidarFormat::kAv2Feather: {
       const av2::LidarSweep s = av2::read_sweep(frame.lidar_path);
       std::vector<pipeline::LidarPoint> pts(s.xyz.size() / 3);
@@ -18,8 +17,7 @@ std::vector<pipeline::LidarPoint> read_lidar_sweep(const FrameInfo& frame) {
       }
       return pts;
     }
-    case LidarFormat::kNone:
-      break;
+    case LidarFormat::kNone: break;
   }
   throw Error(ErrorKind::kData, frame.token,
               "the frame has no LiDAR sweep, which data.depth needs (set data.depth: false, or "

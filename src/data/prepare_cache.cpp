@@ -53,11 +53,14 @@ PrepareCache::PrepareCache(const DataConfig& cfg, const std::string& split) {
   for (const std::string& c : cfg.classes) h.update(c).update(",");
   h.update_pod(cfg.num_points);
   // The readers' camera defaults, so an empty list and the spelled-out one agree.
-  const std::vector<std::string>& cams =
-      !cfg.cameras.empty() ? cfg.cameras : nusc ? nusc::default_cameras() : av2::ring_cameras();
+  const std::vector<std::string>& cams = !cfg.cameras.empty() ? cfg.cameras
+                                         : nusc               ? nusc::default_cameras()
+                                                              : av2::ring_cameras();
   for (const std::string& c : cams) h.update(c).update(",");
-  if (nusc) hash_nuscenes(h, cfg, split);
-  else hash_av2(h, cfg, split);
+  if (nusc)
+    hash_nuscenes(h, cfg, split);
+  else
+    hash_av2(h, cfg, split);
   key_ = h.hex();
 }
 
@@ -68,8 +71,8 @@ bool use_prepare_cache(Dataset& ds, const DataConfig& cfg, const std::string& sp
   for (SampleGt& g : cache.read()) (*gt)[g.token] = std::move(g.gt);
   for (size_t i = 0; i < ds.size(); ++i) {
     const std::string token = ds.sample_token(i);
-    DTCL_CHECK(gt->count(token), ErrorKind::kData, cache.dir(), "prepare cache lacks sample ", token,
-               "; rerun `dtcl prepare CONFIG --force`");
+    DTCL_CHECK(gt->count(token), ErrorKind::kData, cache.dir(), "prepare cache lacks sample ",
+               token, "; rerun `dtcl prepare CONFIG --force`");
   }
   ds.set_gt_cache(std::move(gt));
   return true;
@@ -128,8 +131,7 @@ std::vector<SampleGt> PrepareCache::read() const {
                 m.value("key", std::string()), ", expected ", key_,
                 "); rerun `dtcl prepare CONFIG --force`");
     }
-    case Status::kReady:
-      break;
+    case Status::kReady: break;
   }
   std::vector<SampleGt> out;
   try {

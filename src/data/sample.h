@@ -21,13 +21,13 @@
 namespace dtcl::data {
 
 struct CameraInfo {
-  std::string name;        ///< e.g. CAM_FRONT, ring_front_center
-  std::string image_path;  ///< absolute path of the image file
-  int width = 0;           ///< original image width (pixels)
-  int height = 0;          ///< original image height (pixels)
+  std::string name;                                          ///< e.g. CAM_FRONT, ring_front_center
+  std::string image_path;                                    ///< absolute path of the image file
+  int width = 0;                                             ///< original image width (pixels)
+  int height = 0;                                            ///< original image height (pixels)
   Eigen::Matrix3d intrinsics = Eigen::Matrix3d::Identity();  ///< K, original resolution
-  Pose3 cam2ego;           ///< camera → ego at the camera timestamp
-  Pose3 ego2global;        ///< ego pose at the camera timestamp
+  Pose3 cam2ego;     ///< camera → ego at the camera timestamp
+  Pose3 ego2global;  ///< ego pose at the camera timestamp
   /// camera → model frame of the key frame (through each camera's own ego
   /// pose: model2ego⁻¹ · ego2global_key⁻¹ · ego2global_cam · cam2ego).
   Pose3 cam2model;
@@ -55,7 +55,7 @@ struct FrameInfo {
   Pose3 ego2global;          ///< ego pose at the key frame (lidar) timestamp
   std::string lidar_path;    ///< LiDAR sweep of the key frame ("" if none)
   LidarFormat lidar_format = LidarFormat::kNone;  ///< the format of lidar_path
-  std::vector<CameraInfo> cameras;  ///< in the configured camera order
+  std::vector<CameraInfo> cameras;                ///< in the configured camera order
   /// MapTR's absolute can_bus of this frame (data/can_bus.h) when its CAN
   /// signals are known: from the nuScenes CAN-bus expansion (data.can_bus),
   /// or verbatim from a calibration file's "can_bus". Unset: the loader

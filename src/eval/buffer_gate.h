@@ -43,10 +43,10 @@ class GateLine {
 };
 
 struct GateStats {
-  int64_t calls = 0;       ///< intersects() calls
-  int64_t proved = 0;      ///< answered by the geometric proof
-  int64_t geos = 0;        ///< answered by GEOS
-  int64_t buffers = 0;     ///< GEOS buffers built
+  int64_t calls = 0;    ///< intersects() calls
+  int64_t proved = 0;   ///< answered by the geometric proof
+  int64_t geos = 0;     ///< answered by GEOS
+  int64_t buffers = 0;  ///< GEOS buffers built
 };
 
 /// The buffer gate, one instance per thread (it owns a GEOS context).
@@ -70,7 +70,7 @@ class BufferGate {
 
   double width_;
   bool use_proof_;
-  void* ctx_;  // GEOSContextHandle_t
+  void* ctx_;     // GEOSContextHandle_t
   void* params_;  // GEOSBufferParams*
   GateStats stats_;
 };

@@ -25,8 +25,8 @@ struct PointSet {
 
   int size() const { return n; }
 
-  int n = 0;               ///< real points
-  std::vector<double> x;   ///< padded to a multiple of 4
+  int n = 0;              ///< real points
+  std::vector<double> x;  ///< padded to a multiple of 4
   std::vector<double> y;
   double min_x = 0, min_y = 0, max_x = 0, max_y = 0;  ///< bounding box of the real points
 };

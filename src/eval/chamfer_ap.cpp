@@ -63,12 +63,13 @@ std::vector<std::vector<PointSet>> class_gts(const EvalSample& s, const EvalOpti
       ++counters.ignored_labels;
       continue;
     }
-    DTCL_CHECK(g.points.size() >= 2, ErrorKind::kData, s.token,
-               "a GT instance of class ", opt.class_names[static_cast<size_t>(g.label)],
-               " has ", g.points.size(), " point(s); GT lines need at least 2");
+    DTCL_CHECK(g.points.size() >= 2, ErrorKind::kData, s.token, "a GT instance of class ",
+               opt.class_names[static_cast<size_t>(g.label)], " has ", g.points.size(),
+               " point(s); GT lines need at least 2");
     DTCL_CHECK(finite_line(g.points), ErrorKind::kData, s.token,
                "a GT instance has a non-finite coordinate");
-    gts[static_cast<size_t>(g.label)].emplace_back(resample_linear(g.points, opt.num_sample_points));
+    gts[static_cast<size_t>(g.label)].emplace_back(
+        resample_linear(g.points, opt.num_sample_points));
   }
   return gts;
 }
@@ -192,8 +193,8 @@ void EvalOptions::validate() const {
   DTCL_CHECK(!class_names.empty(), ErrorKind::kConfig, "eval.classes", "needs at least one class");
   DTCL_CHECK(!thresholds.empty(), ErrorKind::kConfig, "eval.thresholds",
              "needs at least one threshold");
-  DTCL_CHECK(thresholds.size() <= kMaxThresholds, ErrorKind::kConfig, "eval.thresholds",
-             "at most ", kMaxThresholds, " thresholds, got ", thresholds.size());
+  DTCL_CHECK(thresholds.size() <= kMaxThresholds, ErrorKind::kConfig, "eval.thresholds", "at most ",
+             kMaxThresholds, " thresholds, got ", thresholds.size());
   for (double t : thresholds) {
     // 100 is the distance MapTR gives to pairs failing the buffer gate.
     DTCL_CHECK(t > 0 && t < 100, ErrorKind::kConfig, "eval.thresholds",
@@ -255,9 +256,10 @@ EvalResult evaluate(const std::vector<EvalSample>& samples, const EvalOptions& o
   const int threads = static_cast<int>(std::max<size_t>(
       1, std::min(static_cast<size_t>(worker_threads(options.num_threads)), samples.size())));
   parallel_for_with_state(
-      samples.size(), threads,
-      [&] { return BufferGate(options.gate_width, options.gate_proof); },
-      [&](BufferGate& gate, size_t i) { per_sample[i] = evaluate_sample(samples[i], options, gate); });
+      samples.size(), threads, [&] { return BufferGate(options.gate_width, options.gate_proof); },
+      [&](BufferGate& gate, size_t i) {
+        per_sample[i] = evaluate_sample(samples[i], options, gate);
+      });
 
   EvalResult r;
   r.class_names = options.class_names;
@@ -329,8 +331,8 @@ std::string threshold_key(double t) {
 std::vector<double> threshold_preset(const std::string& name) {
   if (name == "maptr") return {0.5, 1.0, 1.5};
   if (name == "smn-100x50") return {1.0, 1.5, 2.0};
-  DTCL_FAIL(ErrorKind::kUsage, "--preset",
-            "unknown threshold preset '", name, "'; available: maptr, smn-100x50");
+  DTCL_FAIL(ErrorKind::kUsage, "--preset", "unknown threshold preset '", name,
+            "'; available: maptr, smn-100x50");
 }
 
 std::string format_table(const EvalResult& r) {

@@ -58,12 +58,12 @@ struct EvalSample {
 };
 
 struct EvalCounters {
-  int64_t pairs = 0;          ///< (prediction, GT) pairs of the same class and sample
-  int64_t pairs_exact = 0;    ///< pairs whose Chamfer distance was computed
-  int64_t gate_calls = 0;     ///< pairs sent to the buffer gate
-  int64_t gate_geos = 0;      ///< of those, decided by GEOS
-  int64_t dropped_preds = 0;  ///< predictions with < 2 points (not detections)
-  int64_t ignored_labels = 0; ///< instances whose label is not a configured class
+  int64_t pairs = 0;           ///< (prediction, GT) pairs of the same class and sample
+  int64_t pairs_exact = 0;     ///< pairs whose Chamfer distance was computed
+  int64_t gate_calls = 0;      ///< pairs sent to the buffer gate
+  int64_t gate_geos = 0;       ///< of those, decided by GEOS
+  int64_t dropped_preds = 0;   ///< predictions with < 2 points (not detections)
+  int64_t ignored_labels = 0;  ///< instances whose label is not a configured class
 };
 
 struct EvalResult {

@@ -3,8 +3,8 @@
 #include <simdjson.h>
 
 #include <charconv>
-#include <cstdio>
 #include <cmath>
+#include <cstdio>
 #include <unordered_map>
 #include <unordered_set>
 
@@ -40,9 +40,7 @@ struct Reader {
     for (size_t i = 0; i < names.size(); ++i) class_index[names[i]] = static_cast<int>(i);
   }
 
-  [[noreturn]] void fail(const std::string& what) const {
-    DTCL_FAIL(ErrorKind::kData, path, what);
-  }
+  [[noreturn]] void fail(const std::string& what) const { DTCL_FAIL(ErrorKind::kData, path, what); }
 
   object as_object(element e, const char* what) const {
     object o;
@@ -76,9 +74,8 @@ struct Reader {
   int label_of(object vec, const VectorLoc& loc) const {
     int64_t type = 0;
     if (vec["type"].get_int64().get(type) == simdjson::SUCCESS) {
-      return type >= 0 && type < static_cast<int64_t>(class_names.size())
-                 ? static_cast<int>(type)
-                 : -1;
+      return type >= 0 && type < static_cast<int64_t>(class_names.size()) ? static_cast<int>(type)
+                                                                          : -1;
     }
     std::string_view name;
     if (vec["cls_name"].get_string().get(name) == simdjson::SUCCESS) {
@@ -119,7 +116,10 @@ struct Reader {
       seq.missing = "sample " + token + " has no \"scene_token\"";
     }
     if (!seq.missing.empty()) {
-      if (has_scene || has_pose) fail("sample " + token + " has \"scene_token\" / \"model2global\" but the first sample has not; give them for every sample or none");
+      if (has_scene || has_pose)
+        fail("sample " + token +
+             " has \"scene_token\" / \"model2global\" but the first sample has not; give them for "
+             "every sample or none");
       return;
     }
     if (!has_scene) fail("sample " + token + " has no string \"scene_token\"");
@@ -129,7 +129,8 @@ struct Reader {
     const std::string where = "sample " + token + " \"model2global\"";
     object po = as_object(pose, "\"model2global\"");
     element rot, tr;
-    if (po["rotation"].get(rot) != simdjson::SUCCESS || po["translation"].get(tr) != simdjson::SUCCESS) {
+    if (po["rotation"].get(rot) != simdjson::SUCCESS ||
+        po["translation"].get(tr) != simdjson::SUCCESS) {
       fail(where + " needs \"rotation\" (3 x 3) and \"translation\" (3)");
     }
     size_t r = 0;
@@ -150,7 +151,8 @@ struct Reader {
     size_t k = 0;
     for (element v : as_array(tr, where + ".translation")) {
       double x = 0.0;
-      if (k >= 3 || v.get_double().get(x) != simdjson::SUCCESS) fail(where + ".translation must be 3 numbers");
+      if (k >= 3 || v.get_double().get(x) != simdjson::SUCCESS)
+        fail(where + ".translation must be 3 numbers");
       f.pose.translation[k++] = x;
     }
     if (k != 3) fail(where + ".translation must be 3 numbers");
@@ -214,9 +216,7 @@ void append_double(std::string& out, double v) {
   if (s.find_first_of(".en") == std::string_view::npos) out.append(".0");
 }
 
-void append_string(std::string& out, const std::string& s) {
-  out.append(nlohmann::json(s).dump());
-}
+void append_string(std::string& out, const std::string& s) { out.append(nlohmann::json(s).dump()); }
 
 // ", "scene_token": S, "model2global": {...}" of sample s, if the file has them.
 void append_sequence(std::string& out, const SequenceInfo& seq, size_t s) {
@@ -335,7 +335,8 @@ ResultsFile read_results_file(const std::string& path,
       }
       if (has) {
         int64_t id = 0;
-        if (id_el.get_int64().get(id) != simdjson::SUCCESS) rd.fail(loc.str(".track_id is not an integer"));
+        if (id_el.get_int64().get(id) != simdjson::SUCCESS)
+          rd.fail(loc.str(".track_id is not an integer"));
         ids.push_back(id);
       }
       element score_el;
@@ -424,9 +425,10 @@ void write_results_file(const std::string& path, const ResultsFile& results,
     append_string(out, results.tokens[s]);
     append_sequence(out, results.sequence, s);
     out.append(", \"vectors\": [");
-    DTCL_CHECK(!ids || results.track_ids[s].size() == results.vectors[s].size(), ErrorKind::kRuntime,
-               path, "sample ", results.tokens[s], " has ", results.track_ids[s].size(),
-               " track identities for ", results.vectors[s].size(), " vectors");
+    DTCL_CHECK(!ids || results.track_ids[s].size() == results.vectors[s].size(),
+               ErrorKind::kRuntime, path, "sample ", results.tokens[s], " has ",
+               results.track_ids[s].size(), " track identities for ", results.vectors[s].size(),
+               " vectors");
     for (size_t k = 0; k < results.vectors[s].size(); ++k) {
       if (k) out.append(", ");
       const ScoredInstance& p = results.vectors[s][k];
@@ -442,10 +444,14 @@ void write_results_file(const std::string& path, const ResultsFile& results,
 nlohmann::json make_results_meta(const std::string& config_hash,
                                  const std::string& dataset_cache_hash,
                                  const std::string& checkpoint) {
-  return {{"use_lidar", false},        {"use_camera", true},
-          {"use_radar", false},        {"use_map", false},
-          {"use_external", false},     {"config_hash", config_hash},
-          {"dataset_cache_hash", dataset_cache_hash}, {"checkpoint", checkpoint}};
+  return {{"use_lidar", false},
+          {"use_camera", true},
+          {"use_radar", false},
+          {"use_map", false},
+          {"use_external", false},
+          {"config_hash", config_hash},
+          {"dataset_cache_hash", dataset_cache_hash},
+          {"checkpoint", checkpoint}};
 }
 
 std::vector<EvalSample> pair_by_token(GtFile gt, ResultsFile results) {
@@ -493,7 +499,8 @@ nlohmann::json metrics_to_json(const EvalResult& r, const EvalOptions& options) 
                  num_gts = nlohmann::json::object(), num_preds = nlohmann::json::object();
   for (size_t c = 0; c < r.class_names.size(); ++c) {
     nlohmann::json per_t = nlohmann::json::object();
-    for (size_t t = 0; t < r.thresholds.size(); ++t) per_t[threshold_key(r.thresholds[t])] = r.ap[c][t];
+    for (size_t t = 0; t < r.thresholds.size(); ++t)
+      per_t[threshold_key(r.thresholds[t])] = r.ap[c][t];
     ap[r.class_names[c]] = per_t;
     ap_mean[r.class_names[c]] = r.ap_mean[c];
     num_gts[r.class_names[c]] = r.num_gts[c];

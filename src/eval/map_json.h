@@ -66,8 +66,7 @@ struct ResultsFile {
 GtFile read_gt_file(const std::string& path, const std::vector<std::string>& class_names);
 
 /// Reads a results file (list or token-keyed object form).
-ResultsFile read_results_file(const std::string& path,
-                              const std::vector<std::string>& class_names);
+ResultsFile read_results_file(const std::string& path, const std::vector<std::string>& class_names);
 
 /// Writes files MapTR's evaluator reads (atomically). Labels outside
 /// `class_names` throw dtcl::Error(kData).

@@ -55,8 +55,8 @@ ResultsFile read_submission_vector(const std::string& path,
              path, "cannot read the file");
   element doc;
   const auto err = parser.parse(text).get(doc);
-  DTCL_CHECK(err == simdjson::SUCCESS, ErrorKind::kData, path, "invalid JSON: ",
-             simdjson::error_message(err));
+  DTCL_CHECK(err == simdjson::SUCCESS, ErrorKind::kData, path,
+             "invalid JSON: ", simdjson::error_message(err));
   auto fail = [&](const std::string& what) { DTCL_FAIL(ErrorKind::kData, path, what); };
   object root;
   if (doc.get_object().get(root) != simdjson::SUCCESS) fail("the file is not an object");
@@ -76,9 +76,12 @@ ResultsFile read_submission_vector(const std::string& path,
     object s;
     if (field.value.get_object().get(s) != simdjson::SUCCESS) fail(where + " is not an object");
     array vectors, scores, labels;
-    if (s["vectors"].get_array().get(vectors) != simdjson::SUCCESS) fail(where + " has no \"vectors\" list");
-    if (s["scores"].get_array().get(scores) != simdjson::SUCCESS) fail(where + " has no \"scores\" list");
-    if (s["labels"].get_array().get(labels) != simdjson::SUCCESS) fail(where + " has no \"labels\" list");
+    if (s["vectors"].get_array().get(vectors) != simdjson::SUCCESS)
+      fail(where + " has no \"vectors\" list");
+    if (s["scores"].get_array().get(scores) != simdjson::SUCCESS)
+      fail(where + " has no \"scores\" list");
+    if (s["labels"].get_array().get(labels) != simdjson::SUCCESS)
+      fail(where + " has no \"labels\" list");
     array ids;
     const bool has_ids = s["global_ids"].get_array().get(ids) == simdjson::SUCCESS;
     DTCL_CHECK(vectors.size() == scores.size() && vectors.size() == labels.size() &&
@@ -101,7 +104,8 @@ ResultsFile read_submission_vector(const std::string& path,
     if (has_ids) {
       for (element e : ids) {
         int64_t x = 0;
-        if (e.get_int64().get(x) != simdjson::SUCCESS) fail(where + ": a global id is not an integer");
+        if (e.get_int64().get(x) != simdjson::SUCCESS)
+          fail(where + ": a global id is not an integer");
         track.push_back(x);
       }
     }
@@ -124,7 +128,8 @@ ResultsFile read_submission_vector(const std::string& path,
         size_t n = 0;
         if (pt.get_array().get(xy) != simdjson::SUCCESS) fail(loc + ": a point is not [x, y]");
         for (element e : xy) {
-          if (n < 2 && e.get_double().get(c[n]) != simdjson::SUCCESS) fail(loc + ": a coordinate is not a number");
+          if (n < 2 && e.get_double().get(c[n]) != simdjson::SUCCESS)
+            fail(loc + ": a coordinate is not a number");
           ++n;
         }
         if (n < 2) fail(loc + ": a point has fewer than 2 coordinates");
@@ -166,13 +171,14 @@ void write_submission_vector(const std::string& path, const ResultsFile& results
     std::string scores, labels, gids;
     for (size_t k = 0; k < results.vectors[s].size(); ++k) {
       const ScoredInstance& p = results.vectors[s][k];
-      DTCL_CHECK(p.label >= 0 && p.label < static_cast<int>(label_map.size()) &&
-                     label_map[static_cast<size_t>(p.label)] >= 0,
-                 ErrorKind::kData, results.tokens[s], "vector ", k, ": class ",
-                 p.label >= 0 && p.label < static_cast<int>(class_names.size())
-                     ? class_names[static_cast<size_t>(p.label)]
-                     : std::to_string(p.label),
-                 " has no StreamMapNet / MapTracker id (they have ped_crossing, divider, boundary)");
+      DTCL_CHECK(
+          p.label >= 0 && p.label < static_cast<int>(label_map.size()) &&
+              label_map[static_cast<size_t>(p.label)] >= 0,
+          ErrorKind::kData, results.tokens[s], "vector ", k, ": class ",
+          p.label >= 0 && p.label < static_cast<int>(class_names.size())
+              ? class_names[static_cast<size_t>(p.label)]
+              : std::to_string(p.label),
+          " has no StreamMapNet / MapTracker id (they have ped_crossing, divider, boundary)");
       if (k) {
         out.append(", ");
         scores.append(", ");
@@ -194,7 +200,11 @@ void write_submission_vector(const std::string& path, const ResultsFile& results
       labels.append(std::to_string(label_map[static_cast<size_t>(p.label)]));
       if (ids) gids.append(std::to_string(results.track_ids[s][k]));
     }
-    out.append("], \"scores\": [").append(scores).append("], \"labels\": [").append(labels).append("]");
+    out.append("], \"scores\": [")
+        .append(scores)
+        .append("], \"labels\": [")
+        .append(labels)
+        .append("]");
     if (ids) out.append(", \"global_ids\": [").append(gids).append("]");
     out.push_back('}');
   }

@@ -55,14 +55,13 @@ Polyline random_walk(Rng& rng, int n, double length) {
 
 Polyline crossing_ring(Rng& rng) {
   const double cx = rng.uniform(-12.0, 12.0), cy = rng.uniform(-26.0, 26.0);
-  const double a = rng.uniform(0.0, 3.14159), w = rng.uniform(3.0, 6.0),
-               h = rng.uniform(8.0, 16.0);
+  const double a = rng.uniform(0.0, 3.14159), w = rng.uniform(3.0, 6.0), h = rng.uniform(8.0, 16.0);
   const double ca = std::cos(a), sa = std::sin(a);
   Polyline ring;
   const double corners[4][2] = {{-w, -h}, {w, -h}, {w, h}, {-w, h}};
   for (const auto& c : corners) {
-    ring.push_back(clamp_patch({cx + 0.5 * (c[0] * ca - c[1] * sa),
-                                cy + 0.5 * (c[0] * sa + c[1] * ca)}));
+    ring.push_back(
+        clamp_patch({cx + 0.5 * (c[0] * ca - c[1] * sa), cy + 0.5 * (c[0] * sa + c[1] * ca)}));
   }
   ring.push_back(ring.front());
   return ring;
@@ -71,7 +70,8 @@ Polyline crossing_ring(Rng& rng) {
 Polyline noisy_copy(Rng& rng, const Polyline& gt, int n, double sigma) {
   Polyline p = resample_by_arc_length(gt, n);
   const double ox = sigma * rng.normal(), oy = sigma * rng.normal();
-  for (Point2& q : p) q = {q.x + ox + 0.5 * sigma * rng.normal(), q.y + oy + 0.5 * sigma * rng.normal()};
+  for (Point2& q : p)
+    q = {q.x + ox + 0.5 * sigma * rng.normal(), q.y + oy + 0.5 * sigma * rng.normal()};
   if (rng.integer(0, 1) == 1) std::reverse(p.begin(), p.end());
   return p;
 }

@@ -16,10 +16,10 @@
 namespace dtcl::eval {
 
 struct SyntheticEvalSpec {
-  int num_samples = 6019;      ///< nuScenes val
-  int gts_per_sample = 20;     ///< on average (uniform 15..25)
-  int preds_per_sample = 50;   ///< the decoder's top-k
-  int pred_points = 20;        ///< MapTR's fixed_ptsnum_per_pred_line
+  int num_samples = 6019;     ///< nuScenes val
+  int gts_per_sample = 20;    ///< on average (uniform 15..25)
+  int preds_per_sample = 50;  ///< the decoder's top-k
+  int pred_points = 20;       ///< MapTR's fixed_ptsnum_per_pred_line
   uint64_t seed = 0;
 };
 

@@ -56,7 +56,8 @@ AifclInputs merge_history_frames(const std::vector<AifclInputs>& frames,
       labels.push_back(s.labels);
       cost.push_back(s.cost);
       emb.push_back(s.embeddings);
-      centres.push_back(move_centres(s.centres, se2[static_cast<int64_t>(b)][static_cast<int64_t>(k)]));
+      centres.push_back(
+          move_centres(s.centres, se2[static_cast<int64_t>(b)][static_cast<int64_t>(k)]));
     }
     if (labels.empty()) continue;
     out[b] = {at::cat(labels), at::cat(cost), at::cat(emb), at::cat(centres)};
@@ -66,8 +67,7 @@ AifclInputs merge_history_frames(const std::vector<AifclInputs>& frames,
 
 AifclInputs aifcl_instances(const at::Tensor& points, const at::Tensor& embeddings,
                             const std::vector<Match>& matches,
-                            const std::vector<NormalizedTargets>& targets,
-                            const Range2d& range) {
+                            const std::vector<NormalizedTargets>& targets, const Range2d& range) {
   TORCH_CHECK(points.dim() == 4 && embeddings.dim() == 3 && points.size(0) == embeddings.size(0) &&
                   points.size(1) == embeddings.size(1),
               "aifcl_instances: expected points [B, Q, P, 2] and embeddings [B, Q, D], got ",
@@ -86,7 +86,8 @@ AifclInputs aifcl_instances(const at::Tensor& points, const at::Tensor& embeddin
     s.cost = m.size() ? m.cost.cpu() : at::zeros({0});
     s.embeddings = embeddings[b].index_select(0, qi);
     // Box centre (middle of the min/max box) of the denormalised points.
-    const auto pm = denormalize_points(points[b].detach().index_select(0, qi.to(points.device())), range);
+    const auto pm =
+        denormalize_points(points[b].detach().index_select(0, qi.to(points.device())), range);
     s.centres = m.size() ? ((std::get<0>(pm.min(1)) + std::get<0>(pm.max(1))) * 0.5).cpu()
                          : at::zeros({0, 2});
     out.push_back(std::move(s));
@@ -108,7 +109,8 @@ at::Tensor aifcl_loss(const AifclInputs& cur, const AifclInputs& hist,
               "aifcl_loss: memory_bank is on but no AifclMemory was given");
   const auto se2 = history2current_se2.detach().to(at::kCPU, at::kFloat);
   if (trace != nullptr && memory != nullptr) {
-    for (const auto& t : memory->bank) trace->bank_before.push_back(t.defined() ? t.detach().cpu() : t);
+    for (const auto& t : memory->bank)
+      trace->bank_before.push_back(t.defined() ? t.detach().cpu() : t);
   }
   at::Tensor total;
   std::vector<std::vector<at::Tensor>> next_bank(static_cast<size_t>(num_classes));

@@ -44,8 +44,7 @@ using AifclInputs = std::vector<AifclInstances>;  ///< one per sample
 ///   matches[b], targets[b]: the last layer's matching (map_matcher.h).
 AifclInputs aifcl_instances(const at::Tensor& points, const at::Tensor& embeddings,
                             const std::vector<Match>& matches,
-                            const std::vector<NormalizedTargets>& targets,
-                            const Range2d& range);
+                            const std::vector<NormalizedTargets>& targets, const Range2d& range);
 
 /// The instances of several history frames as one set in the current frame:
 /// frames[k] (the frame k+1 steps back, centres in its own model frame) moved
@@ -64,7 +63,7 @@ struct AifclMemory {
 struct AifclOptions {
   int max_v = 3;
   int num_negatives = 5;
-  double radius = 2.0;        ///< metres
+  double radius = 2.0;  ///< metres
   bool memory_bank = false;
 };
 

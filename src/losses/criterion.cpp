@@ -49,7 +49,8 @@ NormaliserCounts Criterion::count(const data::Batch& batch) const {
   for (const auto& l : labels) {
     const int64_t g = l.defined() ? l.size(0) : 0;
     c.num_pos += static_cast<double>(std::min(opt_->num_queries, g));
-    if (repeats > 0) c.num_pos_o2m += static_cast<double>(std::min(opt_->num_queries_o2m, repeats * g));
+    if (repeats > 0)
+      c.num_pos_o2m += static_cast<double>(std::min(opt_->num_queries_o2m, repeats * g));
   }
   return c;
 }
@@ -57,8 +58,8 @@ NormaliserCounts Criterion::count(const data::Batch& batch) const {
 CriterionOutput Criterion::operator()(const models::MapPredictions& pred,
                                       const std::vector<models::MapPredictions>& history,
                                       const data::Batch& batch, const StepNormalisers& norm) {
-  const int64_t b_size = pred.cls_logits.defined() && pred.cls_logits.dim() == 4
-                             ? pred.cls_logits.size(1) : 0;
+  const int64_t b_size =
+      pred.cls_logits.defined() && pred.cls_logits.dim() == 4 ? pred.cls_logits.size(1) : 0;
   CriterionOutput out;
   out.gts = prepare_targets(batch.current.targets, b_size, opt_->range);
   out.norm = norm;

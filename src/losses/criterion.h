@@ -32,14 +32,13 @@
 //   loss_cls, loss_pts, loss_dir         final decoder layer (λ1, λ2, λ3 × layer weight)
 //   d<l>.loss_cls / _pts / _dir          auxiliary decoder layer l
 //   loss_bbox, loss_iou, d<l>.…          MapTR's box terms: weight 0 in every MapTR config, so 0
-//   <name>_one2many                      one-to-many branch (× one2many.weight), e.g. d0.loss_cls_one2many
-//   loss_ins_var, loss_ins_dist          VPPSM discriminative (λc, λd) on Map_inst and H_w(Map_inst)
-//   loss_ins_var_one2many, …_dist_one2many  the same on the one-to-many instance maps
-//   loss_vppsm_seg                       VPPSM semantic CE
-//   loss_cst                             AIFCL (λa) against every history frame
-//   loss_mo                              MCL (λb), summed over history frames (Eq. 18)
-//   loss_depth                           LSS depth BCE
-//   loss_seg, loss_pv_seg                MapTRv2 BEV / perspective segmentation BCE
+//   <name>_one2many                      one-to-many branch (× one2many.weight), e.g.
+//   d0.loss_cls_one2many loss_ins_var, loss_ins_dist          VPPSM discriminative (λc, λd) on
+//   Map_inst and H_w(Map_inst) loss_ins_var_one2many, …_dist_one2many  the same on the one-to-many
+//   instance maps loss_vppsm_seg                       VPPSM semantic CE loss_cst AIFCL (λa)
+//   against every history frame loss_mo                              MCL (λb), summed over history
+//   frames (Eq. 18) loss_depth                           LSS depth BCE loss_seg, loss_pv_seg
+//   MapTRv2 BEV / perspective segmentation BCE
 #pragma once
 
 #include <ATen/ATen.h>
@@ -61,10 +60,10 @@ namespace dtcl::losses {
 
 struct CriterionOptions {
   LossConfig loss;
-  Range2d range;          ///< data.pc_range
+  Range2d range;  ///< data.pc_range
   int64_t num_classes = 3;
-  int64_t num_queries = 50;      ///< one-to-one instance queries Q (model.num_queries)
-  int64_t num_queries_o2m = 0;   ///< one-to-many instance queries (model.hybrid.num_queries)
+  int64_t num_queries = 50;     ///< one-to-one instance queries Q (model.num_queries)
+  int64_t num_queries_o2m = 0;  ///< one-to-many instance queries (model.hybrid.num_queries)
 };
 
 /// What a micro-batch contributes to its step's normalisers, from its
@@ -99,12 +98,13 @@ struct StepNormalisers {
 /// (a step record lets an outside implementation of the paper's equations
 /// recompute them).
 struct CriterionRecord {
-  AifclInputs aifcl_current;   ///< AIFCL's current instances per sample
-  AifclInputs aifcl_history;   ///< the history instances, centres in the current frame
-  AifclTrace aifcl_trace;      ///< anchors, positives, negatives
-  at::Tensor mcl_current;      ///< float [B, C, H, W] occupancy of the current frame
-  std::vector<at::Tensor> mcl_history;  ///< [k]: history frame k warped into the current, [B, C, H, W]
-  std::vector<at::Tensor> mcl_valid;    ///< [k]: its valid cells
+  AifclInputs aifcl_current;  ///< AIFCL's current instances per sample
+  AifclInputs aifcl_history;  ///< the history instances, centres in the current frame
+  AifclTrace aifcl_trace;     ///< anchors, positives, negatives
+  at::Tensor mcl_current;     ///< float [B, C, H, W] occupancy of the current frame
+  std::vector<at::Tensor>
+      mcl_history;  ///< [k]: history frame k warped into the current, [B, C, H, W]
+  std::vector<at::Tensor> mcl_valid;  ///< [k]: its valid cells
 };
 
 /// The criterion's result: the terms and the matching they used.
@@ -116,7 +116,7 @@ struct CriterionOutput {
   std::vector<std::vector<Match>> o2m_matches;
   /// The current frame's targets as the terms read them, per sample.
   std::vector<NormalizedTargets> gts;
-  StepNormalisers norm;  ///< what the terms were divided by
+  StepNormalisers norm;    ///< what the terms were divided by
   CriterionRecord record;  ///< filled when Criterion::set_recording(true)
 };
 
@@ -125,7 +125,7 @@ struct StepInputs {
   const models::MapPredictions& pred;
   const std::vector<models::MapPredictions>& history;  ///< [k] = batch.history[k]
   const data::Batch& batch;
-  const std::vector<NormalizedTargets>& gts;           ///< current frame, per sample
+  const std::vector<NormalizedTargets>& gts;  ///< current frame, per sample
   const StepNormalisers& norm;
   /// B / norm.samples: the weight of this micro-batch's per-sample means.
   double sample_weight = 1.0;

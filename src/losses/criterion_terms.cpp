@@ -25,8 +25,9 @@ std::vector<std::vector<Match>> detection_layers(const CriterionOptions& opt, co
   MatcherOptions mo{c.match_cls_weight, c.match_pts_weight, c.focal_alpha, c.focal_gamma};
   auto matches = match_layers(cls, pts, gts, mo);
   for (int64_t l = 0; l < n_layers; ++l) {
-    DetectionLossOptions d{c.cls_weight, c.pts_weight, c.dir_weight, c.focal_alpha,
-                           c.focal_gamma, l > 0 || c.first_layer_dir, opt.range};
+    DetectionLossOptions d{c.cls_weight,  c.pts_weight,  c.dir_weight,
+                           c.focal_alpha, c.focal_gamma, l > 0 || c.first_layer_dir,
+                           opt.range};
     const double lw =
         weight * (c.layer_weights.empty() ? 1.0 : c.layer_weights.at(static_cast<size_t>(l)));
     auto t = detection_loss(cls[l], pts[l], matches[static_cast<size_t>(l)], gts, num_pos, d);
@@ -62,7 +63,8 @@ class DetectionTerm : public OptionsTerm {
                       p.points.dim() == 5,
                   section(), "expected cls_logits [L, B, Q, C] and points [L, B, Q, P, 2]");
     DTCL_CHECK(p.cls_logits.size(3) == opt_.num_classes, ErrorKind::kRuntime, section(),
-               "expected ", opt_.num_classes, " classes, the model predicts ", p.cls_logits.size(3));
+               "expected ", opt_.num_classes, " classes, the model predicts ",
+               p.cls_logits.size(3));
     DTCL_CHECK(opt_.loss.layer_weights.empty() ||
                    static_cast<int64_t>(opt_.loss.layer_weights.size()) == p.cls_logits.size(0),
                ErrorKind::kRuntime, "loss.layer_weights", "expected ", p.cls_logits.size(0),
@@ -101,8 +103,7 @@ class VppsmTerm : public OptionsTerm {
     require_input(!tg.instance_masks.empty() && tg.semantic_mask.defined(), section(),
                   "the batch has no raster targets (data.rasters)");
     const double w = in.sample_weight;
-    instance_terms(p.instance_maps, p.weighted_instance_maps, tg.instance_masks, w, "",
-                   out.losses);
+    instance_terms(p.instance_maps, p.weighted_instance_maps, tg.instance_masks, w, "", out.losses);
     if (p.o2m_instance_maps.defined()) {
       instance_terms(p.o2m_instance_maps, p.o2m_weighted_instance_maps, tg.instance_masks,
                      opt_.loss.one2many.weight * w, "_one2many", out.losses);
@@ -205,8 +206,8 @@ class MclTerm : public OptionsTerm {
       at::Tensor his;
       {
         const at::NoGradGuard no_grad;
-        his = class_occupancy(h.cls_logits[-1].detach(), h.points[-1].detach(), opt_.range,
-                              grid_, oo);
+        his = class_occupancy(h.cls_logits[-1].detach(), h.points[-1].detach(), opt_.range, grid_,
+                              oo);
       }
       const auto se2 = in.batch.history2current_se2.select(1, static_cast<int64_t>(k));
       const auto w = warp_to_current(his, se2.to(his.device()), grid_);
@@ -236,7 +237,8 @@ class DepthTerm : public OptionsTerm {
     require_input(in.batch.current.depth.defined(), section(),
                   "the batch has no LiDAR depth targets (data.depth)");
     const int64_t bins = pd.size(2);
-    const auto t = depth_targets(in.batch.current.depth, pd.size(3), pd.size(4), c.dmin, c.step, bins);
+    const auto t =
+        depth_targets(in.batch.current.depth, pd.size(3), pd.size(4), c.dmin, c.step, bins);
     out.losses.add("loss_depth",
                    depth_loss(pd, t, c.form).normalized() * (c.weight * in.sample_weight));
   }
@@ -253,8 +255,8 @@ class SegTerm : public OptionsTerm {
   void add(const StepInputs& in, CriterionOutput& out) override {
     const auto& c = pv_ ? opt_.loss.pv_seg : opt_.loss.seg;
     const auto& logits = pv_ ? in.pred.pv_seg : in.pred.seg;
-    const auto& mask = pv_ ? in.batch.current.targets.pv_seg_mask
-                           : in.batch.current.targets.bev_seg_mask;
+    const auto& mask =
+        pv_ ? in.batch.current.targets.pv_seg_mask : in.batch.current.targets.bev_seg_mask;
     require_input(logits.defined(), section(),
                   pv_ ? "the forward produced no perspective segmentation (model.aux_seg.pv, "
                         "training-mode forward)"
@@ -265,15 +267,15 @@ class SegTerm : public OptionsTerm {
                       : "the batch has no BEV segmentation masks (data.aux_seg.bev)");
     const int64_t class_dim = pv_ ? 2 : 1;
     const auto t = seg_targets(mask, logits.size(class_dim), class_dim);
-    DTCL_CHECK(t.sizes() == logits.sizes(), ErrorKind::kRuntime, section(), "the masks ",
-               t.sizes(), " do not match the logits ", logits.sizes(),
+    DTCL_CHECK(t.sizes() == logits.sizes(), ErrorKind::kRuntime, section(), "the masks ", t.sizes(),
+               " do not match the logits ", logits.sizes(),
                pv_ ? " (data.aux_seg.pv_down_sample must be the stride of the last FPN level)"
                    : " (data.bev_h x data.bev_w must be the BEV grid)");
     // SimpleLoss's mean over the micro-batch's elements, weighted as a
     // per-sample mean of the step.
-    out.losses.add(pv_ ? "loss_pv_seg" : "loss_seg",
-                   seg_bce_loss(logits, t, c.pos_weight).normalized() *
-                       (c.weight * in.sample_weight));
+    out.losses.add(
+        pv_ ? "loss_pv_seg" : "loss_seg",
+        seg_bce_loss(logits, t, c.pos_weight).normalized() * (c.weight * in.sample_weight));
   }
 
  private:

@@ -6,8 +6,10 @@ namespace dtcl::losses {
 
 at::Tensor depth_targets(const at::Tensor& depth_m, int64_t h, int64_t w, double dmin, double step,
                          int64_t num_bins) {
-  TORCH_CHECK(depth_m.dim() == 4, "depth_targets: expected depth [B, N, H, W], got ", depth_m.sizes());
-  const int64_t b = depth_m.size(0), n = depth_m.size(1), hh = depth_m.size(2), ww = depth_m.size(3);
+  TORCH_CHECK(depth_m.dim() == 4, "depth_targets: expected depth [B, N, H, W], got ",
+              depth_m.sizes());
+  const int64_t b = depth_m.size(0), n = depth_m.size(1), hh = depth_m.size(2),
+                ww = depth_m.size(3);
   TORCH_CHECK(h > 0 && w > 0 && hh % h == 0 && ww % w == 0, "depth_targets: expected H, W (", hh,
               ", ", ww, ") to be multiples of the feature grid (", h, ", ", w, ")");
   const int64_t fh = hh / h, fw = ww / w;
@@ -31,9 +33,8 @@ LossSum depth_loss(const at::Tensor& probs, const at::Tensor& targets, DepthLoss
   const auto t = targets.to(probs.device(), probs.scalar_type());
   // all_bins: every bin of a cell with a target; true_bin: the target
   // elements themselves (MapTRv2's element-wise depth_labels > 0).
-  const auto mask = form == DepthLossForm::kTrueBin
-                        ? t > 0
-                        : (t.sum(2, /*keepdim=*/true) > 0).expand_as(probs);
+  const auto mask =
+      form == DepthLossForm::kTrueBin ? t > 0 : (t.sum(2, /*keepdim=*/true) > 0).expand_as(probs);
   const auto cells = (t.sum(2) > 0).sum().item<double>();
   const auto p = probs.masked_select(mask);
   const auto tt = t.masked_select(mask);

@@ -32,8 +32,8 @@ namespace dtcl::losses {
 
 /// depth_m: float [B, N, H, W] metres (0 = none); H, W multiples of h, w.
 /// Returns float [B, N, D, h, w] one-hot targets (all-zero for background).
-at::Tensor depth_targets(const at::Tensor& depth_m, int64_t h, int64_t w, double dmin,
-                         double step, int64_t num_bins);
+at::Tensor depth_targets(const at::Tensor& depth_m, int64_t h, int64_t w, double dmin, double step,
+                         int64_t num_bins);
 
 /// probs: float [B, N, D, h, w] (softmax over D); targets from
 /// depth_targets. Returns the BCE sum of `form` and its count.

@@ -9,8 +9,8 @@ at::Tensor sigmoid_focal_sum(const at::Tensor& logits, const at::Tensor& targets
   // Same form as torchvision's sigmoid_focal_loss: BCE-with-logits is the
   // numerically stable -log(p_t).
   const auto p = logits.sigmoid();
-  const auto ce = at::binary_cross_entropy_with_logits(logits, targets, {}, {},
-                                                       at::Reduction::None);
+  const auto ce =
+      at::binary_cross_entropy_with_logits(logits, targets, {}, {}, at::Reduction::None);
   const auto p_t = p * targets + (1 - p) * (1 - targets);
   const auto a_t = targets * alpha + (1 - targets) * (1 - alpha);
   return (a_t * (1 - p_t).pow(gamma) * ce).sum();
@@ -20,8 +20,8 @@ DetectionTerms detection_loss(const at::Tensor& cls_logits, const at::Tensor& po
                               const std::vector<Match>& matches,
                               const std::vector<NormalizedTargets>& targets, double num_pos,
                               const DetectionLossOptions& opt) {
-  TORCH_CHECK(cls_logits.dim() == 3 && points.dim() == 4 &&
-                  cls_logits.size(0) == points.size(0) && cls_logits.size(1) == points.size(1),
+  TORCH_CHECK(cls_logits.dim() == 3 && points.dim() == 4 && cls_logits.size(0) == points.size(0) &&
+                  cls_logits.size(1) == points.size(1),
               "detection_loss: expected cls_logits [B, Q, C] and points [B, Q, P, 2], got ",
               cls_logits.sizes(), " and ", points.sizes());
   const int64_t b_size = cls_logits.size(0);
@@ -47,8 +47,8 @@ DetectionTerms detection_loss(const at::Tensor& cls_logits, const at::Tensor& po
     tgt_pts.push_back(gt_pts.index({m.gt_idx.to(dev), m.ordering.to(dev)}));
   }
   DetectionTerms out;
-  out.cls = sigmoid_focal_sum(cls_logits, cls_targets, opt.alpha, opt.gamma) *
-            (opt.cls_weight / norm);
+  out.cls =
+      sigmoid_focal_sum(cls_logits, cls_targets, opt.alpha, opt.gamma) * (opt.cls_weight / norm);
   if (pred_pts.empty()) {
     // No positives: keep the graph attached so every parameter gets a (zero) gradient.
     out.pts = points.sum() * 0.0;

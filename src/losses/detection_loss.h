@@ -32,14 +32,14 @@ struct DetectionLossOptions {
   double dir_weight = 0.005;
   double alpha = 0.25;
   double gamma = 2.0;
-  bool with_dir = true;   ///< false: dir = 0 (release's decoder layer 0)
-  Range2d range;       ///< to denormalise for the direction loss
+  bool with_dir = true;  ///< false: dir = 0 (release's decoder layer 0)
+  Range2d range;         ///< to denormalise for the direction loss
 };
 
 /// Sigmoid focal loss summed over all elements (no normalisation):
 /// logits and targets float [...], targets in {0, 1}.
-at::Tensor sigmoid_focal_sum(const at::Tensor& logits, const at::Tensor& targets,
-                             double alpha, double gamma);
+at::Tensor sigmoid_focal_sum(const at::Tensor& logits, const at::Tensor& targets, double alpha,
+                             double gamma);
 
 /// The three terms of one decoder layer.
 ///   cls_logits: float [B, Q, C]; points: float [B, Q, P, 2] normalised.

@@ -53,11 +53,11 @@ struct OneToManyLossConfig {
 /// VPPSM supervision: discriminative instance-map loss + semantic CE (§5.7).
 struct VppsmLossConfig {
   bool enabled = true;
-  double var_weight = 1.0;    ///< λc, pull term
-  double dist_weight = 0.1;   ///< λd, push term [release: 1.0]
-  double delta_v = 0.5;       ///< pull hinge δ_v
-  double delta_d = 3.0;       ///< push hinge: centres closer than this are pushed apart
-  double seg_weight = 0.1;    ///< semantic CE weight [release: 1 × 0.1]
+  double var_weight = 1.0;   ///< λc, pull term
+  double dist_weight = 0.1;  ///< λd, push term [release: 1.0]
+  double delta_v = 0.5;      ///< pull hinge δ_v
+  double delta_d = 3.0;      ///< push hinge: centres closer than this are pushed apart
+  double seg_weight = 0.1;   ///< semantic CE weight [release: 1 × 0.1]
   /// CE class weights, background first (size = classes + 1).
   std::vector<double> seg_class_weights{1.0, 3.0, 3.0, 3.0};
 
@@ -85,10 +85,10 @@ struct VppsmLossConfig {
 /// AIFCL, decision 4 (paper Algorithm 1, Eq. 11–14).
 struct AifclLossConfig {
   bool enabled = true;
-  double weight = 0.1;       ///< λa
-  int max_v = 3;             ///< v per class, best instance score first [release: 6]
-  int num_negatives = 5;     ///< negatives per other label
-  double radius = 2.0;       ///< metres: positive must lie this close (after ego motion)
+  double weight = 0.1;    ///< λa
+  int max_v = 3;          ///< v per class, best instance score first [release: 6]
+  int num_negatives = 5;  ///< negatives per other label
+  double radius = 2.0;    ///< metres: positive must lie this close (after ego motion)
   /// Also draw negatives from the previous step's v embeddings (release's
   /// MemoryBank); needs an AifclMemory the trainer keeps across steps.
   bool memory_bank = false;
@@ -105,8 +105,7 @@ struct AifclLossConfig {
   void validate(const config::Key& k) const {
     config::require(weight >= 0, k / "weight", "must be >= 0, got ", weight);
     config::require(max_v >= 1, k / "max_v", "must be >= 1, got ", max_v);
-    config::require(num_negatives >= 1, k / "num_negatives", "must be >= 1, got ",
-                    num_negatives);
+    config::require(num_negatives >= 1, k / "num_negatives", "must be >= 1, got ", num_negatives);
     config::require(radius > 0, k / "radius", "must be > 0, got ", radius);
   }
 };
@@ -114,14 +113,14 @@ struct AifclLossConfig {
 /// MCL, decision 5 (paper §III-C).
 struct MclLossConfig {
   bool enabled = true;
-  double weight = 1.0;          ///< λb
-  double resolution = 0.15;     ///< metres per cell
+  double weight = 1.0;       ///< λb
+  double resolution = 0.15;  ///< metres per cell
   /// Canvas [H, W] cells; H spans y, W spans x. Must cover the range at
   /// `resolution` (checked at load against data.pc_range).
   std::vector<int> canvas{400, 200};
-  double threshold = 0.4;       ///< class probability for an instance to be drawn
+  double threshold = 0.4;  ///< class probability for an instance to be drawn
   MclVariant variant = MclVariant::kL1;
-  double sigma = 0.15;          ///< metres, soft line half-width of the rasteriser
+  double sigma = 0.15;  ///< metres, soft line half-width of the rasteriser
 
   template <class V>
   void visit(V& v) {
@@ -138,8 +137,8 @@ struct MclLossConfig {
     config::require(resolution > 0, k / "resolution", "must be > 0, got ", resolution);
     config::require(canvas.size() == 2 && canvas[0] > 0 && canvas[1] > 0, k / "canvas",
                     "expected [H, W] with H, W > 0");
-    config::require(threshold >= 0 && threshold <= 1, k / "threshold",
-                    "must be in [0, 1], got ", threshold);
+    config::require(threshold >= 0 && threshold <= 1, k / "threshold", "must be in [0, 1], got ",
+                    threshold);
     config::require(sigma > 0, k / "sigma", "must be > 0, got ", sigma);
   }
 };
@@ -148,9 +147,9 @@ struct MclLossConfig {
 struct DepthLossConfig {
   bool enabled = false;  ///< needs the LSS view transformer and data.depth
   double weight = 3.0;
-  double dmin = 1.0;     ///< first bin start (m)
-  double dmax = 35.0;    ///< last bin end (m)
-  double step = 0.5;     ///< bin width (m)
+  double dmin = 1.0;   ///< first bin start (m)
+  double dmax = 35.0;  ///< last bin end (m)
+  double step = 0.5;   ///< bin width (m)
   DepthLossForm form = DepthLossForm::kAllBins;
 
   template <class V>
@@ -173,8 +172,8 @@ struct DepthLossConfig {
 /// MapTRv2's auxiliary segmentation losses (maptrv2_head.py loss_seg /
 /// loss_pv_seg, SimpleLoss = BCE-with-logits with pos_weight, element mean).
 struct SegLossConfig {
-  bool enabled = false;   ///< needs the model's head (model.aux_seg) and data.aux_seg
-  double weight = 1.0;    ///< loss_weight
+  bool enabled = false;  ///< needs the model's head (model.aux_seg) and data.aux_seg
+  double weight = 1.0;   ///< loss_weight
   double pos_weight = 1.0;
 
   template <class V>
@@ -190,9 +189,9 @@ struct SegLossConfig {
 };
 
 struct LossConfig {
-  double cls_weight = 2.0;   ///< λ1, focal classification
-  double pts_weight = 5.0;   ///< λ2, point L1
-  double dir_weight = 0.005; ///< λ3, direction
+  double cls_weight = 2.0;    ///< λ1, focal classification
+  double pts_weight = 5.0;    ///< λ2, point L1
+  double dir_weight = 0.005;  ///< λ3, direction
   double focal_alpha = 0.25;
   double focal_gamma = 2.0;
   double match_cls_weight = 2.0;  ///< focal cost weight of the matcher

@@ -18,8 +18,8 @@ NormalizedTargets normalize_targets(const at::Tensor& labels, const at::Tensor& 
     return t;
   }
   TORCH_CHECK(points_m.dim() == 4 && points_m.size(-1) == 2 && points_m.size(0) == labels.size(0),
-              "normalize_targets: expected points [G, S, P, 2] with G = ", labels.size(0),
-              ", got ", points_m.sizes());
+              "normalize_targets: expected points [G, S, P, 2] with G = ", labels.size(0), ", got ",
+              points_m.sizes());
   t.labels = labels.to(at::kLong);
   const auto p = points_m.to(at::kFloat);
   // MapTR pads unused orderings with -10000; anything below -9999 m is padding.
@@ -53,10 +53,13 @@ MatchCost match_cost(const at::Tensor& cls_logits, const at::Tensor& points,
     mc.best_ordering = at::zeros({q, 0}, at::kLong);
     return mc;
   }
-  TORCH_CHECK(gt.points.size(2) == points.size(1),
-              "match_cost: expected GT with ", points.size(1), " points, got ", gt.points.size(2));
+  TORCH_CHECK(gt.points.size(2) == points.size(1), "match_cost: expected GT with ", points.size(1),
+              " points, got ", gt.points.size(2));
   // Focal cost at the GT class (mmdet FocalLossCost).
-  const auto prob = cls_logits.detach().to(at::kFloat).sigmoid().index_select(1, gt.labels.to(cls_logits.device()));
+  const auto prob = cls_logits.detach()
+                        .to(at::kFloat)
+                        .sigmoid()
+                        .index_select(1, gt.labels.to(cls_logits.device()));
   const auto neg = -(1 - prob + opt.eps).log() * (1 - opt.alpha) * prob.pow(opt.gamma);
   const auto pos = -(prob + opt.eps).log() * opt.alpha * (1 - prob).pow(opt.gamma);
   const auto cls_cost = (pos - neg) * opt.cls_weight;  // [Q, G]
@@ -105,15 +108,14 @@ Match match_instances(const at::Tensor& cls_logits, const at::Tensor& points,
   return m;
 }
 
-std::vector<std::vector<Match>> match_layers(const at::Tensor& cls_logits,
-                                             const at::Tensor& points,
+std::vector<std::vector<Match>> match_layers(const at::Tensor& cls_logits, const at::Tensor& points,
                                              const std::vector<NormalizedTargets>& targets,
                                              const MatcherOptions& opt) {
   TORCH_CHECK(cls_logits.dim() == 4 && points.dim() == 5,
               "match_layers: expected cls_logits [L, B, Q, C] and points [L, B, Q, P, 2], got ",
               cls_logits.sizes(), " and ", points.sizes());
-  TORCH_CHECK(static_cast<int64_t>(targets.size()) == cls_logits.size(1),
-              "match_layers: expected ", cls_logits.size(1), " targets, got ", targets.size());
+  TORCH_CHECK(static_cast<int64_t>(targets.size()) == cls_logits.size(1), "match_layers: expected ",
+              cls_logits.size(1), " targets, got ", targets.size());
   // One device → host copy for all layers; the per-pair costs are small.
   const auto cls = cls_logits.detach().to(at::kCPU, at::kFloat);
   const auto pts = points.detach().to(at::kCPU, at::kFloat);

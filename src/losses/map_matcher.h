@@ -71,8 +71,7 @@ Match match_instances(const at::Tensor& cls_logits, const at::Tensor& points,
 
 /// Matches every decoder layer and sample: cls_logits [L, B, Q, C], points
 /// [L, B, Q, P, 2], targets[b]. Returns result[l][b].
-std::vector<std::vector<Match>> match_layers(const at::Tensor& cls_logits,
-                                             const at::Tensor& points,
+std::vector<std::vector<Match>> match_layers(const at::Tensor& cls_logits, const at::Tensor& points,
                                              const std::vector<NormalizedTargets>& targets,
                                              const MatcherOptions& opt);
 

@@ -32,7 +32,7 @@ at::Tensor soft_polyline_raster(const at::Tensor& polylines, const OccupancyGrid
   ro.sigma = sigma / grid.resolution;
   const auto w = at::ones({polylines.size(0)}, polylines.options().requires_grad(false));
   const auto occ = ops::polyline_raster(px, w, ro);  // [N, H, W]
-  return ops::soft_union(occ);  // 1 − Π_i (1 − o_i)
+  return ops::soft_union(occ);                       // 1 − Π_i (1 − o_i)
 }
 
 at::Tensor class_occupancy(const at::Tensor& cls_logits, const at::Tensor& points,

@@ -8,8 +8,8 @@
 // (pos_weight 4.0, weight 1.0 in maptrv2_nusc_r50_24ep.py); loss_pv_seg:
 // perspective logits [B, N, S, h, w] (pos_weight 1.0, weight 2.0).
 //
-//   auto s = losses::seg_bce_loss(pred.seg, seg_targets(batch.current.targets.bev_seg_mask, 1), 4.0);
-//   at::Tensor loss_seg = s.normalized() * 1.0;
+//   auto s = losses::seg_bce_loss(pred.seg, seg_targets(batch.current.targets.bev_seg_mask,
+//   1), 4.0); at::Tensor loss_seg = s.normalized() * 1.0;
 #pragma once
 
 #include <ATen/ATen.h>

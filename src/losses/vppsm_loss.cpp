@@ -26,10 +26,11 @@ DiscriminativeTerms discriminative_loss(const at::Tensor& embeddings,
   for (int64_t b = 0; b < b_size; ++b) {
     const auto& mk = masks[static_cast<size_t>(b)];
     if (!mk.defined() || mk.numel() == 0) continue;
-    TORCH_CHECK(mk.dim() == 3 && mk.size(1) == embeddings.size(2) && mk.size(2) == embeddings.size(3),
-                "discriminative_loss: expected masks [M + 1, ", embeddings.size(2), ", ",
-                embeddings.size(3), "], got ", mk.sizes());
-    const auto e = embeddings[b].flatten(1);  // [D, HW]
+    TORCH_CHECK(
+        mk.dim() == 3 && mk.size(1) == embeddings.size(2) && mk.size(2) == embeddings.size(3),
+        "discriminative_loss: expected masks [M + 1, ", embeddings.size(2), ", ",
+        embeddings.size(3), "], got ", mk.sizes());
+    const auto e = embeddings[b].flatten(1);                             // [D, HW]
     const auto m = mk.to(embeddings.device()).to(at::kBool).flatten(1);  // [M + 1, HW]
     const auto counts = m.sum(1).cpu();
     std::vector<at::Tensor> centres;
@@ -46,8 +47,8 @@ DiscriminativeTerms discriminative_loss(const at::Tensor& embeddings,
     if (kk == 0) continue;
     var = var + var_b / static_cast<double>(kk);
     if (kk < 2) continue;
-    const auto mu = at::stack(centres);                                 // [K, D]
-    const auto pd = safe_norm(mu.unsqueeze(0) - mu.unsqueeze(1), -1);   // [K, K]
+    const auto mu = at::stack(centres);                                // [K, D]
+    const auto pd = safe_norm(mu.unsqueeze(0) - mu.unsqueeze(1), -1);  // [K, K]
     const auto off_diag = 1 - at::eye(kk, pd.options());
     const auto hinge = (delta_d - pd).clamp_min(0).pow(2) * off_diag;
     dist = dist + hinge.sum() / static_cast<double>(kk * (kk - 1));
@@ -65,7 +66,8 @@ at::Tensor semantic_ce_loss(const at::Tensor& logits, const at::Tensor& labels,
   TORCH_CHECK(static_cast<int64_t>(class_weights.size()) == logits.size(1),
               "semantic_ce_loss: expected ", logits.size(1), " class weights, got ",
               class_weights.size());
-  const auto w = at::tensor(class_weights, logits.options().dtype(at::kDouble)).to(logits.scalar_type());
+  const auto w =
+      at::tensor(class_weights, logits.options().dtype(at::kDouble)).to(logits.scalar_type());
   const auto lab = labels.to(logits.device()).to(at::kLong);
   // reduction none + mean over kept pixels = the release's "plain mean"
   // (PyTorch's weighted mean would divide by the summed weights instead).

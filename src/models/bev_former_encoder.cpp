@@ -7,11 +7,10 @@ namespace nn = torch::nn;
 BevFormerLayerImpl::BevFormerLayerImpl(const BevFormerEncoderOptions& o)
     : bev_h_(o.bev_h()), bev_w_(o.bev_w()) {
   const int64_t C = o.embed_dims();
-  self_attn = register_module(
-      "self_attn", TemporalSelfAttention(TemporalSelfAttentionOptions(C)
-                                             .num_heads(o.tsa_heads())
-                                             .num_points(o.tsa_points())
-                                             .dropout(o.dropout())));
+  self_attn = register_module("self_attn", TemporalSelfAttention(TemporalSelfAttentionOptions(C)
+                                                                     .num_heads(o.tsa_heads())
+                                                                     .num_points(o.tsa_points())
+                                                                     .dropout(o.dropout())));
   cross_attn = register_module(
       "cross_attn", SpatialCrossAttention(SpatialCrossAttentionOptions(C, o.num_points_in_pillar())
                                               .kind(o.sampling())
@@ -43,8 +42,7 @@ BevFormerEncoderImpl::BevFormerEncoderImpl(const BevFormerEncoderOptions& o) : o
   positional_encoding = register_module("positional_encoding",
                                         LearnedPositionalEncoding(C / 2, o.bev_h(), o.bev_w()));
   if (o.use_can_bus()) {
-    can_bus_mlp = register_module("can_bus_mlp",
-                                  Mlp(MlpOptions({18, C / 2, C}).final_relu(true)));
+    can_bus_mlp = register_module("can_bus_mlp", Mlp(MlpOptions({18, C / 2, C}).final_relu(true)));
     can_bus_norm = register_module("can_bus_norm", nn::LayerNorm(nn::LayerNormOptions({C})));
   }
   cams_embeds = register_parameter("cams_embeds", torch::empty({o.num_cams(), C}));
@@ -88,9 +86,9 @@ torch::Tensor BevFormerEncoderImpl::forward(const std::vector<torch::Tensor>& fe
   for (int64_t l = 0; l < o.num_levels(); ++l) {
     const auto& f = feats[l];
     TORCH_CHECK(f.dim() == 5 && f.size(0) == B && f.size(1) == N && f.size(2) == C,
-                "BevFormerEncoder: expected level ", l, " [", B, ", ", N, ", ", C,
-                ", h, w], got ", f.sizes());
-    auto t = f.flatten(3).permute({0, 1, 3, 2});                       // [B, N, hw, C]
+                "BevFormerEncoder: expected level ", l, " [", B, ", ", N, ", ", C, ", h, w], got ",
+                f.sizes());
+    auto t = f.flatten(3).permute({0, 1, 3, 2});  // [B, N, hw, C]
     t = t + cams_embeds.narrow(0, 0, N).view({1, N, 1, C}) + level_embeds[l].view({1, 1, 1, C});
     tokens.push_back(t);
     shape_vals.insert(shape_vals.end(), {f.size(3), f.size(4)});
@@ -103,10 +101,10 @@ torch::Tensor BevFormerEncoderImpl::forward(const std::vector<torch::Tensor>& fe
 
   auto query = bev_embedding->weight.unsqueeze(0).expand({B, -1, -1});
   if (o.use_can_bus()) {
-    TORCH_CHECK(can_bus.defined() && can_bus.dim() == 2 && can_bus.size(0) == B &&
-                    can_bus.size(1) == 18,
-                "BevFormerEncoder: expected can_bus [", B, ", 18], got ",
-                can_bus.defined() ? can_bus.sizes() : c10::IntArrayRef{});
+    TORCH_CHECK(
+        can_bus.defined() && can_bus.dim() == 2 && can_bus.size(0) == B && can_bus.size(1) == 18,
+        "BevFormerEncoder: expected can_bus [", B, ", 18], got ",
+        can_bus.defined() ? can_bus.sizes() : c10::IntArrayRef{});
     query = query + can_bus_norm(can_bus_mlp(can_bus.to(query.options()))).unsqueeze(1);
   }
   auto pos = positional_encoding->forward().unsqueeze(0).expand({B, -1, -1});

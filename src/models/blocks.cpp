@@ -24,8 +24,10 @@ torch::Tensor sine_point_encoding(const torch::Tensor& pts, int64_t num_feats) {
   const double scale = 2.0 * M_PI;
   auto enc = [&](const torch::Tensor& c) {
     auto v = c.unsqueeze(-1) * scale / dim_t;  // [..., F]
-    auto even = v.index({torch::indexing::Ellipsis, torch::indexing::Slice(0, c10::nullopt, 2)}).sin();
-    auto odd = v.index({torch::indexing::Ellipsis, torch::indexing::Slice(1, c10::nullopt, 2)}).cos();
+    auto even =
+        v.index({torch::indexing::Ellipsis, torch::indexing::Slice(0, c10::nullopt, 2)}).sin();
+    auto odd =
+        v.index({torch::indexing::Ellipsis, torch::indexing::Slice(1, c10::nullopt, 2)}).cos();
     // Interleave: [s0, c1, s2, c3, ...].
     return torch::stack({even, odd}, -1).flatten(-2);
   };
@@ -50,7 +52,8 @@ MlpImpl::MlpImpl(const MlpOptions& o) {
     Linear lin(o.dims()[i], o.dims()[i + 1]);
     seq->push_back(lin);
     const bool hidden = i + 2 < o.dims().size();
-    if (hidden && o.layer_norm()) seq->push_back(nn::LayerNorm(nn::LayerNormOptions({o.dims()[i + 1]})));
+    if (hidden && o.layer_norm())
+      seq->push_back(nn::LayerNorm(nn::LayerNormOptions({o.dims()[i + 1]})));
     if (hidden || o.final_relu()) seq->push_back(nn::ReLU());
     last = lin;
   }

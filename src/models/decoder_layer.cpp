@@ -19,20 +19,19 @@ torch::Tensor hybrid_attention_mask(const QueryGroups& g, int64_t rep, const tor
 MapDecoderLayerImpl::MapDecoderLayerImpl(const MapDecoderLayerOptions& o) : options_(o) {
   const int64_t C = o.embed_dims();
   self_attn = register_module(
-      "self_attn", nn::MultiheadAttention(nn::MultiheadAttentionOptions(C, o.num_heads())
-                                              .dropout(o.dropout())));
+      "self_attn",
+      nn::MultiheadAttention(nn::MultiheadAttentionOptions(C, o.num_heads()).dropout(o.dropout())));
   norm1 = register_module("norm1", nn::LayerNorm(nn::LayerNormOptions({C})));
   if (o.decoupled()) {
     point_attn = register_module(
-        "point_attn", nn::MultiheadAttention(nn::MultiheadAttentionOptions(C, o.num_heads())
-                                                 .dropout(o.dropout())));
+        "point_attn", nn::MultiheadAttention(
+                          nn::MultiheadAttentionOptions(C, o.num_heads()).dropout(o.dropout())));
     norm_point = register_module("norm_point", nn::LayerNorm(nn::LayerNormOptions({C})));
   }
-  cross_attn = register_module("cross_attn",
-                               MsDeformAttention(MsDeformAttentionOptions(C)
-                                                     .num_heads(o.num_heads())
-                                                     .num_points(o.num_points())
-                                                     .dropout(o.dropout())));
+  cross_attn = register_module("cross_attn", MsDeformAttention(MsDeformAttentionOptions(C)
+                                                                   .num_heads(o.num_heads())
+                                                                   .num_points(o.num_points())
+                                                                   .dropout(o.dropout())));
   norm2 = register_module("norm2", nn::LayerNorm(nn::LayerNormOptions({C})));
   ffn = register_module("ffn", Ffn(FfnOptions(C, o.ffn_dims()).dropout(o.dropout())));
   norm3 = register_module("norm3", nn::LayerNorm(nn::LayerNormOptions({C})));
@@ -68,7 +67,8 @@ torch::Tensor multi_head_attention(const nn::MultiheadAttentionImpl& attn, const
 torch::Tensor MapDecoderLayerImpl::attend(nn::MultiheadAttention& attn, const torch::Tensor& x,
                                           const torch::Tensor& pos, const torch::Tensor& mask) {
   auto qk = pos.defined() ? x + pos : x;
-  return x + drop(multi_head_attention(*attn, qk, x, mask, is_training(), options_.attention_impl()));
+  return x +
+         drop(multi_head_attention(*attn, qk, x, mask, is_training(), options_.attention_impl()));
 }
 
 torch::Tensor MapDecoderLayerImpl::forward(const torch::Tensor& query,
@@ -79,18 +79,17 @@ torch::Tensor MapDecoderLayerImpl::forward(const torch::Tensor& query,
                                            const torch::Tensor& level_start_index,
                                            const QueryGroups& groups) {
   const int64_t B = query.size(0), T = query.size(1), C = options_.embed_dims();
-  TORCH_CHECK(query.dim() == 3 && query.size(2) == C, "MapDecoderLayer: expected query [B, T, ",
-              C, "], got ", query.sizes());
+  TORCH_CHECK(query.dim() == 3 && query.size(2) == C, "MapDecoderLayer: expected query [B, T, ", C,
+              "], got ", query.sizes());
   torch::Tensor x;
   if (!options_.decoupled()) {
-    auto mask = hybrid_attention_mask(groups, T / std::max<int64_t>(groups.num_total, 1),
-                                      query.device());
+    auto mask =
+        hybrid_attention_mask(groups, T / std::max<int64_t>(groups.num_total, 1), query.device());
     x = attend(self_attn, query.transpose(0, 1), query_pos.transpose(0, 1), mask).transpose(0, 1);
     x = norm1(x);
   } else {
     const int64_t P = options_.points_per_instance(), I = T / P;
-    TORCH_CHECK(I * P == T, "MapDecoderLayer: ", T, " queries are not instances of ", P,
-                " points");
+    TORCH_CHECK(I * P == T, "MapDecoderLayer: ", T, " queries are not instances of ", P, " points");
     // Inter-instance: sequences over instances, one per (sample, point index).
     auto to_inst = [&](const torch::Tensor& t) {
       return t.reshape({B, I, P, C}).permute({1, 0, 2, 3}).reshape({I, B * P, C});
@@ -101,9 +100,7 @@ torch::Tensor MapDecoderLayerImpl::forward(const torch::Tensor& query,
     auto mask = hybrid_attention_mask(groups, 1, query.device());
     x = norm1(from_inst(attend(self_attn, to_inst(query), to_inst(query_pos), mask)));
     // Intra-instance: sequences over the points of one instance.
-    auto to_pts = [&](const torch::Tensor& t) {
-      return t.reshape({B * I, P, C}).transpose(0, 1);
-    };
+    auto to_pts = [&](const torch::Tensor& t) { return t.reshape({B * I, P, C}).transpose(0, 1); };
     auto y = attend(point_attn, to_pts(x), to_pts(query_pos), {});
     x = norm_point(y.transpose(0, 1).reshape({B, T, C}));
   }

@@ -65,8 +65,8 @@ class MapDecoderLayerImpl : public torch::nn::Module {
   /// → [B, I·P, C].
   torch::Tensor forward(const torch::Tensor& query, const torch::Tensor& query_pos,
                         const torch::Tensor& reference_points, const torch::Tensor& bev,
-                        const torch::Tensor& spatial_shapes,
-                        const torch::Tensor& level_start_index, const QueryGroups& groups);
+                        const torch::Tensor& spatial_shapes, const torch::Tensor& level_start_index,
+                        const QueryGroups& groups);
 
   torch::nn::MultiheadAttention self_attn{nullptr}, point_attn{nullptr};
   MsDeformAttention cross_attn{nullptr};

@@ -11,8 +11,8 @@ namespace nn = torch::nn;
 
 torch::Tensor deform_offset_bias_init(int64_t heads, int64_t groups, int64_t points) {
   auto theta = torch::arange(heads, torch::kFloat) * (2.0 * M_PI / static_cast<double>(heads));
-  auto grid = torch::stack({theta.cos(), theta.sin()}, -1);             // [H, 2]
-  grid = grid / std::get<0>(grid.abs().max(-1, /*keepdim=*/true));      // max |c| = 1
+  auto grid = torch::stack({theta.cos(), theta.sin()}, -1);         // [H, 2]
+  grid = grid / std::get<0>(grid.abs().max(-1, /*keepdim=*/true));  // max |c| = 1
   grid = grid.view({heads, 1, 1, 2}).repeat({1, groups, points, 1});
   auto scale = torch::arange(1, points + 1, torch::kFloat).view({1, 1, points, 1});
   return (grid * scale).flatten();
@@ -42,8 +42,8 @@ torch::Tensor bev_cell_centres(int64_t bev_h, int64_t bev_w, const torch::Tensor
 }
 
 MsDeformAttentionImpl::MsDeformAttentionImpl(const MsDeformAttentionOptions& o) : options_(o) {
-  TORCH_CHECK(o.embed_dims() % o.num_heads() == 0, "MsDeformAttention: embed_dims ",
-              o.embed_dims(), " not divisible by num_heads ", o.num_heads());
+  TORCH_CHECK(o.embed_dims() % o.num_heads() == 0, "MsDeformAttention: embed_dims ", o.embed_dims(),
+              " not divisible by num_heads ", o.num_heads());
   const int64_t hlp = o.num_heads() * o.num_levels() * o.num_points();
   sampling_offsets = register_module("sampling_offsets", Linear(o.embed_dims(), hlp * 2));
   attention_weights = register_module("attention_weights", Linear(o.embed_dims(), hlp));
@@ -82,13 +82,11 @@ torch::Tensor MsDeformAttentionImpl::forward(const torch::Tensor& query,
               "MsDeformAttention: expected reference_points [B, Q, R, 2], got ",
               reference_points.sizes());
   const int64_t R = ref.size(2);
-  TORCH_CHECK(P % R == 0, "MsDeformAttention: ", P, " points cannot be split over ", R,
-              " anchors");
+  TORCH_CHECK(P % R == 0, "MsDeformAttention: ", P, " points cannot be split over ", R, " anchors");
   auto q = query_pos.defined() ? query + query_pos : query;
   auto v = value_proj(value).view({B, value.size(1), H, C / H});
   auto offsets = sampling_offsets(q).view({B, Q, H, L, R, P / R, 2});
-  auto weights = softmax_last(attention_weights(q).view({B, Q, H, L * P}))
-                     .view({B, Q, H, L, P});
+  auto weights = softmax_last(attention_weights(q).view({B, Q, H, L * P})).view({B, Q, H, L, P});
   // Offsets are in pixels of each level: divide by (W_l, H_l).
   auto wh = torch::stack({spatial_shapes.select(1, 1), spatial_shapes.select(1, 0)}, -1)
                 .to(q.options())

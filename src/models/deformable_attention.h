@@ -30,9 +30,8 @@ torch::Tensor deform_offset_bias_init(int64_t heads, int64_t groups, int64_t poi
 ///   - each of `projections` in turn (empty ones skipped): xavier-uniform
 ///     weight, zero bias.
 /// Call under torch::NoGradGuard (reset_parameters does).
-void init_deform_attention(const Linear& sampling_offsets,
-                           const Linear& attention_weights, int64_t heads,
-                           int64_t groups, int64_t points,
+void init_deform_attention(const Linear& sampling_offsets, const Linear& attention_weights,
+                           int64_t heads, int64_t groups, int64_t points,
                            std::initializer_list<const Linear*> projections);
 
 struct MsDeformAttentionOptions {
@@ -64,8 +63,8 @@ class MsDeformAttentionImpl : public torch::nn::Module {
                         const torch::Tensor& spatial_shapes,
                         const torch::Tensor& level_start_index);
 
-  Linear sampling_offsets{nullptr}, attention_weights{nullptr},
-      value_proj{nullptr}, out_proj{nullptr};
+  Linear sampling_offsets{nullptr}, attention_weights{nullptr}, value_proj{nullptr},
+      out_proj{nullptr};
   torch::nn::Dropout drop{nullptr};
 
  private:
@@ -95,8 +94,8 @@ class TemporalSelfAttentionImpl : public torch::nn::Module {
   torch::Tensor forward(const torch::Tensor& query, const torch::Tensor& query_pos,
                         const torch::Tensor& prev_bev, int64_t bev_h, int64_t bev_w);
 
-  Linear sampling_offsets{nullptr}, attention_weights{nullptr},
-      value_proj{nullptr}, out_proj{nullptr};
+  Linear sampling_offsets{nullptr}, attention_weights{nullptr}, value_proj{nullptr},
+      out_proj{nullptr};
   torch::nn::Dropout drop{nullptr};
 
  private:

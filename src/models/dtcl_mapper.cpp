@@ -22,65 +22,69 @@ DTCLMapperImpl::DTCLMapperImpl(const DTCLMapperOptions& options) : options_(opti
   TORCH_CHECK(options.pc_range().size() == 4, "DTCLMapper: expected pc_range of 4 values");
   // Stages past the last one the FPN reads are not built: they would be
   // parameters no loss reaches.
-  const int stages = 1 + *std::max_element(m.backbone.out_indices.begin(), m.backbone.out_indices.end());
-  backbone = register_module("backbone", ResNet(ResNetOptions(m.backbone.depth)
-                                                    .num_stages(stages)
-                                                    .base_width(m.backbone.base_width)
-                                                    .out_indices(m.backbone.out_indices)
-                                                    .frozen_stages(m.backbone.frozen_stages)
-                                                    .norm_eval(m.backbone.norm_eval)
-                                                    .fold_frozen_batchnorm(m.backbone.fold_frozen_batchnorm)));
-  neck = register_module("neck", Fpn(FpnOptions(backbone->out_channels(), C)
-                                         .num_outs(m.fpn_out_levels)));
+  const int stages =
+      1 + *std::max_element(m.backbone.out_indices.begin(), m.backbone.out_indices.end());
+  backbone = register_module("backbone",
+                             ResNet(ResNetOptions(m.backbone.depth)
+                                        .num_stages(stages)
+                                        .base_width(m.backbone.base_width)
+                                        .out_indices(m.backbone.out_indices)
+                                        .frozen_stages(m.backbone.frozen_stages)
+                                        .norm_eval(m.backbone.norm_eval)
+                                        .fold_frozen_batchnorm(m.backbone.fold_frozen_batchnorm)));
+  neck = register_module("neck",
+                         Fpn(FpnOptions(backbone->out_channels(), C).num_outs(m.fpn_out_levels)));
   if (vt.kind == ViewTransformerKind::kLss) {
     const LssConfig& l = vt.lss;
-    lss = register_module("lss", Lss(LssOptions(C, options.bev_h(), options.bev_w(), options.pc_range())
-                                         .dbound(l.dbound)
-                                         .z_range(l.z_range)
-                                         .downsample(l.downsample)
-                                         .aspp_mid(l.aspp_mid)
-                                         .truncate_voxel_index(l.voxel_trunc)
-                                         .geometry(l.geometry)));
+    lss = register_module("lss",
+                          Lss(LssOptions(C, options.bev_h(), options.bev_w(), options.pc_range())
+                                  .dbound(l.dbound)
+                                  .z_range(l.z_range)
+                                  .downsample(l.downsample)
+                                  .aspp_mid(l.aspp_mid)
+                                  .truncate_voxel_index(l.voxel_trunc)
+                                  .geometry(l.geometry)));
   } else {
     const BevEncoderConfig& e = vt.encoder();
     const bool gkt = vt.kind == ViewTransformerKind::kGkt;
     encoder = register_module(
         "encoder",
-        BevFormerEncoder(BevFormerEncoderOptions(C, options.bev_h(), options.bev_w(), options.pc_range())
-                             .z_range(e.z_range)
-                             .num_layers(e.num_layers)
-                             .num_points_in_pillar(e.num_points_in_pillar)
-                             .num_levels(m.fpn_out_levels)
-                             .num_cams(options.num_cams())
-                             .ffn_dims(e.ffn_dims)
-                             .dropout(e.dropout)
-                             .use_can_bus(e.use_can_bus)
-                             .sampling(gkt ? SamplingKind::kGkt : SamplingKind::kDeformable)
-                             .kernel_h(vt.gkt.kernel[0])
-                             .kernel_w(vt.gkt.kernel[1])
-                             .tsa_heads(e.tsa_heads)
-                             .tsa_points(e.tsa_points)
-                             .deform_heads(vt.bevformer.deform_heads)
-                             .deform_points(vt.bevformer.deform_points)));
+        BevFormerEncoder(
+            BevFormerEncoderOptions(C, options.bev_h(), options.bev_w(), options.pc_range())
+                .z_range(e.z_range)
+                .num_layers(e.num_layers)
+                .num_points_in_pillar(e.num_points_in_pillar)
+                .num_levels(m.fpn_out_levels)
+                .num_cams(options.num_cams())
+                .ffn_dims(e.ffn_dims)
+                .dropout(e.dropout)
+                .use_can_bus(e.use_can_bus)
+                .sampling(gkt ? SamplingKind::kGkt : SamplingKind::kDeformable)
+                .kernel_h(vt.gkt.kernel[0])
+                .kernel_w(vt.gkt.kernel[1])
+                .tsa_heads(e.tsa_heads)
+                .tsa_points(e.tsa_points)
+                .deform_heads(vt.bevformer.deform_heads)
+                .deform_points(vt.bevformer.deform_points)));
   }
   if (m.fusion.kind != TemporalFusionKind::kNone) {
     fusion = register_module(
-        "fusion", TemporalFusion(TemporalFusionOptions(C, options.bev_h(), options.bev_w(), options.pc_range())
-                                     .gru(m.fusion.kind == TemporalFusionKind::kGru)
-                                     .num_heads(m.fusion.num_heads)
-                                     .num_points(m.fusion.num_points)
-                                     .dropout(m.fusion.dropout)));
+        "fusion", TemporalFusion(
+                      TemporalFusionOptions(C, options.bev_h(), options.bev_w(), options.pc_range())
+                          .gru(m.fusion.kind == TemporalFusionKind::kGru)
+                          .num_heads(m.fusion.num_heads)
+                          .num_points(m.fusion.num_points)
+                          .dropout(m.fusion.dropout)));
   }
   if (m.vppsm.enabled) {
-    vppsm = register_module(
-        "vppsm", Vppsm(VppsmOptions(C, m.num_queries, P, options.num_classes())
-                           .num_o2m_instances(m.hybrid.num_queries)
-                           .trunk_width(m.vppsm.trunk_width)
-                           .head_channels(m.vppsm.head_channels)
-                           .position_encoding(m.vppsm.position_encoding)
-                           .weight_module(m.vppsm.weight_module)
-                           .principal_axis_order(m.vppsm.point_order ==
-                                                 PointOrder::kPrincipalAxis)));
+    vppsm = register_module("vppsm", Vppsm(VppsmOptions(C, m.num_queries, P, options.num_classes())
+                                               .num_o2m_instances(m.hybrid.num_queries)
+                                               .trunk_width(m.vppsm.trunk_width)
+                                               .head_channels(m.vppsm.head_channels)
+                                               .position_encoding(m.vppsm.position_encoding)
+                                               .weight_module(m.vppsm.weight_module)
+                                               .principal_axis_order(m.vppsm.point_order ==
+                                                                     PointOrder::kPrincipalAxis)));
     query_embedding = register_module("query_embedding", nn::Embedding(I * P, C));
   } else {
     instance_embedding = register_module("instance_embedding", nn::Embedding(I, 2 * C));
@@ -90,18 +94,19 @@ DTCLMapperImpl::DTCLMapperImpl(const DTCLMapperOptions& options) : options_(opti
     nn::init::xavier_uniform_(reference_points->weight);
     nn::init::zeros_(reference_points->bias);
   }
-  decoder = register_module("decoder", MapDecoder(MapDecoderOptions(C, options.num_classes())
-                                                      .num_layers(m.num_decoder_layers)
-                                                      .points_per_instance(P)
-                                                      .num_heads(m.decoder.num_heads)
-                                                      .num_points(m.decoder.num_points)
-                                                      .ffn_dims(m.decoder.ffn_dims)
-                                                      .dropout(m.decoder.dropout)
-                                                      .decoupled(m.decoder.decoupled_self_attention)
-                                                      .attention_impl(m.decoder.memory_efficient_attention
-                                                                ? ops::KernelImpl::kAuto
-                                                                : ops::KernelImpl::kReference)
-                                                      .contrastive_dims(m.contrastive_dims)));
+  decoder =
+      register_module("decoder", MapDecoder(MapDecoderOptions(C, options.num_classes())
+                                                .num_layers(m.num_decoder_layers)
+                                                .points_per_instance(P)
+                                                .num_heads(m.decoder.num_heads)
+                                                .num_points(m.decoder.num_points)
+                                                .ffn_dims(m.decoder.ffn_dims)
+                                                .dropout(m.decoder.dropout)
+                                                .decoupled(m.decoder.decoupled_self_attention)
+                                                .attention_impl(m.decoder.memory_efficient_attention
+                                                                    ? ops::KernelImpl::kAuto
+                                                                    : ops::KernelImpl::kReference)
+                                                .contrastive_dims(m.contrastive_dims)));
   // Registered last, so that switching them on leaves the parameter order
   // and the seeded initialisation of every other module unchanged.
   if (m.aux_seg.bev) {
@@ -151,8 +156,8 @@ MapPredictions DTCLMapperImpl::forward(const CameraInputs& frame, const ForwardO
 
   torch::Tensor bev;  // [B, C, H, W]
   if (lss) {
-    const LssCameraInputs cams{frame.intrinsics, frame.cam2model, frame.img_aug,
-                               frame.cam_intrinsics, frame.cam2ego, frame.model2ego};
+    const LssCameraInputs cams{frame.intrinsics,     frame.cam2model, frame.img_aug,
+                               frame.cam_intrinsics, frame.cam2ego,   frame.model2ego};
     auto l = lss->forward(feats[0], cams, img_h, img_w);
     bev = l.bev;
     out.depth = l.depth;
@@ -166,12 +171,12 @@ MapPredictions DTCLMapperImpl::forward(const CameraInputs& frame, const ForwardO
   if (is_training() && seg_head) out.seg = seg_head(bev);
   if (is_training() && pv_seg_head) {
     const auto& last = feats.back();  // MapTRv2 reads mlvl_feats[-1]
-    out.pv_seg = pv_seg_head(last.flatten(0, 1))
-                     .view({B, N, m.aux_seg.classes, last.size(3), last.size(4)});
+    out.pv_seg =
+        pv_seg_head(last.flatten(0, 1)).view({B, N, m.aux_seg.classes, last.size(3), last.size(4)});
   }
 
-  const bool o2m = m.hybrid.num_queries > 0 &&
-                   (opts.one_to_many < 0 ? is_training() : opts.one_to_many > 0);
+  const bool o2m =
+      m.hybrid.num_queries > 0 && (opts.one_to_many < 0 ? is_training() : opts.one_to_many > 0);
   const int64_t I = Q + (o2m ? m.hybrid.num_queries : 0);
   torch::Tensor query, query_pos, ref;
   if (vppsm) {
@@ -236,7 +241,7 @@ std::vector<std::vector<ScoredInstance>> decode_predictions(const MapPredictions
   TORCH_CHECK(pred.cls_logits.dim() == 4 && pred.points.dim() == 5,
               "decode_predictions: expected cls_logits [L, B, Q, C] and points [L, B, Q, P, 2]");
   auto logits = pred.cls_logits[-1].detach().to(torch::kCPU, torch::kDouble);  // [B, Q, C]
-  auto pts = pred.points[-1].detach().to(torch::kCPU, torch::kDouble);          // [B, Q, P, 2]
+  auto pts = pred.points[-1].detach().to(torch::kCPU, torch::kDouble);         // [B, Q, P, 2]
   const int64_t B = logits.size(0), Q = logits.size(1), C = logits.size(2), P = pts.size(2);
   const int64_t k = std::min(max_instances, Q * C);
   const Range2d range = Range2d::from_pc_range(pc);

@@ -21,8 +21,8 @@ c10::IntArrayRef checked_padding(const torch::nn::Conv2dImpl& conv,
 /// Straight to oneDNN on the CPU: at::conv2d sends non-strided 1x1 convs
 /// to the slower THNN path when one thread runs (libtorch 1.13's heuristic).
 torch::Tensor run_conv(const torch::Tensor& x, const torch::Tensor& w, const torch::Tensor& b,
-                       c10::IntArrayRef stride, c10::IntArrayRef padding,
-                       c10::IntArrayRef dilation, int64_t groups) {
+                       c10::IntArrayRef stride, c10::IntArrayRef padding, c10::IntArrayRef dilation,
+                       int64_t groups) {
   if (x.is_cpu() && at::hasMKLDNN()) {
     return at::mkldnn_convolution(x, w, b, padding, stride, dilation, groups);
   }
@@ -50,8 +50,8 @@ bool frozen_batchnorm(const torch::nn::BatchNorm2dImpl& bn) {
   return !bn.options.affine() || !(bn.weight.requires_grad() || bn.bias.requires_grad());
 }
 
-torch::Tensor conv_bn_folded(const torch::nn::Conv2dImpl& conv, const torch::nn::BatchNorm2dImpl& bn,
-                             const torch::Tensor& x) {
+torch::Tensor conv_bn_folded(const torch::nn::Conv2dImpl& conv,
+                             const torch::nn::BatchNorm2dImpl& bn, const torch::Tensor& x) {
   const c10::IntArrayRef pad = checked_padding(conv, bn);
   const auto& geometry = conv.options;
   const int64_t out = geometry.out_channels();

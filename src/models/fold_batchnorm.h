@@ -55,8 +55,8 @@ class FoldedConv {
 /// backbone this way. x [N, C_in, H, W] float32 (channels-last runs oneDNN's
 /// NHWC kernels; the weight follows x's layout) → [N, C_out, H', W'] in x's
 /// layout. Same checks as fold_conv_bn.
-torch::Tensor conv_bn_folded(const torch::nn::Conv2dImpl& conv, const torch::nn::BatchNorm2dImpl& bn,
-                             const torch::Tensor& x);
+torch::Tensor conv_bn_folded(const torch::nn::Conv2dImpl& conv,
+                             const torch::nn::BatchNorm2dImpl& bn, const torch::Tensor& x);
 
 /// True when `bn` is frozen: in eval mode (running statistics) with no
 /// trainable affine parameters — the BNs conv_bn_folded stands in for.

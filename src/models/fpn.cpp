@@ -37,8 +37,8 @@ std::vector<torch::Tensor> FpnImpl::forward(const std::vector<torch::Tensor>& in
     lat[i] = lateral_convs[i]->as<nn::Conv2d>()->forward(inputs[i]);
   }
   for (size_t i = n - 1; i > 0; --i) {
-    lat[i - 1] = lat[i - 1] + torch::upsample_nearest2d(
-                                  lat[i], {lat[i - 1].size(2), lat[i - 1].size(3)});
+    lat[i - 1] =
+        lat[i - 1] + torch::upsample_nearest2d(lat[i], {lat[i - 1].size(2), lat[i - 1].size(3)});
   }
   std::vector<torch::Tensor> out(n);
   for (size_t i = 0; i < n; ++i) out[i] = fpn_convs[i]->as<nn::Conv2d>()->forward(lat[i]);

@@ -37,10 +37,10 @@ GridMaskDraw draw_grid_mask(std::mt19937_64& rng, int64_t h, const GridMaskOptio
 
 at::Tensor grid_mask(int64_t h, int64_t w, const GridMaskDraw& draw, const GridMaskOptions& opt) {
   if (!draw.apply) return at::ones({h, w});
-  TORCH_CHECK(draw.d >= 2 && draw.st_h >= 0 && draw.st_h < draw.d && draw.st_w >= 0 &&
-                  draw.st_w < draw.d,
-              "grid_mask: expected 2 <= d and 0 <= st_h, st_w < d, got d ", draw.d, ", st_h ",
-              draw.st_h, ", st_w ", draw.st_w);
+  TORCH_CHECK(
+      draw.d >= 2 && draw.st_h >= 0 && draw.st_h < draw.d && draw.st_w >= 0 && draw.st_w < draw.d,
+      "grid_mask: expected 2 <= d and 0 <= st_h, st_w < d, got d ", draw.d, ", st_h ", draw.st_h,
+      ", st_w ", draw.st_w);
   const int64_t hh = static_cast<int64_t>(1.5 * static_cast<double>(h));
   const int64_t ww = static_cast<int64_t>(1.5 * static_cast<double>(w));
   const int64_t l = std::min(

@@ -43,7 +43,6 @@ std::string describe(const InferenceOptions& o);
 /// folded weights are what run in bf16) and, on the CPU, a CPU with
 /// avx512_bf16; otherwise throws dtcl::Error(kUsage, "--precision").
 /// model->train() undoes the fold.
-void prepare_inference(DTCLMapperImpl& model, const InferenceOptions& o,
-                       const c10::Device& device);
+void prepare_inference(DTCLMapperImpl& model, const InferenceOptions& o, const c10::Device& device);
 
 }  // namespace dtcl::models

@@ -15,16 +15,17 @@ AsppImpl::AsppImpl(int64_t in, int64_t mid) {
   for (int64_t rate : {1, 6, 12, 18}) {
     const int64_t k = rate == 1 ? 1 : 3;
     branches->push_back(nn::Sequential(
-        nn::Conv2d(nn::Conv2dOptions(in, mid, k).padding(rate == 1 ? 0 : rate).dilation(rate)
-                       .bias(false)),
+        nn::Conv2d(
+            nn::Conv2dOptions(in, mid, k).padding(rate == 1 ? 0 : rate).dilation(rate).bias(false)),
         nn::BatchNorm2d(mid), nn::ReLU()));
   }
-  pool = register_module("pool", nn::Sequential(nn::AdaptiveAvgPool2d(nn::AdaptiveAvgPool2dOptions(1)),
-                                                nn::Conv2d(nn::Conv2dOptions(in, mid, 1).bias(false)),
-                                                nn::BatchNorm2d(mid), nn::ReLU()));
-  project = register_module("project", nn::Sequential(
-                                           nn::Conv2d(nn::Conv2dOptions(5 * mid, in, 1).bias(false)),
-                                           nn::BatchNorm2d(in), nn::ReLU()));
+  pool =
+      register_module("pool", nn::Sequential(nn::AdaptiveAvgPool2d(nn::AdaptiveAvgPool2dOptions(1)),
+                                             nn::Conv2d(nn::Conv2dOptions(in, mid, 1).bias(false)),
+                                             nn::BatchNorm2d(mid), nn::ReLU()));
+  project = register_module(
+      "project", nn::Sequential(nn::Conv2d(nn::Conv2dOptions(5 * mid, in, 1).bias(false)),
+                                nn::BatchNorm2d(in), nn::ReLU()));
 }
 
 torch::Tensor AsppImpl::forward(const torch::Tensor& x) {
@@ -94,8 +95,10 @@ torch::Tensor frustum_grid(const torch::Tensor& depths, int64_t h, int64_t w, in
                            int64_t img_w) {
   auto o = depths.options();
   const int64_t D = depths.size(0);
-  auto xs = torch::linspace(0, static_cast<double>(img_w - 1), w, o).view({1, 1, w}).expand({D, h, w});
-  auto ys = torch::linspace(0, static_cast<double>(img_h - 1), h, o).view({1, h, 1}).expand({D, h, w});
+  auto xs =
+      torch::linspace(0, static_cast<double>(img_w - 1), w, o).view({1, 1, w}).expand({D, h, w});
+  auto ys =
+      torch::linspace(0, static_cast<double>(img_h - 1), h, o).view({1, h, 1}).expand({D, h, w});
   auto ds = depths.view({D, 1, 1}).expand({D, h, w});
   return torch::stack({xs, ys, ds}, -1);
 }
@@ -108,16 +111,16 @@ torch::Tensor scale_by_depth(const torch::Tensor& uvd, int64_t dim) {
 }  // namespace
 
 torch::Tensor lss_frustum_points(const torch::Tensor& K, const torch::Tensor& cam2model,
-                                 const torch::Tensor& depths, int64_t h, int64_t w,
-                                 int64_t img_h, int64_t img_w) {
+                                 const torch::Tensor& depths, int64_t h, int64_t w, int64_t img_h,
+                                 int64_t img_w) {
   auto o = depths.options();
   const int64_t D = depths.size(0), B = K.size(0), N = K.size(1);
   auto pix = scale_by_depth(frustum_grid(depths, h, w, img_h, img_w), 3);  // [D, h, w, 3]
-  auto kinv = torch::inverse(K.to(o));                                  // [B, N, 3, 3]
+  auto kinv = torch::inverse(K.to(o));                                     // [B, N, 3, 3]
   auto rot = torch::matmul(cam2model.to(o).narrow(2, 0, 3).narrow(3, 0, 3), kinv);
-  auto trans = cam2model.to(o).narrow(2, 0, 3).select(3, 3);            // [B, N, 3]
-  auto pts = torch::matmul(rot.view({B, N, 1, 1, 1, 3, 3}), pix.view({1, 1, D, h, w, 3, 1}))
-                 .squeeze(-1);
+  auto trans = cam2model.to(o).narrow(2, 0, 3).select(3, 3);  // [B, N, 3]
+  auto pts =
+      torch::matmul(rot.view({B, N, 1, 1, 1, 3, 3}), pix.view({1, 1, D, h, w, 3, 1})).squeeze(-1);
   return pts + trans.view({B, N, 1, 1, 1, 3});
 }
 
@@ -136,10 +139,10 @@ torch::Tensor lss_frustum_points_maptrv2(const torch::Tensor& K, const torch::Te
               " and ", cam2ego.sizes());
   TORCH_CHECK(model2ego.sizes() == torch::IntArrayRef({B, 4, 4}), "Lss: expected model2ego [", B,
               ", 4, 4], got ", model2ego.sizes());
-  auto frustum = frustum_grid(depths, h, w, img_h, img_w);              // [D, h, w, 3]
+  auto frustum = frustum_grid(depths, h, w, img_h, img_w);  // [D, h, w, 3]
   auto aug = img_aug.to(o), c2e = cam2ego.to(o), m2e = model2ego.to(o);
   auto post_rot = aug.narrow(2, 0, 3).narrow(3, 0, 3);
-  auto post_trans = aug.narrow(2, 0, 3).select(3, 3);                   // [B, N, 3]
+  auto post_trans = aug.narrow(2, 0, 3).select(3, 3);  // [B, N, 3]
   // Undo the image augmentation: [B, N, D, h, w, 3, 1].
   auto pts = frustum.view({1, 1, D, h, w, 3}) - post_trans.view({B, N, 1, 1, 1, 3});
   pts = torch::matmul(torch::inverse(post_rot).view({B, N, 1, 1, 1, 3, 3}), pts.unsqueeze(-1));
@@ -181,8 +184,7 @@ LssOutput LssImpl::forward(const torch::Tensor& feats, const LssCameraInputs& ca
   const bool v2 = o.geometry() == LssGeometry::kMapTRv2;
   TORCH_CHECK(cams.img_aug.defined(), "Lss: expected img_aug [B, N, 4, 4], got undefined");
   if (v2) {
-    TORCH_CHECK(cams.cam_intrinsics.defined() && cams.cam2ego.defined() &&
-                    cams.model2ego.defined(),
+    TORCH_CHECK(cams.cam_intrinsics.defined() && cams.cam2ego.defined() && cams.model2ego.defined(),
                 "Lss: lss.geometry maptrv2 expects cam_intrinsics, cam2ego and model2ego, got",
                 cams.cam_intrinsics.defined() ? "" : " no cam_intrinsics",
                 cams.cam2ego.defined() ? "" : " no cam2ego",
@@ -195,7 +197,7 @@ LssOutput LssImpl::forward(const torch::Tensor& feats, const LssCameraInputs& ca
                  : lss_camera_vector(cams.intrinsics, cams.img_aug, cams.cam2model))
                  .to(feats.options());
   auto [depth_logits, context] = depthnet(feats.flatten(0, 1), cam);
-  auto depth = torch::softmax(depth_logits, 1);                        // [BN, D, h, w]
+  auto depth = torch::softmax(depth_logits, 1);  // [BN, D, h, w]
   auto depths = torch::arange(o.dbound()[0], o.dbound()[1] - 1e-6, o.dbound()[2], feats.options())
                     .narrow(0, 0, D);
   auto pts = v2 ? lss_frustum_points_maptrv2(cams.cam_intrinsics, cams.img_aug, cams.cam2ego,
@@ -204,10 +206,10 @@ LssOutput LssImpl::forward(const torch::Tensor& feats, const LssCameraInputs& ca
   const auto& pc = o.pc_range();
   const int64_t nx = o.bev_w() * o.downsample(), ny = o.bev_h() * o.downsample();
   auto lo = torch::tensor({pc[0], pc[1], o.z_range()[0]}, pts.options());
-  auto cell = torch::tensor({(pc[2] - pc[0]) / static_cast<double>(nx),
-                             (pc[3] - pc[1]) / static_cast<double>(ny),
-                             o.z_range()[1] - o.z_range()[0]},
-                            pts.options());
+  auto cell =
+      torch::tensor({(pc[2] - pc[0]) / static_cast<double>(nx),
+                     (pc[3] - pc[1]) / static_cast<double>(ny), o.z_range()[1] - o.z_range()[0]},
+                    pts.options());
   auto vox = lss_voxel_index(pts, lo, cell, o.truncate_voxel_index()).view({B, N * D * h * w, 3});
   auto bidx = torch::arange(B, vox.options()).view({B, 1, 1}).expand({B, N * D * h * w, 1});
   auto coords = torch::cat({vox, bidx}, -1).view({-1, 4});
@@ -215,7 +217,7 @@ LssOutput LssImpl::forward(const torch::Tensor& feats, const LssCameraInputs& ca
   // Lift (depth ⊗ context) and splat in one op, without the [BN·D·h·w, C]
   // lifted tensor.
   auto pooled = ops::bev_pool_depth(depth, context, coords, grid, o.impl());  // [B, C, 1, X, Y]
-  auto bev = pooled.squeeze(2).transpose(2, 3).contiguous();                    // [B, C, Y, X]
+  auto bev = pooled.squeeze(2).transpose(2, 3).contiguous();                  // [B, C, Y, X]
   LssOutput out;
   out.bev = downsample->forward(bev);
   out.depth = depth.view({B, N, D, h, w});

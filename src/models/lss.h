@@ -112,8 +112,8 @@ torch::Tensor lss_camera_vector(const torch::Tensor& intrinsics, const torch::Te
 /// K⁻¹ (intrinsics at the resolution of the augmented image, i.e. img_aug is
 /// already folded in) and cam2model.
 torch::Tensor lss_frustum_points(const torch::Tensor& intrinsics, const torch::Tensor& cam2model,
-                                 const torch::Tensor& depths, int64_t h, int64_t w,
-                                 int64_t img_h, int64_t img_w);
+                                 const torch::Tensor& depths, int64_t h, int64_t w, int64_t img_h,
+                                 int64_t img_w);
 
 /// MapTRv2's frustum (v2 modules/encoder.py get_geometry_v1, same operation
 /// order): the same pixel grid × depths, minus img_aug's translation, times
@@ -123,8 +123,7 @@ torch::Tensor lss_frustum_points(const torch::Tensor& intrinsics, const torch::T
 /// metres in the model frame. cam_intrinsics [B, N, 3, 3], img_aug and
 /// cam2ego [B, N, 4, 4], model2ego [B, 4, 4].
 torch::Tensor lss_frustum_points_maptrv2(const torch::Tensor& cam_intrinsics,
-                                         const torch::Tensor& img_aug,
-                                         const torch::Tensor& cam2ego,
+                                         const torch::Tensor& img_aug, const torch::Tensor& cam2ego,
                                          const torch::Tensor& model2ego,
                                          const torch::Tensor& depths, int64_t h, int64_t w,
                                          int64_t img_h, int64_t img_w);

@@ -26,8 +26,8 @@ MapDecoderImpl::MapDecoderImpl(const MapDecoderOptions& o) : options_(o) {
     reg_branches->push_back(Mlp(MlpOptions({C, C, C, 2})));
   }
   if (o.contrastive_dims() > 0) {
-    contrastive_head = register_module("contrastive_head",
-                                       Mlp(MlpOptions({C, C, C, o.contrastive_dims()})));
+    contrastive_head =
+        register_module("contrastive_head", Mlp(MlpOptions({C, C, C, o.contrastive_dims()})));
   }
   reset_parameters();
 }
@@ -43,8 +43,7 @@ void MapDecoderImpl::reset_parameters() {
   for (const auto& b : *cls_branches) nn::init::constant_(b->as<MlpImpl>()->last->bias, bias);
 }
 
-MapDecoderOutput MapDecoderImpl::forward(const torch::Tensor& query,
-                                         const torch::Tensor& query_pos,
+MapDecoderOutput MapDecoderImpl::forward(const torch::Tensor& query, const torch::Tensor& query_pos,
                                          const torch::Tensor& reference_points,
                                          const torch::Tensor& bev, int64_t bev_h, int64_t bev_w,
                                          const QueryGroups& groups) {
@@ -54,8 +53,8 @@ MapDecoderOutput MapDecoderImpl::forward(const torch::Tensor& query,
   TORCH_CHECK(reference_points.sizes() == torch::IntArrayRef({B, T, 2}),
               "MapDecoder: expected reference_points [", B, ", ", T, ", 2], got ",
               reference_points.sizes());
-  TORCH_CHECK(bev.dim() == 3 && bev.size(1) == bev_h * bev_w,
-              "MapDecoder: expected bev [B, ", bev_h * bev_w, ", C], got ", bev.sizes());
+  TORCH_CHECK(bev.dim() == 3 && bev.size(1) == bev_h * bev_w, "MapDecoder: expected bev [B, ",
+              bev_h * bev_w, ", C], got ", bev.sizes());
   auto shapes = torch::tensor({bev_h, bev_w}, torch::kLong).view({1, 2});
   auto starts = torch::zeros({1}, torch::kLong);
   std::vector<torch::Tensor> cls, pts;

@@ -24,8 +24,7 @@ namespace dtcl::models {
 
 enum class ViewTransformerKind { kGkt, kBevFormer, kLss };
 DTCL_CONFIG_ENUM(ViewTransformerKind, {ViewTransformerKind::kGkt, "gkt"},
-                 {ViewTransformerKind::kBevFormer, "bevformer"},
-                 {ViewTransformerKind::kLss, "lss"})
+                 {ViewTransformerKind::kBevFormer, "bevformer"}, {ViewTransformerKind::kLss, "lss"})
 
 /// The camera geometry the LSS encoder lifts with (models/lss.h).
 enum class LssGeometry {
@@ -53,13 +52,13 @@ DTCL_CONFIG_ENUM(TemporalFusionKind, {TemporalFusionKind::kNone, "none"},
 
 /// Image backbone: torchvision ResNet.
 struct BackboneConfig {
-  int depth = 50;           ///< 18 | 34 | 50
-  int base_width = 64;      ///< stem / layer1 width (64 = torchvision; smaller for tiny models)
+  int depth = 50;       ///< 18 | 34 | 50
+  int base_width = 64;  ///< stem / layer1 width (64 = torchvision; smaller for tiny models)
   /// torchvision `.pth` state dict loaded when training starts (not on
   /// resume); "" or "none" = random init (models/pretrained.h).
   std::string pretrained;
-  int frozen_stages = 1;    ///< -1 none, 0 stem, k stem + layer1..k
-  bool norm_eval = true;    ///< BatchNorm always uses running stats, affine frozen
+  int frozen_stages = 1;  ///< -1 none, 0 stem, k stem + layer1..k
+  bool norm_eval = true;  ///< BatchNorm always uses running stats, affine frozen
   /// Frozen BatchNorms (eval mode, affine not trainable) folded into their
   /// convs in every forward, the network channels-last
   /// (ResNetOptions::fold_frozen_batchnorm): with norm_eval the training
@@ -97,14 +96,14 @@ struct BackboneConfig {
 /// The BEVFormer-style encoder GKT and BEVFormer share: temporal
 /// self-attention, spatial cross-attention over pillar anchors, FFN.
 struct BevEncoderConfig {
-  int num_layers = 1;              ///< encoder layers
-  int num_points_in_pillar = 4;    ///< z anchors per BEV cell
+  int num_layers = 1;                      ///< encoder layers
+  int num_points_in_pillar = 4;            ///< z anchors per BEV cell
   std::vector<double> z_range{-2.0, 2.0};  ///< pillar anchor z range, metres
-  int ffn_dims = 512;              ///< FFN hidden width
+  int ffn_dims = 512;                      ///< FFN hidden width
   double dropout = 0.1;
-  bool use_can_bus = true;         ///< add can_bus MLP to the BEV queries
-  int tsa_heads = 8;               ///< temporal self-attention heads
-  int tsa_points = 4;              ///< temporal self-attention points
+  bool use_can_bus = true;  ///< add can_bus MLP to the BEV queries
+  int tsa_heads = 8;        ///< temporal self-attention heads
+  int tsa_points = 4;       ///< temporal self-attention points
 
   template <class V>
   void visit_encoder(V& v) {
@@ -120,8 +119,8 @@ struct BevEncoderConfig {
   /// Checked only for the chosen kind (ViewTransformerConfig::validate).
   void check_encoder(const config::Key& k, int embed_dims) const {
     config::require(num_layers >= 1, k / "num_layers", "must be >= 1, got ", num_layers);
-    config::require(num_points_in_pillar >= 1, k / "num_points_in_pillar",
-                    "must be >= 1, got ", num_points_in_pillar);
+    config::require(num_points_in_pillar >= 1, k / "num_points_in_pillar", "must be >= 1, got ",
+                    num_points_in_pillar);
     config::require(z_range.size() == 2 && z_range[0] < z_range[1], k / "z_range",
                     "expected [zmin, zmax] with zmin < zmax");
     config::require(dropout >= 0 && dropout < 1, k / "dropout", "expected [0, 1), got ", dropout);
@@ -163,10 +162,10 @@ struct BevFormerConfig : BevEncoderConfig {
   void check(const config::Key& k, int embed_dims) const {
     check_encoder(k, embed_dims);
     config::require(deform_points % num_points_in_pillar == 0, k / "deform_points",
-                    "must be a multiple of num_points_in_pillar (", num_points_in_pillar,
-                    "), got ", deform_points);
-    config::require(embed_dims % deform_heads == 0, k / "deform_heads",
-                    "must divide embed_dims (", embed_dims, "), got ", deform_heads);
+                    "must be a multiple of num_points_in_pillar (", num_points_in_pillar, "), got ",
+                    deform_points);
+    config::require(embed_dims % deform_heads == 0, k / "deform_heads", "must divide embed_dims (",
+                    embed_dims, "), got ", deform_heads);
   }
 };
 
@@ -175,8 +174,8 @@ struct LssConfig {
   /// Depth bins [min, max, step] metres.
   std::vector<double> dbound{1.0, 35.0, 0.5};
   std::vector<double> z_range{-10.0, 10.0};  ///< pooling z range, metres
-  int downsample = 2;   ///< pooling grid = BEV x this, then a strided conv
-  int aspp_mid = 96;    ///< DepthNet ASPP mid channels
+  int downsample = 2;                        ///< pooling grid = BEV x this, then a strided conv
+  int aspp_mid = 96;                         ///< DepthNet ASPP mid channels
   bool voxel_trunc = false;  ///< MapTRv2's voxel index: truncate toward zero (not floor)
   LssGeometry geometry = LssGeometry::kModelFrame;  ///< frustum + DepthNet camera inputs
 
@@ -193,8 +192,8 @@ struct LssConfig {
       "cam2ego, ego->lidar, original intrinsics)");
   }
   void check(const config::Key& k) const {
-    config::require(dbound.size() == 3 && dbound[0] > 0 && dbound[1] > dbound[0] &&
-                        dbound[2] > 0, k / "dbound", "expected [min > 0, max > min, step > 0]");
+    config::require(dbound.size() == 3 && dbound[0] > 0 && dbound[1] > dbound[0] && dbound[2] > 0,
+                    k / "dbound", "expected [min > 0, max > min, step > 0]");
     config::require(z_range.size() == 2 && z_range[0] < z_range[1], k / "z_range",
                     "expected [zmin, zmax] with zmin < zmax");
     config::require(downsample == 1 || downsample == 2, k / "downsample", "expected 1 or 2, got ",
@@ -225,8 +224,9 @@ struct ViewTransformerConfig {
     // The keys of the one-section layout this replaced.
     for (const char* k : {"num_layers", "num_points_in_pillar", "z_range", "ffn_dims", "dropout",
                           "use_can_bus", "tsa_heads", "tsa_points"}) {
-      v.moved(k, k == std::string("z_range") ? "gkt.z_range / bevformer.z_range (lss.z_range for LSS pooling)"
-                                             : (std::string("gkt.") + k + " / bevformer." + k).c_str());
+      v.moved(k, k == std::string("z_range")
+                     ? "gkt.z_range / bevformer.z_range (lss.z_range for LSS pooling)"
+                     : (std::string("gkt.") + k + " / bevformer." + k).c_str());
     }
     v.moved("gkt_kernel", "gkt.kernel");
     v.moved("deform_heads", "bevformer.deform_heads");
@@ -253,8 +253,8 @@ struct ViewTransformerConfig {
 /// fused into the current one by deformable self-attention or a GRU.
 struct FusionConfig {
   TemporalFusionKind kind = TemporalFusionKind::kNone;
-  int num_heads = 8;    ///< self-attention heads
-  int num_points = 4;   ///< self-attention sampling points
+  int num_heads = 8;   ///< self-attention heads
+  int num_points = 4;  ///< self-attention sampling points
   double dropout = 0.1;
 
   template <class V>
@@ -276,7 +276,7 @@ struct FusionConfig {
 /// MapTR decoder.
 struct DecoderConfig {
   int num_heads = 8;
-  int num_points = 4;        ///< deformable cross-attention points per head
+  int num_points = 4;  ///< deformable cross-attention points per head
   int ffn_dims = 512;
   double dropout = 0.1;
   bool decoupled_self_attention = false;  ///< MapTRv2 inter-instance + intra-instance attention
@@ -305,12 +305,12 @@ struct DecoderConfig {
 
 /// VPPSM: vector point pre-selection (decision 3).
 struct VppsmConfig {
-  bool enabled = true;              ///< off = MapTR's learned queries and reference points
-  bool position_encoding = true;    ///< geometric PE M_g (the "PE" ablation row)
-  bool weight_module = true;        ///< H_w: 1x1 conv over the instance maps before top-k
+  bool enabled = true;            ///< off = MapTR's learned queries and reference points
+  bool position_encoding = true;  ///< geometric PE M_g (the "PE" ablation row)
+  bool weight_module = true;      ///< H_w: 1x1 conv over the instance maps before top-k
   PointOrder point_order = PointOrder::kPrincipalAxis;
-  int trunk_width = 64;             ///< θ_p ResNet-18 stem width (stages: w, 2w, 4w)
-  int head_channels = 128;          ///< hidden width of the instance / semantic heads
+  int trunk_width = 64;     ///< θ_p ResNet-18 stem width (stages: w, 2w, 4w)
+  int head_channels = 128;  ///< hidden width of the instance / semantic heads
 
   template <class V>
   void visit(V& v) {
@@ -352,7 +352,7 @@ struct GridMaskConfig {
 /// One-to-many hybrid queries (decision 6), training only. K, the number of
 /// ground-truth repeats of their matching, is a loss key (loss.one2many.repeats).
 struct HybridConfig {
-  int num_queries = 0;   ///< T extra instance queries (0 = off)
+  int num_queries = 0;  ///< T extra instance queries (0 = off)
 
   template <class V>
   void visit(V& v) {
@@ -388,10 +388,10 @@ struct ModelConfig {
   int num_queries = 50;          ///< one-to-one instance queries
   int num_points_per_line = 20;  ///< point queries per instance
   int num_decoder_layers = 6;
-  int contrastive_dims = 256;    ///< AIFCL embedding head width (0 = no head)
+  int contrastive_dims = 256;  ///< AIFCL embedding head width (0 = no head)
   FusionConfig fusion;
   BackboneConfig backbone;
-  int fpn_out_levels = 1;        ///< FPN outputs (extra levels by stride-2 max-pool)
+  int fpn_out_levels = 1;  ///< FPN outputs (extra levels by stride-2 max-pool)
   ViewTransformerConfig view_transformer;
   DecoderConfig decoder;
   VppsmConfig vppsm;
@@ -421,10 +421,10 @@ struct ModelConfig {
     config::require(embed_dims > 0 && embed_dims % 8 == 0, k / "embed_dims",
                     "must be a positive multiple of 8, got ", embed_dims);
     config::require(num_queries > 0, k / "num_queries", "must be > 0, got ", num_queries);
-    config::require(num_points_per_line >= 2, k / "num_points_per_line",
-                    "must be >= 2, got ", num_points_per_line);
-    config::require(num_decoder_layers >= 1, k / "num_decoder_layers",
-                    "must be >= 1, got ", num_decoder_layers);
+    config::require(num_points_per_line >= 2, k / "num_points_per_line", "must be >= 2, got ",
+                    num_points_per_line);
+    config::require(num_decoder_layers >= 1, k / "num_decoder_layers", "must be >= 1, got ",
+                    num_decoder_layers);
     config::require(contrastive_dims >= 0, k / "contrastive_dims", "must be >= 0, got ",
                     contrastive_dims);
     config::require(fpn_out_levels >= static_cast<int>(backbone.out_indices.size()),

@@ -86,8 +86,8 @@ ResNetImpl::ResNetImpl(const ResNetOptions& options) : options_(options) {
   TORCH_CHECK(options.num_stages() >= 1 && options.num_stages() <= 4,
               "ResNet: expected 1..4 stages, got ", options.num_stages());
   const bool bottleneck = depth == 50;
-  const std::vector<int> blocks = depth == 18 ? std::vector<int>{2, 2, 2, 2}
-                                              : std::vector<int>{3, 4, 6, 3};
+  const std::vector<int> blocks =
+      depth == 18 ? std::vector<int>{2, 2, 2, 2} : std::vector<int>{3, 4, 6, 3};
   const int64_t w0 = options.base_width();
   conv1 = register_module("conv1", conv(options.in_channels(), w0, 7, 2, 3));
   bn1 = register_module("bn1", nn::BatchNorm2d(w0));
@@ -105,8 +105,8 @@ ResNetImpl::ResNetImpl(const ResNetOptions& options) : options_(options) {
     stage_channels_.push_back(in_ch);
   }
   for (int i : options.out_indices()) {
-    TORCH_CHECK(i >= 0 && i < options.num_stages(), "ResNet: out index ", i,
-                " outside the ", options.num_stages(), " built stages");
+    TORCH_CHECK(i >= 0 && i < options.num_stages(), "ResNet: out index ", i, " outside the ",
+                options.num_stages(), " built stages");
   }
   // torchvision init: kaiming-normal (fan_out, relu) convs, BN weight 1 bias 0.
   for (auto& m : modules(/*include_self=*/false)) {
@@ -183,8 +183,8 @@ void ResNetImpl::train(bool on) {
 }
 
 std::vector<torch::Tensor> ResNetImpl::forward(const torch::Tensor& x) {
-  TORCH_CHECK(x.dim() == 4 && x.size(1) == options_.in_channels(),
-              "ResNet: expected [N, ", options_.in_channels(), ", H, W], got ", x.sizes());
+  TORCH_CHECK(x.dim() == 4 && x.size(1) == options_.in_channels(), "ResNet: expected [N, ",
+              options_.in_channels(), ", H, W], got ", x.sizes());
   const bool fold = folded();
   // The per-forward fold of frozen BNs, channels-last from the stem on
   // (oneDNN's NHWC kernels, forward and backward, are the faster ones here).

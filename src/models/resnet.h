@@ -85,7 +85,7 @@ class ResNetBlockImpl : public torch::nn::Module {
   int64_t out_channels_;
   std::vector<std::pair<torch::nn::Conv2d, torch::nn::BatchNorm2d>> pairs_;
   std::vector<FoldedConv> folded_;  ///< one per pair once folded, else empty
-  bool fold_frozen_ = false;          ///< fold frozen BNs in every forward
+  bool fold_frozen_ = false;        ///< fold frozen BNs in every forward
 };
 TORCH_MODULE(ResNetBlock);
 

@@ -34,8 +34,8 @@ CameraQueries camera_queries(const torch::Tensor& hit /*bool [B, N, Q]*/) {
   CameraQueries cq;
   cq.index = Q >= S ? order.narrow(-1, 0, S) : torch::zeros({B, N, S}, counts.options());
   cq.flat_query = cq.index + (torch::arange(B, counts.options()) * Q).view({B, 1, 1});
-  cq.valid = (torch::arange(S, counts.options()).view({1, 1, S}) < counts.unsqueeze(-1))
-                 .to(torch::kFloat);
+  cq.valid =
+      (torch::arange(S, counts.options()).view({1, 1, S}) < counts.unsqueeze(-1)).to(torch::kFloat);
   return cq;
 }
 
@@ -49,11 +49,10 @@ torch::Tensor gather_queries(const torch::Tensor& t, const CameraQueries& cq, bo
   std::vector<int64_t> shape{B, N, S};
   const auto rest = t.sizes().slice(per_camera ? 3 : 2);
   shape.insert(shape.end(), rest.begin(), rest.end());
-  return t.numel() == 0
-             ? torch::zeros(shape, t.options())
-             : t.reshape({per_camera ? B * N * Q : B * Q, -1})
-                   .index_select(0, rows.flatten())
-                   .reshape(shape);
+  return t.numel() == 0 ? torch::zeros(shape, t.options())
+                        : t.reshape({per_camera ? B * N * Q : B * Q, -1})
+                              .index_select(0, rows.flatten())
+                              .reshape(shape);
 }
 
 }  // namespace
@@ -90,8 +89,8 @@ PillarProjection project_pillars(const torch::Tensor& anchors, const torch::Tens
   auto uv = p.narrow(-1, 0, 2) / depth.clamp_min(eps).unsqueeze(-1);
   auto size = torch::tensor({static_cast<double>(img_w), static_cast<double>(img_h)}, uv.options());
   uv = uv / size;
-  auto inside = front & (uv.select(-1, 0) > 0) & (uv.select(-1, 0) < 1) &
-                (uv.select(-1, 1) > 0) & (uv.select(-1, 1) < 1);
+  auto inside = front & (uv.select(-1, 0) > 0) & (uv.select(-1, 0) < 1) & (uv.select(-1, 1) > 0) &
+                (uv.select(-1, 1) < 1);
   // Far-away or behind-camera anchors may project to huge values; they are
   // masked out, but the kernels need finite coordinates.
   uv = torch::where(front.unsqueeze(-1), uv, torch::full_like(uv, -2.0)).clamp(-2.0, 3.0);
@@ -104,8 +103,8 @@ SpatialCrossAttentionImpl::SpatialCrossAttentionImpl(const SpatialCrossAttention
   if (o.kind() == SamplingKind::kGkt) {
     TORCH_CHECK(C % Z == 0, "SpatialCrossAttention: embed_dims ", C,
                 " not divisible by the anchors (GKT heads) ", Z);
-    attention_weights = register_module(
-        "attention_weights", Linear(C, Z * L * o.kernel_h() * o.kernel_w()));
+    attention_weights =
+        register_module("attention_weights", Linear(C, Z * L * o.kernel_h() * o.kernel_w()));
   } else {
     TORCH_CHECK(C % o.num_heads() == 0 && o.num_points() % Z == 0,
                 "SpatialCrossAttention: bad deformable heads / points ", o.num_heads(), " / ",
@@ -156,7 +155,8 @@ torch::Tensor SpatialCrossAttentionImpl::forward(const torch::Tensor& query,
     const int64_t K = o.kernel_h() * o.kernel_w();
     auto v = value_proj(value).reshape({B * N, value.size(1), Z, C / Z});
     auto w = softmax_last(attention_weights(query).reshape({B, Q, Z, L, K}));
-    w = gather_queries(w, cq, /*per_camera=*/false) * cq.valid.to(w.scalar_type()).view({B, N, S, 1, 1, 1});
+    w = gather_queries(w, cq, /*per_camera=*/false) *
+        cq.valid.to(w.scalar_type()).view({B, N, S, 1, 1, 1});
     auto ref = gather_queries(proj.uv, cq, /*per_camera=*/true);
     out = ops::gkt_sample(v, spatial_shapes, level_start_index, ref.reshape({B * N, S, Z, 2}),
                           w.reshape({B * N, S, Z, L, K}),
@@ -166,7 +166,8 @@ torch::Tensor SpatialCrossAttentionImpl::forward(const torch::Tensor& query,
     auto offsets = gather_queries(sampling_offsets(query).reshape({B, Q, H, L, Z, P / Z, 2}), cq,
                                   /*per_camera=*/false);
     auto w = softmax_last(attention_weights(query).reshape({B, Q, H, L * P}));
-    w = gather_queries(w, cq, /*per_camera=*/false) * cq.valid.to(w.scalar_type()).view({B, N, S, 1, 1});
+    w = gather_queries(w, cq, /*per_camera=*/false) *
+        cq.valid.to(w.scalar_type()).view({B, N, S, 1, 1});
     auto wh = torch::stack({spatial_shapes.select(1, 1), spatial_shapes.select(1, 0)}, -1)
                   .to(query.options())
                   .reshape({1, 1, 1, 1, L, 1, 1, 2});

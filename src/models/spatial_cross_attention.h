@@ -68,8 +68,8 @@ class SpatialCrossAttentionImpl : public torch::nn::Module {
   /// camera / level embeddings added); spatial_shapes int64 [L, 2];
   /// level_start_index int64 [L]; proj from project_pillars. → [B, Q, C].
   torch::Tensor forward(const torch::Tensor& query, const torch::Tensor& value,
-                        const torch::Tensor& spatial_shapes,
-                        const torch::Tensor& level_start_index, const PillarProjection& proj);
+                        const torch::Tensor& spatial_shapes, const torch::Tensor& level_start_index,
+                        const PillarProjection& proj);
 
   Linear attention_weights{nullptr}, sampling_offsets{nullptr}, value_proj{nullptr},
       out_proj{nullptr};

@@ -21,14 +21,27 @@ struct Value;
 using ValuePtr = std::shared_ptr<Value>;
 
 struct Value {
-  enum Kind { kNone, kBool, kInt, kFloat, kStr, kTuple, kList, kDict, kGlobal, kTensor, kStorage,
-              kMark, kOther } kind = kNone;
+  enum Kind {
+    kNone,
+    kBool,
+    kInt,
+    kFloat,
+    kStr,
+    kTuple,
+    kList,
+    kDict,
+    kGlobal,
+    kTensor,
+    kStorage,
+    kMark,
+    kOther
+  } kind = kNone;
   int64_t i = 0;
   double f = 0;
-  std::string s;                                  // str, global "module.name", storage key
-  std::vector<ValuePtr> items;                    // tuple / list
+  std::string s;                // str, global "module.name", storage key
+  std::vector<ValuePtr> items;  // tuple / list
   std::vector<std::pair<ValuePtr, ValuePtr>> dict;
-  torch::Tensor tensor;                           // tensor, storage (1-D)
+  torch::Tensor tensor;  // tensor, storage (1-D)
 };
 
 ValuePtr make(Value::Kind k) {
@@ -53,21 +66,22 @@ class StateDictUnpickler {
     while (true) {
       const uint8_t op = byte();
       switch (op) {
-        case 0x80: byte(); break;                                   // PROTO
-        case '}': push(make(Value::kDict)); break;                  // EMPTY_DICT
-        case ']': push(make(Value::kList)); break;                  // EMPTY_LIST
-        case ')': push(make(Value::kTuple)); break;                 // EMPTY_TUPLE
+        case 0x80: byte(); break;                    // PROTO
+        case '}': push(make(Value::kDict)); break;   // EMPTY_DICT
+        case ']': push(make(Value::kList)); break;   // EMPTY_LIST
+        case ')': push(make(Value::kTuple)); break;  // EMPTY_TUPLE
         case 'N': push(make(Value::kNone)); break;
-        case 0x88: case 0x89: {                                     // NEWTRUE / NEWFALSE
+        case 0x88:
+        case 0x89: {  // NEWTRUE / NEWFALSE
           auto v = make(Value::kBool);
           v->i = op == 0x88;
           push(v);
           break;
         }
-        case 'K': push_int(byte()); break;                          // BININT1
-        case 'M': push_int(le(2)); break;                           // BININT2
-        case 'J': push_int(static_cast<int32_t>(le(4))); break;     // BININT
-        case 0x8a: {                                                // LONG1
+        case 'K': push_int(byte()); break;                       // BININT1
+        case 'M': push_int(le(2)); break;                        // BININT2
+        case 'J': push_int(static_cast<int32_t>(le(4))); break;  // BININT
+        case 0x8a: {                                             // LONG1
           const int n = byte();
           check(n <= 8, "LONG1 integer wider than 64 bits");
           uint64_t u = 0;
@@ -76,7 +90,7 @@ class StateDictUnpickler {
           push_int(static_cast<int64_t>(u));
           break;
         }
-        case 'G': {                                                 // BINFLOAT (big endian)
+        case 'G': {  // BINFLOAT (big endian)
           uint64_t bits = 0;
           for (int k = 0; k < 8; ++k) bits = (bits << 8) | byte();
           auto v = make(Value::kFloat);
@@ -84,19 +98,19 @@ class StateDictUnpickler {
           push(v);
           break;
         }
-        case 'X': {                                                 // BINUNICODE
+        case 'X': {  // BINUNICODE
           auto v = make(Value::kStr);
           v->s = bytes(le(4));
           push(v);
           break;
         }
-        case 0x8c: {                                                // SHORT_BINUNICODE
+        case 0x8c: {  // SHORT_BINUNICODE
           auto v = make(Value::kStr);
           v->s = bytes(byte());
           push(v);
           break;
         }
-        case 'c': {                                                 // GLOBAL
+        case 'c': {  // GLOBAL
           auto v = make(Value::kGlobal);
           // Two statements: the operands of + are evaluated in unspecified order.
           const std::string module = line();
@@ -107,56 +121,58 @@ class StateDictUnpickler {
           push(v);
           break;
         }
-        case 'q': memo_[byte()] = top(); break;                     // BINPUT
-        case 'r': memo_[le(4)] = top(); break;                      // LONG_BINPUT
-        case 'h': push(memo(byte())); break;                        // BINGET
-        case 'j': push(memo(le(4))); break;                         // LONG_BINGET
-        case '(': push(make(Value::kMark)); break;                  // MARK
-        case 't': {                                                 // TUPLE
+        case 'q': memo_[byte()] = top(); break;     // BINPUT
+        case 'r': memo_[le(4)] = top(); break;      // LONG_BINPUT
+        case 'h': push(memo(byte())); break;        // BINGET
+        case 'j': push(memo(le(4))); break;         // LONG_BINGET
+        case '(': push(make(Value::kMark)); break;  // MARK
+        case 't': {                                 // TUPLE
           auto v = make(Value::kTuple);
           v->items = pop_to_mark();
           push(v);
           break;
         }
-        case 0x85: case 0x86: case 0x87: {                          // TUPLE1..3
+        case 0x85:
+        case 0x86:
+        case 0x87: {  // TUPLE1..3
           auto v = make(Value::kTuple);
           v->items.resize(op - 0x84);
           for (size_t k = v->items.size(); k-- > 0;) v->items[k] = pop();
           push(v);
           break;
         }
-        case 'a': {                                                 // APPEND
+        case 'a': {  // APPEND
           auto x = pop();
           top()->items.push_back(x);
           break;
         }
-        case 'e': {                                                 // APPENDS
+        case 'e': {  // APPENDS
           auto xs = pop_to_mark();
           auto& l = top()->items;
           l.insert(l.end(), xs.begin(), xs.end());
           break;
         }
-        case 's': {                                                 // SETITEM
+        case 's': {  // SETITEM
           auto val = pop();
           auto key = pop();
           top()->dict.emplace_back(key, val);
           break;
         }
-        case 'u': {                                                 // SETITEMS
+        case 'u': {  // SETITEMS
           auto xs = pop_to_mark();
           check(xs.size() % 2 == 0, "odd SETITEMS");
           for (size_t k = 0; k < xs.size(); k += 2) top()->dict.emplace_back(xs[k], xs[k + 1]);
           break;
         }
-        case 'b': pop(); break;       // BUILD: OrderedDict's _metadata state, not needed
-        case 'Q': push(load_storage(pop())); break;                 // BINPERSID
-        case 'R': {                                                 // REDUCE
+        case 'b': pop(); break;  // BUILD: OrderedDict's _metadata state, not needed
+        case 'Q': push(load_storage(pop())); break;  // BINPERSID
+        case 'R': {                                  // REDUCE
           auto args = pop();
           auto fn = pop();
           push(reduce(fn, args));
           break;
         }
-        case '.': return pop();                                     // STOP
+        case '.': return pop();  // STOP
         default:
           DTCL_FAIL(ErrorKind::kData, path_, "unsupported pickle opcode 0x", std::hex,
                     static_cast<int>(op), " in data.pkl (not a state dict of tensors?)");
@@ -170,13 +186,20 @@ class StateDictUnpickler {
   // libtorch's (torch::pickle_save) type tag of a typed dict / list.
   // Nothing is ever called; REDUCE interprets these by name.
   static bool allowed_global(const std::string& g) {
-    static const char* const kAllowed[] = {
-        "collections.OrderedDict",   "torch._utils._rebuild_tensor_v2",
-        "torch._utils._rebuild_parameter", "torch.jit._pickle.restore_type_tag",
-        "torch.FloatStorage", "torch.DoubleStorage",
-        "torch.HalfStorage",         "torch.BFloat16Storage", "torch.LongStorage",
-        "torch.IntStorage",          "torch.ShortStorage",    "torch.CharStorage",
-        "torch.ByteStorage",         "torch.BoolStorage"};
+    static const char* const kAllowed[] = {"collections.OrderedDict",
+                                           "torch._utils._rebuild_tensor_v2",
+                                           "torch._utils._rebuild_parameter",
+                                           "torch.jit._pickle.restore_type_tag",
+                                           "torch.FloatStorage",
+                                           "torch.DoubleStorage",
+                                           "torch.HalfStorage",
+                                           "torch.BFloat16Storage",
+                                           "torch.LongStorage",
+                                           "torch.IntStorage",
+                                           "torch.ShortStorage",
+                                           "torch.CharStorage",
+                                           "torch.ByteStorage",
+                                           "torch.BoolStorage"};
     for (const char* a : kAllowed) {
       if (g == a) return true;
     }
@@ -233,18 +256,18 @@ class StateDictUnpickler {
   }
 
   ValuePtr load_storage(const ValuePtr& pid) {
-    check(pid->kind == Value::kTuple && pid->items.size() >= 5 &&
-              pid->items[0]->s == "storage" && pid->items[1]->kind == Value::kGlobal,
+    check(pid->kind == Value::kTuple && pid->items.size() >= 5 && pid->items[0]->s == "storage" &&
+              pid->items[1]->kind == Value::kGlobal,
           "unexpected persistent id");
     const std::string& type = pid->items[1]->s;
     const std::string& key = pid->items[2]->s;
     const int64_t numel = pid->items[4]->i;
     static const std::map<std::string, c10::ScalarType> kTypes = {
-        {"torch.FloatStorage", c10::kFloat},   {"torch.DoubleStorage", c10::kDouble},
-        {"torch.HalfStorage", c10::kHalf},     {"torch.BFloat16Storage", c10::kBFloat16},
-        {"torch.LongStorage", c10::kLong},     {"torch.IntStorage", c10::kInt},
-        {"torch.ShortStorage", c10::kShort},   {"torch.CharStorage", c10::kChar},
-        {"torch.ByteStorage", c10::kByte},     {"torch.BoolStorage", c10::kBool}};
+        {"torch.FloatStorage", c10::kFloat}, {"torch.DoubleStorage", c10::kDouble},
+        {"torch.HalfStorage", c10::kHalf},   {"torch.BFloat16Storage", c10::kBFloat16},
+        {"torch.LongStorage", c10::kLong},   {"torch.IntStorage", c10::kInt},
+        {"torch.ShortStorage", c10::kShort}, {"torch.CharStorage", c10::kChar},
+        {"torch.ByteStorage", c10::kByte},   {"torch.BoolStorage", c10::kBool}};
     auto t = kTypes.find(type);
     DTCL_CHECK(t != kTypes.end(), ErrorKind::kData, path_, "unsupported storage type ", type);
     auto cached = storages_.find(key);
@@ -274,9 +297,10 @@ class StateDictUnpickler {
       check(args->items.size() >= 4 && args->items[0]->kind == Value::kStorage, "bad tensor");
       auto v = make(Value::kTensor);
       v->s = args->items[0]->s;  // its storage's record, data/<key>
-      v->tensor = args->items[0]->tensor
-                      .as_strided(ints(args->items[2]), ints(args->items[3]), args->items[1]->i)
-                      .clone();
+      v->tensor =
+          args->items[0]
+              ->tensor.as_strided(ints(args->items[2]), ints(args->items[3]), args->items[1]->i)
+              .clone();
       return v;
     }
     if (fn->s == "torch._utils._rebuild_parameter") {
@@ -356,8 +380,8 @@ std::map<std::string, torch::Tensor> read_state_dict(const std::string& path) {
     root = StateDictUnpickler(path, *reader).run();
   } catch (const c10::Error& e) {
     if (damaged.empty()) {
-      DTCL_FAIL(ErrorKind::kData, path, "cannot read the torch.save archive: ",
-                e.what_without_backtrace());
+      DTCL_FAIL(ErrorKind::kData, path,
+                "cannot read the torch.save archive: ", e.what_without_backtrace());
     }
   } catch (const std::exception&) {
     if (damaged.empty()) throw;

@@ -20,8 +20,8 @@ namespace dtcl::models {
 std::map<std::string, torch::Tensor> read_state_dict(const std::string& path);
 
 struct LoadReport {
-  int loaded = 0;                        ///< tensors copied
-  std::vector<std::string> skipped;      ///< file keys dropped by ignore_prefixes
+  int loaded = 0;                    ///< tensors copied
+  std::vector<std::string> skipped;  ///< file keys dropped by ignore_prefixes
 };
 
 /// Copies every tensor of `path` into the same-named parameter or buffer of

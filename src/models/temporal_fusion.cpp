@@ -15,17 +15,19 @@ torch::Tensor align_bev(const torch::Tensor& prev, const torch::Tensor& prev2cur
   auto o = prev.options();
   auto c = bev_cell_centres(H, W, o);  // [HW, 2] normalised
   const Range2d range = Range2d::from_pc_range(pc);
-  const auto m = denormalize_points(c, range);                          // [HW, 2] metres
-  auto hom = torch::stack({m.select(1, 0), m.select(1, 1), torch::ones({m.size(0)}, o)}, 0);  // [3, HW]
+  const auto m = denormalize_points(c, range);  // [HW, 2] metres
+  auto hom =
+      torch::stack({m.select(1, 0), m.select(1, 1), torch::ones({m.size(0)}, o)}, 0);  // [3, HW]
   auto cur2prev = torch::inverse(prev2cur.to(o));
-  auto p = torch::matmul(cur2prev, hom.unsqueeze(0));                   // [B, 3, HW]
+  auto p = torch::matmul(cur2prev, hom.unsqueeze(0));  // [B, 3, HW]
   // grid_sample coordinates in [-1, 1] (align_corners = false).
   const auto uv = normalize_points(p.narrow(1, 0, 2).transpose(1, 2), range);  // [B, HW, 2]
   auto grid = (uv * 2.0 - 1.0).reshape({B, H, W, 2});
-  return nn::functional::grid_sample(prev, grid, nn::functional::GridSampleFuncOptions()
-                                                     .mode(torch::kBilinear)
-                                                     .padding_mode(torch::kZeros)
-                                                     .align_corners(false));
+  return nn::functional::grid_sample(prev, grid,
+                                     nn::functional::GridSampleFuncOptions()
+                                         .mode(torch::kBilinear)
+                                         .padding_mode(torch::kZeros)
+                                         .align_corners(false));
 }
 
 TemporalFusionImpl::TemporalFusionImpl(const TemporalFusionOptions& o) : options_(o) {
@@ -47,8 +49,8 @@ torch::Tensor TemporalFusionImpl::forward(const torch::Tensor& cur, const torch:
   const auto& o = options_;
   TORCH_CHECK(cur.dim() == 4 && cur.size(1) == o.embed_dims() && cur.size(2) == o.bev_h() &&
                   cur.size(3) == o.bev_w(),
-              "TemporalFusion: expected cur [B, ", o.embed_dims(), ", ", o.bev_h(), ", ",
-              o.bev_w(), "], got ", cur.sizes());
+              "TemporalFusion: expected cur [B, ", o.embed_dims(), ", ", o.bev_h(), ", ", o.bev_w(),
+              "], got ", cur.sizes());
   auto aligned = prev.defined() ? align_bev(prev, prev2cur, o.pc_range()) : cur;
   if (o.gru()) {
     // ConvGRU with the aligned history as hidden state and the current BEV as input.

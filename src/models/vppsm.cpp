@@ -25,11 +25,10 @@ nn::Conv2d identity_1x1(int64_t n) {
 }
 
 torch::Tensor upsample_to(const torch::Tensor& x, int64_t h, int64_t w) {
-  return torch::nn::functional::interpolate(
-      x, torch::nn::functional::InterpolateFuncOptions()
-             .size(std::vector<int64_t>{h, w})
-             .mode(torch::kBilinear)
-             .align_corners(true));
+  return torch::nn::functional::interpolate(x, torch::nn::functional::InterpolateFuncOptions()
+                                                   .size(std::vector<int64_t>{h, w})
+                                                   .mode(torch::kBilinear)
+                                                   .align_corners(true));
 }
 
 }  // namespace
@@ -68,7 +67,8 @@ torch::Tensor principal_axis_order(const torch::Tensor& points, double x_range, 
   auto sxy = (c.select(-1, 0) * c.select(-1, 1)).sum(-1);
   // Major-axis angle of the 2×2 covariance.
   auto theta = 0.5 * torch::atan2(2.0 * sxy, sxx - syy);
-  auto proj = c.select(-1, 0) * theta.cos().unsqueeze(-1) + c.select(-1, 1) * theta.sin().unsqueeze(-1);
+  auto proj =
+      c.select(-1, 0) * theta.cos().unsqueeze(-1) + c.select(-1, 1) * theta.sin().unsqueeze(-1);
   return std::get<1>(proj.sort(-1, /*descending=*/false));
 }
 
@@ -87,8 +87,8 @@ VppsmImpl::VppsmImpl(const VppsmOptions& o) : options_(o) {
   inst_head = register_module("inst_head", instance_head(C, o.head_channels(), o.num_instances()));
   sem_head = register_module("sem_head", instance_head(C, o.head_channels(), o.num_classes() + 1));
   if (o.num_o2m_instances() > 0) {
-    o2m_head = register_module("o2m_head",
-                               instance_head(C, o.head_channels(), o.num_o2m_instances()));
+    o2m_head =
+        register_module("o2m_head", instance_head(C, o.head_channels(), o.num_o2m_instances()));
   }
   if (o.weight_module()) {
     weight = register_module("weight", identity_1x1(o.num_instances()));
@@ -124,8 +124,8 @@ VppsmSelection VppsmImpl::select(const torch::Tensor& maps, nn::Conv2d w,
 
 VppsmOutput VppsmImpl::forward(const torch::Tensor& bev, const std::vector<double>& pc_range,
                                bool one_to_many) {
-  TORCH_CHECK(bev.dim() == 4 && bev.size(1) == options_.embed_dims(),
-              "Vppsm: expected bev [B, ", options_.embed_dims(), ", H, W], got ", bev.sizes());
+  TORCH_CHECK(bev.dim() == 4 && bev.size(1) == options_.embed_dims(), "Vppsm: expected bev [B, ",
+              options_.embed_dims(), ", H, W], got ", bev.sizes());
   TORCH_CHECK(pc_range.size() == 4, "Vppsm: expected pc_range of 4 values");
   const int64_t H = bev.size(2), W = bev.size(3);
   auto feats = trunk->forward(bev);  // x1 [B, w, H/2, W/2], x2 [B, 4w, H/8, W/8]

@@ -24,9 +24,10 @@
 namespace dtcl::models {
 
 struct VppsmOptions {
-  VppsmOptions(int64_t embed_dims, int64_t num_instances, int64_t num_points,
-               int64_t num_classes)
-      : embed_dims_(embed_dims), num_instances_(num_instances), num_points_(num_points),
+  VppsmOptions(int64_t embed_dims, int64_t num_instances, int64_t num_points, int64_t num_classes)
+      : embed_dims_(embed_dims),
+        num_instances_(num_instances),
+        num_points_(num_points),
         num_classes_(num_classes) {}
   TORCH_ARG(int64_t, embed_dims);
   /// Q one-to-one instance maps.
@@ -55,11 +56,11 @@ struct VppsmSelection {
 };
 
 struct VppsmOutput {
-  VppsmSelection o2o, o2m;      ///< o2m undefined when T = 0
-  torch::Tensor instance_maps;  ///< [B, Q, H, W] logits (Map_inst)
+  VppsmSelection o2o, o2m;          ///< o2m undefined when T = 0
+  torch::Tensor instance_maps;      ///< [B, Q, H, W] logits (Map_inst)
   torch::Tensor o2m_instance_maps;  ///< [B, T, H, W]; undefined when T = 0
-  torch::Tensor semantic_logits;  ///< [B, C_cls + 1, H, W]
-  torch::Tensor f_pos;          ///< [B, C, H, W]
+  torch::Tensor semantic_logits;    ///< [B, C_cls + 1, H, W]
+  torch::Tensor f_pos;              ///< [B, C, H, W]
 };
 
 /// The Up block: upsample `low` bilinearly (align_corners) to `high`'s size,

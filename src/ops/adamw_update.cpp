@@ -27,16 +27,15 @@ void adamw_update(const at::Tensor& param, const at::Tensor& grad, const at::Ten
   TORCH_CHECK(s.step >= 1, "adamw_update: step counts from 1, got ", s.step);
   for (const at::Tensor* t : {&grad, &exp_avg, &exp_avg_sq}) {
     TORCH_CHECK(t->sizes() == param.sizes() && t->scalar_type() == param.scalar_type(),
-                "adamw_update: expected grad and moments of the parameter's shape ",
-                param.sizes(), " and dtype ", param.scalar_type(), ", got ", t->sizes(), " ",
-                t->scalar_type());
+                "adamw_update: expected grad and moments of the parameter's shape ", param.sizes(),
+                " and dtype ", param.scalar_type(), ", got ", t->sizes(), " ", t->scalar_type());
   }
   const double decay = 1 - s.lr * s.weight_decay;
   const double sqrt_bias2 = std::sqrt(1 - std::pow(s.beta2, static_cast<double>(s.step)));
   const double neg_step = -(s.lr / (1 - std::pow(s.beta1, static_cast<double>(s.step))));
   const bool layout_ok = fast_layout(param, grad, exp_avg, exp_avg_sq);
-  const bool fast = impl == KernelImpl::kAuto ? layout_ok
-                                              : use_fast_kernel(impl, param, "adamw_update");
+  const bool fast =
+      impl == KernelImpl::kAuto ? layout_ok : use_fast_kernel(impl, param, "adamw_update");
   if (fast) {
     TORCH_CHECK(layout_ok, "adamw_update: the fast kernel takes contiguous float32 CPU tensors");
     // ATen rounds each double scalar to the tensor's float before its kernel.

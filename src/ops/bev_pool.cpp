@@ -16,8 +16,8 @@ constexpr const char* kOp = "bev_pool";
 at::Tensor voxel_ids(const at::Tensor& coords, const BevPoolGrid& g) {
   const at::Tensor x = coords.select(1, 0), y = coords.select(1, 1);
   const at::Tensor z = coords.select(1, 2), b = coords.select(1, 3);
-  const at::Tensor inside = (x >= 0) & (x < g.nx) & (y >= 0) & (y < g.ny) & (z >= 0) &
-                            (z < g.nz) & (b >= 0) & (b < g.batch);
+  const at::Tensor inside = (x >= 0) & (x < g.nx) & (y >= 0) & (y < g.ny) & (z >= 0) & (z < g.nz) &
+                            (b >= 0) & (b < g.batch);
   const at::Tensor id = ((b * g.nz + z) * g.nx + x) * g.ny + y;
   return at::where(inside, id, at::full_like(id, -1));
 }
@@ -25,9 +25,9 @@ at::Tensor voxel_ids(const at::Tensor& coords, const BevPoolGrid& g) {
 at::Tensor reference(const at::Tensor& features, const at::Tensor& ids, const BevPoolGrid& g) {
   const int64_t C = features.size(1);
   const at::Tensor kept = at::nonzero(ids >= 0).view({-1});
-  const at::Tensor grid = at::zeros({g.batch * g.nz * g.nx * g.ny, C}, features.options())
-                              .index_add(0, ids.index_select(0, kept),
-                                         features.index_select(0, kept));
+  const at::Tensor grid =
+      at::zeros({g.batch * g.nz * g.nx * g.ny, C}, features.options())
+          .index_add(0, ids.index_select(0, kept), features.index_select(0, kept));
   return grid.view({g.batch, g.nz, g.nx, g.ny, C}).permute({0, 4, 1, 2, 3}).contiguous();
 }
 
@@ -54,8 +54,8 @@ at::Tensor grid_view(const at::Tensor& flat, const BevPoolGrid& g) {
 at::Tensor bev_pool(const at::Tensor& features, const at::Tensor& coords, const BevPoolGrid& grid,
                     KernelImpl impl) {
   TORCH_CHECK(features.dim() == 2, kOp, ": expected features [N, C], got ", features.sizes());
-  TORCH_CHECK(at::isFloatingType(features.scalar_type()), kOp,
-              ": expected floating features, got ", features.scalar_type());
+  TORCH_CHECK(at::isFloatingType(features.scalar_type()), kOp, ": expected floating features, got ",
+              features.scalar_type());
   check_coords(kOp, coords, features.size(0), features, grid);
   const at::Tensor ids = voxel_ids(coords, grid);
   if (use_fast_kernel(impl, features, kOp)) {
@@ -72,9 +72,9 @@ at::Tensor bev_pool_depth(const at::Tensor& depth, const at::Tensor& context,
   TORCH_CHECK(at::isFloatingType(depth.scalar_type()), op, ": expected floating depth, got ",
               depth.scalar_type());
   const int64_t M = depth.size(0), h = depth.size(2), w = depth.size(3);
-  TORCH_CHECK(context.dim() == 4 && context.size(0) == M && context.size(2) == h &&
-                  context.size(3) == w,
-              op, ": expected context [", M, ", C, ", h, ", ", w, "], got ", context.sizes());
+  TORCH_CHECK(
+      context.dim() == 4 && context.size(0) == M && context.size(2) == h && context.size(3) == w,
+      op, ": expected context [", M, ", C, ", h, ", ", w, "], got ", context.sizes());
   TORCH_CHECK(context.scalar_type() == depth.scalar_type() && context.device() == depth.device(),
               op, ": expected depth and context of one dtype on one device, got ",
               depth.scalar_type(), " and ", context.scalar_type());

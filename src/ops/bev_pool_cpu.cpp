@@ -156,9 +156,9 @@ struct BevPoolFunction : torch::autograd::Function<BevPoolFunction> {
     at::Tensor out = at::empty({batch, C, cells}, f.options());
     AT_DISPATCH_FLOATING_TYPES(f.scalar_type(), "bev_pool_fast_forward", [&] {
       const scalar_t* fp = f.data_ptr<scalar_t>();
-      pool_forward<scalar_t>(csr, batch, cells, C,
-                             [&](int64_t n) { return std::make_pair(fp + n * C, scalar_t(1)); },
-                             out.data_ptr<scalar_t>());
+      pool_forward<scalar_t>(
+          csr, batch, cells, C, [&](int64_t n) { return std::make_pair(fp + n * C, scalar_t(1)); },
+          out.data_ptr<scalar_t>());
     });
     return out;
   }
@@ -172,8 +172,8 @@ struct BevPoolFunction : torch::autograd::Function<BevPoolFunction> {
     const at::Tensor g = grad_outputs[0].contiguous();
     const int64_t C = g.size(1);
     // Dropped points get zero rows; kept rows are overwritten below.
-    at::Tensor grad_features = csr.point.size(0) == N ? at::empty({N, C}, g.options())
-                                                      : at::zeros({N, C}, g.options());
+    at::Tensor grad_features =
+        csr.point.size(0) == N ? at::empty({N, C}, g.options()) : at::zeros({N, C}, g.options());
     AT_DISPATCH_FLOATING_TYPES(g.scalar_type(), "bev_pool_fast_backward", [&] {
       scalar_t* gf = grad_features.data_ptr<scalar_t>();
       for_each_point_grad<scalar_t>(csr, batch, cells, C, g.data_ptr<scalar_t>(),
@@ -196,8 +196,8 @@ struct DepthPointIndex {
 template <typename scalar_t>
 void depth_context_backward(const VoxelCsr& csr, int64_t batch, int64_t cells,
                             const DepthPointIndex& ix, const at::Tensor& depth,
-                            const at::Tensor& ctx_cl, const at::Tensor& g,
-                            at::Tensor& grad_depth, at::Tensor& grad_context) {
+                            const at::Tensor& ctx_cl, const at::Tensor& g, at::Tensor& grad_depth,
+                            at::Tensor& grad_context) {
   const int64_t C = g.size(1), M = depth.size(0);
   const scalar_t* dp = depth.data_ptr<scalar_t>();
   const scalar_t* cp = ctx_cl.data_ptr<scalar_t>();
@@ -292,7 +292,8 @@ struct BevPoolDepthFunction : torch::autograd::Function<BevPoolDepthFunction> {
     const at::Tensor g = grad_outputs[0].contiguous();
     const DepthPointIndex ix{d.size(1), d.size(2) * d.size(3)};
     at::Tensor grad_depth = at::zeros_like(d);
-    at::Tensor grad_context = at::empty(ctx->saved_data["context_sizes"].toIntVector(), g.options());
+    at::Tensor grad_context =
+        at::empty(ctx->saved_data["context_sizes"].toIntVector(), g.options());
     AT_DISPATCH_FLOATING_TYPES(g.scalar_type(), "bev_pool_depth_fast_backward", [&] {
       depth_context_backward<scalar_t>(csr, batch, cells, ix, d, ctx_cl, g, grad_depth,
                                        grad_context);

@@ -55,8 +55,8 @@ at::Tensor chunked_attention(const at::Tensor& q, const at::Tensor& k, const at:
   }
   TORCH_CHECK(dropout_p >= 0 && dropout_p < 1, kOp, ": expected dropout_p in [0, 1), got ",
               dropout_p);
-  TORCH_CHECK(blocks.queries >= 0 && blocks.keys >= 0, kOp,
-              ": expected block sizes >= 0, got (", blocks.queries, ", ", blocks.keys, ")");
+  TORCH_CHECK(blocks.queries >= 0 && blocks.keys >= 0, kOp, ": expected block sizes >= 0, got (",
+              blocks.queries, ", ", blocks.keys, ")");
   if (use_fast_kernel(impl, q, kOp)) {
     const double p = training ? dropout_p : 0.0;
     return detail::chunked_attention_fast(q, k, v, blocked, p, blocks.queries, blocks.keys);

@@ -37,7 +37,8 @@ Tiling choose_tiling(const at::Tensor& q, int64_t Sk, int64_t queries, int64_t k
   Tiling t{};
   t.keys = std::min(Sk, keys > 0 ? keys : kAttentionKeyBlock);
   const int64_t per_row = BH * t.keys * static_cast<int64_t>(q.element_size());
-  t.queries = std::min(Sq, queries > 0 ? queries : std::max<int64_t>(1, kAttentionBlockBytes / per_row));
+  t.queries =
+      std::min(Sq, queries > 0 ? queries : std::max<int64_t>(1, kAttentionBlockBytes / per_row));
   return t;
 }
 
@@ -50,7 +51,8 @@ at::Tensor tile_of(const at::Tensor& mask, int64_t r0, int64_t n, int64_t c0, in
 }
 
 /// Scores of one tile, s = q_blk · k_blkᵀ, −∞ where blocked. [BH, n, kb].
-at::Tensor tile_scores(const at::Tensor& q_blk, const at::Tensor& k_blk, const at::Tensor& blocked) {
+at::Tensor tile_scores(const at::Tensor& q_blk, const at::Tensor& k_blk,
+                       const at::Tensor& blocked) {
   at::Tensor s = at::bmm(q_blk, k_blk.transpose(1, 2));
   if (blocked.defined()) s.masked_fill_(blocked, kNegInf);
   return s;

@@ -38,8 +38,7 @@ at::Tensor reference(const at::Tensor& value, const detail::LevelLayout& levels,
     const at::Tensor row = tap_index(ref.select(-1, 1), hl, dy);
     const at::Tensor s = levels.start[l] + row * wl + col;
     const at::Tensor idx = bh + s * H;
-    const at::Tensor taps =
-        rows_of_value.index_select(0, idx.reshape({-1})).view({B, Q, H, K, Dh});
+    const at::Tensor taps = rows_of_value.index_select(0, idx.reshape({-1})).view({B, Q, H, K, Dh});
     out = out + at::matmul(weights.select(3, l).unsqueeze(3), taps);  // [B, Q, H, 1, Dh]
   }
   return out.view({B, Q, H * Dh});
@@ -49,15 +48,13 @@ at::Tensor reference(const at::Tensor& value, const detail::LevelLayout& levels,
 
 at::Tensor gkt_sample(const at::Tensor& value, const at::Tensor& spatial_shapes,
                       const at::Tensor& level_start_index, const at::Tensor& reference_points,
-                      const at::Tensor& attention_weights, GktKernelSize kernel,
-                      KernelImpl impl) {
+                      const at::Tensor& attention_weights, GktKernelSize kernel, KernelImpl impl) {
   TORCH_CHECK(value.dim() == 4, kOp, ": expected value [B, S, H, Dh], got ", value.sizes());
   TORCH_CHECK(at::isFloatingType(value.scalar_type()), kOp, ": expected floating value, got ",
               value.scalar_type());
-  TORCH_CHECK(kernel.height > 0 && kernel.width > 0 && kernel.height % 2 == 1 &&
-                  kernel.width % 2 == 1,
-              kOp, ": expected an odd positive kernel size, got (", kernel.height, ", ",
-              kernel.width, ")");
+  TORCH_CHECK(
+      kernel.height > 0 && kernel.width > 0 && kernel.height % 2 == 1 && kernel.width % 2 == 1, kOp,
+      ": expected an odd positive kernel size, got (", kernel.height, ", ", kernel.width, ")");
   const int64_t B = value.size(0), H = value.size(2);
   const auto& ref = reference_points;
   TORCH_CHECK(ref.dim() == 4 && ref.size(0) == B && ref.size(2) == H && ref.size(3) == 2, kOp,

@@ -124,8 +124,9 @@ struct GktSampleFunction : torch::autograd::Function<GktSampleFunction> {
     ctx->saved_data["kh"] = kh;
     ctx->saved_data["kw"] = kw;
     at::Tensor out = at::empty({v.size(0), r.size(1), v.size(2) * v.size(3)}, v.options());
-    AT_DISPATCH_FLOATING_TYPES(v.scalar_type(), "gkt_sample_fast_forward",
-                               [&] { forward_kernel<scalar_t>(v, lv, r, w, {kh, kw}, out); });
+    AT_DISPATCH_FLOATING_TYPES(v.scalar_type(), "gkt_sample_fast_forward", [&] {
+      forward_kernel<scalar_t>(v, lv, r, w, {kh, kw}, out);
+    });
     return out;
   }
 
@@ -154,8 +155,8 @@ at::Tensor gkt_sample_fast(const at::Tensor& value, const LevelLayout& levels,
                            int64_t kernel_h, int64_t kernel_w) {
   TORCH_CHECK(kernel_h * kernel_w <= kMaxTaps, "gkt_sample: expected at most ", kMaxTaps,
               " taps, got ", kernel_h * kernel_w);
-  RECORD_FUNCTION("dtcl::gkt_sample", std::vector<c10::IValue>({value, reference_points,
-                                                                  attention_weights}));
+  RECORD_FUNCTION("dtcl::gkt_sample",
+                  std::vector<c10::IValue>({value, reference_points, attention_weights}));
   return GktSampleFunction::apply(value, reference_points, attention_weights, levels, kernel_h,
                                   kernel_w);
 }

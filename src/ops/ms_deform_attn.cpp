@@ -40,8 +40,8 @@ at::Tensor ms_deform_attn(const at::Tensor& value, const at::Tensor& spatial_sha
                           const at::Tensor& level_start_index, const at::Tensor& sampling_locations,
                           const at::Tensor& attention_weights, KernelImpl impl) {
   TORCH_CHECK(value.dim() == 4, kOp, ": expected value [B, S, H, Dh], got ", value.sizes());
-  TORCH_CHECK(at::isFloatingType(value.scalar_type()), kOp,
-              ": expected floating value, got ", value.scalar_type());
+  TORCH_CHECK(at::isFloatingType(value.scalar_type()), kOp, ": expected floating value, got ",
+              value.scalar_type());
   const int64_t B = value.size(0), H = value.size(2);
   const int64_t L = spatial_shapes.dim() == 2 ? spatial_shapes.size(0) : -1;
   const auto& loc = sampling_locations;

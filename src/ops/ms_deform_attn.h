@@ -26,9 +26,9 @@
 
 namespace dtcl::ops {
 
-/// value [B, S, H, Dh] (S = Σ_l H_l·W_l, levels concatenated row-major); spatial_shapes int64 [L, 2] (H_l, W_l);
-/// level_start_index int64 [L]; sampling_locations [B, Q, H, L, P, 2] normalised (x, y) in [0, 1]
-/// (grid_sample align_corners=false convention: pixel = loc·W − 0.5, zero outside);
+/// value [B, S, H, Dh] (S = Σ_l H_l·W_l, levels concatenated row-major); spatial_shapes int64 [L,
+/// 2] (H_l, W_l); level_start_index int64 [L]; sampling_locations [B, Q, H, L, P, 2] normalised (x,
+/// y) in [0, 1] (grid_sample align_corners=false convention: pixel = loc·W − 0.5, zero outside);
 /// attention_weights [B, Q, H, L, P]. Returns [B, Q, H·Dh].
 /// value, sampling_locations and attention_weights share one floating dtype
 /// (float or double) and device; spatial_shapes / level_start_index may live

@@ -80,7 +80,9 @@ template <typename scalar_t>
 class QueryTaps {
  public:
   QueryTaps(const LevelLayout& lv, int64_t points, int64_t row_stride)
-      : lv_(lv), P_(points), stride_(row_stride),
+      : lv_(lv),
+        P_(points),
+        stride_(row_stride),
         taps_(static_cast<size_t>(lv.num_levels() * points)),
         live_(static_cast<size_t>(lv.num_levels() * points)) {}
 
@@ -139,8 +141,8 @@ void forward_kernel(const at::Tensor& value, const LevelLayout& lv, const at::Te
       const int64_t h = i % H, b = i / (Q * H);
       const scalar_t* vb = v + b * S * H * Dh + h * Dh;
       const scalar_t* w = wp + i * L * P;
-      taps.compute(lp + 2 * i * L * P, [&](int64_t k) { return w[k] == scalar_t(0); }, {vb}, Dh,
-                   false);
+      taps.compute(
+          lp + 2 * i * L * P, [&](int64_t k) { return w[k] == scalar_t(0); }, {vb}, Dh, false);
       int64_t n = 0;
       for (int64_t l = 0; l < L; ++l) {
         const scalar_t* vl = vb + lv.start[l] * H * Dh;
@@ -181,8 +183,8 @@ void backward_kernel(const at::Tensor& value, const LevelLayout& lv, const at::T
       for (int64_t q = 0; q < Q; ++q) {
         const int64_t i = (b * Q + q) * H + h;
         const scalar_t* g = go + i * Dh;
-        taps.compute(lp + 2 * i * L * P, [](int64_t) { return false; }, {v + base, gv + base}, Dh,
-                     true);
+        taps.compute(
+            lp + 2 * i * L * P, [](int64_t) { return false; }, {v + base, gv + base}, Dh, true);
         for (int64_t l = 0; l < L; ++l) {
           const scalar_t* vl = v + base + lv.start[l] * H * Dh;
           scalar_t* gvl = gv + base + lv.start[l] * H * Dh;
@@ -229,9 +231,8 @@ LevelLayout layout_from(AutogradContext* ctx) {
 }
 
 struct MsDeformAttnFunction : torch::autograd::Function<MsDeformAttnFunction> {
-  static at::Tensor forward(AutogradContext* ctx, const at::Tensor& value,
-                            const at::Tensor& loc, const at::Tensor& weights,
-                            const LevelLayout& lv) {
+  static at::Tensor forward(AutogradContext* ctx, const at::Tensor& value, const at::Tensor& loc,
+                            const at::Tensor& weights, const LevelLayout& lv) {
     const at::Tensor v = value.contiguous(), l = loc.contiguous(), w = weights.contiguous();
     ctx->save_for_backward({v, l, w});
     ctx->saved_data["height"] = lv.height;
@@ -264,8 +265,8 @@ struct MsDeformAttnFunction : torch::autograd::Function<MsDeformAttnFunction> {
 at::Tensor ms_deform_attn_fast(const at::Tensor& value, const LevelLayout& levels,
                                const at::Tensor& sampling_locations,
                                const at::Tensor& attention_weights) {
-  RECORD_FUNCTION("dtcl::ms_deform_attn", std::vector<c10::IValue>({value, sampling_locations,
-                                                                      attention_weights}));
+  RECORD_FUNCTION("dtcl::ms_deform_attn",
+                  std::vector<c10::IValue>({value, sampling_locations, attention_weights}));
   return MsDeformAttnFunction::apply(value, sampling_locations, attention_weights, levels);
 }
 

@@ -34,7 +34,7 @@ at::Tensor reference(const at::Tensor& pts, const at::Tensor& w, const PolylineR
   const auto opt = pts.options();
   const at::Tensor cols = at::arange(W, opt).add(0.5).repeat({H});
   const at::Tensor rows = at::arange(H, opt).add(0.5).repeat_interleave(W);
-  const at::Tensor pix = at::stack({cols, rows}, -1);  // [H·W, 2]
+  const at::Tensor pix = at::stack({cols, rows}, -1);                         // [H·W, 2]
   const at::Tensor a = pts.narrow(1, 0, P - 1), b = pts.narrow(1, 1, P - 1);  // [N, S, 2]
   at::Tensor nearest = at::empty({N, H * W}, opt.dtype(at::kLong));
   {
@@ -63,9 +63,9 @@ at::Tensor polyline_raster(const at::Tensor& polylines, const at::Tensor& weight
               ": expected floating polylines, got ", polylines.scalar_type());
   TORCH_CHECK(weights.dim() == 1 && weights.size(0) == polylines.size(0), kOp,
               ": expected weights [", polylines.size(0), "], got ", weights.sizes());
-  TORCH_CHECK(weights.scalar_type() == polylines.scalar_type() &&
-                  weights.device() == polylines.device(),
-              kOp, ": expected weights of the polylines' dtype and device");
+  TORCH_CHECK(
+      weights.scalar_type() == polylines.scalar_type() && weights.device() == polylines.device(),
+      kOp, ": expected weights of the polylines' dtype and device");
   TORCH_CHECK(options.height > 0 && options.width > 0, kOp, ": expected a positive canvas, got ",
               options.height, " x ", options.width);
   TORCH_CHECK(options.sigma > 0 && options.cutoff > 0, kOp,

@@ -96,7 +96,7 @@ void forward_kernel(const at::Tensor& pts, const at::Tensor& w, const Canvas& c,
       scalar_t* o = op + n * HW;
       for (int64_t q = 0; q < HW; ++q) {
         o[q] = (table.seg[q] >= 0 && table.d2[q] <= r2) ? wp[n] * std::exp(table.d2[q] * k)
-                                                         : scalar_t(0);
+                                                        : scalar_t(0);
       }
     }
   });
@@ -180,8 +180,9 @@ struct PolylineRasterFunction : torch::autograd::Function<PolylineRasterFunction
     const at::Tensor g = grad_outputs[0].contiguous();
     at::Tensor gp = at::empty_like(saved[0]);
     at::Tensor gw = at::empty_like(saved[1]);
-    AT_DISPATCH_FLOATING_TYPES(saved[0].scalar_type(), "polyline_raster_fast_backward",
-                               [&] { backward_kernel<scalar_t>(saved[0], saved[1], c, g, gp, gw); });
+    AT_DISPATCH_FLOATING_TYPES(saved[0].scalar_type(), "polyline_raster_fast_backward", [&] {
+      backward_kernel<scalar_t>(saved[0], saved[1], c, g, gp, gw);
+    });
     return {gp, gw, at::Tensor(), at::Tensor(), at::Tensor(), at::Tensor()};
   }
 };

@@ -33,8 +33,7 @@ void forward_kernel(const scalar_t* occ, int64_t N, int64_t M, scalar_t* out) {
 }
 
 template <typename scalar_t>
-void backward_kernel(const scalar_t* occ, const scalar_t* g, int64_t N, int64_t M,
-                     scalar_t* grad) {
+void backward_kernel(const scalar_t* occ, const scalar_t* g, int64_t N, int64_t M, scalar_t* grad) {
   at::parallel_for(0, M, kGrain, [&](int64_t c0, int64_t c1) {
     std::vector<scalar_t> run(static_cast<size_t>(c1 - c0));
     // Prefix: grad[n] = g · Π_{m<n} f_m (∂u/∂occ[n] = +Π_{m≠n} f_m).

@@ -50,8 +50,8 @@ struct SplitPredictions {
 /// (dtcl infer --raw-out / --raw-detail).
 void predict_samples(models::DTCLMapper& model, const std::vector<data::Sample>& samples,
                      const std::vector<size_t>& sample_ids, const data::DataConfig& data,
-                     const c10::Device& device, SplitPredictions& out,
-                     int64_t max_instances = 50, models::MapPredictions* raw_pred = nullptr,
+                     const c10::Device& device, SplitPredictions& out, int64_t max_instances = 50,
+                     models::MapPredictions* raw_pred = nullptr,
                      data::FrameBatch* raw_frame = nullptr);
 
 /// Runs the model over `ds` in batches of data.batch_size; `max_samples` > 0

@@ -1,9 +1,9 @@
 #include "predict/raw_outputs.h"
 
 #include "core/error.h"
+#include "core/geometry/range_tensor.h"
 #include "core/io/atomic_file.h"
 #include "writers/npy_writer.h"
-#include "core/geometry/range_tensor.h"
 
 namespace dtcl::predict {
 namespace {

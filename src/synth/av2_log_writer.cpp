@@ -19,8 +19,8 @@ void add_pose_columns(FeatherWriter& w, const std::vector<Pose3>& poses) {
   std::vector<double> c[7];
   for (const Pose3& p : poses) {
     const Eigen::Quaterniond q = p.rotation.normalized();
-    const double v[7] = {q.w(), q.x(), q.y(), q.z(), p.translation.x(), p.translation.y(),
-                         p.translation.z()};
+    const double v[7] = {
+        q.w(), q.x(), q.y(), q.z(), p.translation.x(), p.translation.y(), p.translation.z()};
     for (int i = 0; i < 7; ++i) c[i].push_back(v[i]);
   }
   const char* names[7] = {"qw", "qx", "qy", "qz", "tx_m", "ty_m", "tz_m"};
@@ -70,8 +70,8 @@ void Av2LogWriter::write_calibration(const Calibration& calib) const {
 
 void Av2LogWriter::write_poses(const std::vector<int64_t>& timestamps_ns,
                                const std::vector<Pose3>& ego2city) const {
-  DTCL_CHECK(timestamps_ns.size() == ego2city.size(), ErrorKind::kData, dir_,
-             timestamps_ns.size(), " timestamps for ", ego2city.size(), " poses");
+  DTCL_CHECK(timestamps_ns.size() == ego2city.size(), ErrorKind::kData, dir_, timestamps_ns.size(),
+             " timestamps for ", ego2city.size(), " poses");
   FeatherWriter w;
   w.add("timestamp_ns", timestamps_ns);
   add_pose_columns(w, ego2city);

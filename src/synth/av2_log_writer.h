@@ -37,8 +37,8 @@ class Av2LogWriter {
   /// laser_number uint8 (0), offset_ns int32 (0), LZ4 compressed.
   void write_sweep(int64_t timestamp_ns, const LidarSweep& sweep) const;
   /// sensors/cameras/<camera>/<t>.jpg from 8-bit BGR pixels (HWC).
-  void write_image(const std::string& camera, int64_t timestamp_ns,
-                   const std::vector<uint8_t>& bgr, int width, int height) const;
+  void write_image(const std::string& camera, int64_t timestamp_ns, const std::vector<uint8_t>& bgr,
+                   int width, int height) const;
   /// map/log_map_archive_<log>____<city>_city_0.json.
   void write_map(const std::string& json_text, const std::string& city) const;
 

@@ -9,12 +9,12 @@
 #include "core/error.h"
 #include "core/io/atomic_file.h"
 #include "core/log.h"
+#include "core/parallel_for.h"
 #include "core/stopwatch.h"
 #include "data/av2/av2_log.h"
 #include "synth/av2_log_writer.h"
 #include "synth/camera_rig.h"
 #include "synth/ground_paint.h"
-#include "core/parallel_for.h"
 #include "synth/renderer.h"
 #include "synth/scene_plan.h"
 #include "synth/synth_random.h"
@@ -74,8 +74,9 @@ int64_t add_piece_lanes(json& lanes, const World& world, int li, const RoadPiece
     // either way the inner edge is the lane's left boundary.
     for (int k = 0; k < g.lanes; ++k) {
       const double inner = side * (m + k * lw), outer = side * (m + (k + 1) * lw);
-      const char* inner_mark =
-          k > 0 ? "DASHED_WHITE" : g.median == 0.0 ? "DOUBLE_SOLID_YELLOW" : "SOLID_YELLOW";
+      const char* inner_mark = k > 0             ? "DASHED_WHITE"
+                               : g.median == 0.0 ? "DOUBLE_SOLID_YELLOW"
+                                                 : "SOLID_YELLOW";
       const char* outer_mark = k + 1 < g.lanes ? "DASHED_WHITE" : "NONE";
       int64_t prev = 0;
       for (int step = 0; step < n_spans; ++step) {
@@ -106,18 +107,17 @@ int64_t add_piece_lanes(json& lanes, const World& world, int li, const RoadPiece
           left_nb = lane_id(-side, 0, si);
         }
         if (k + 1 < g.lanes) right_nb = lane_id(side, k + 1, si);
-        lanes[std::to_string(id)] = {
-            {"id", id},
-            {"is_intersection", false},
-            {"lane_type", "VEHICLE"},
-            {"left_lane_boundary", points_json(left)},
-            {"right_lane_boundary", points_json(right)},
-            {"left_lane_mark_type", s.painted ? inner_mark : "NONE"},
-            {"right_lane_mark_type", s.painted ? outer_mark : "NONE"},
-            {"left_neighbor_id", left_nb},
-            {"right_neighbor_id", right_nb},
-            {"predecessors", pred},
-            {"successors", json::array()}};
+        lanes[std::to_string(id)] = {{"id", id},
+                                     {"is_intersection", false},
+                                     {"lane_type", "VEHICLE"},
+                                     {"left_lane_boundary", points_json(left)},
+                                     {"right_lane_boundary", points_json(right)},
+                                     {"left_lane_mark_type", s.painted ? inner_mark : "NONE"},
+                                     {"right_lane_mark_type", s.painted ? outer_mark : "NONE"},
+                                     {"left_neighbor_id", left_nb},
+                                     {"right_neighbor_id", right_nb},
+                                     {"predecessors", pred},
+                                     {"successors", json::array()}};
         prev = id;
       }
     }
@@ -145,9 +145,8 @@ std::string av2_map_json(const World& world) {
     const int64_t id = next_id++;
     areas[std::to_string(id)] = {{"id", id}, {"area_boundary", points_json(seg.ring)}};
   }
-  json root = {{"lane_segments", lanes},
-               {"pedestrian_crossings", crossings},
-               {"drivable_areas", areas}};
+  json root = {
+      {"lane_segments", lanes}, {"pedestrian_crossings", crossings}, {"drivable_areas", areas}};
   return root.dump();
 }
 
@@ -177,8 +176,7 @@ struct LogCaptures {
   std::vector<Pose3> positions;    ///< ego2city of every job
 };
 
-LogCaptures plan_log_captures(const World& world, const Rig& rig, const ScenePlan& sc,
-                              int frames) {
+LogCaptures plan_log_captures(const World& world, const Rig& rig, const ScenePlan& sc, int frames) {
   const int num_cams = static_cast<int>(rig.cameras.size());
   LogCaptures out;
   out.per_frame = num_cams + 1;
@@ -217,7 +215,8 @@ data::av2::LidarSweep sweep_in_ego(const std::vector<float>& pts, const Pose3& l
   sweep.xyz.reserve(3 * n);
   sweep.intensity.reserve(n);
   for (size_t i = 0; i < n; ++i) {
-    const Eigen::Vector3d e = lidar2ego * Eigen::Vector3d(pts[5 * i], pts[5 * i + 1], pts[5 * i + 2]);
+    const Eigen::Vector3d e =
+        lidar2ego * Eigen::Vector3d(pts[5 * i], pts[5 * i + 1], pts[5 * i + 2]);
     for (int a = 0; a < 3; ++a) sweep.xyz.push_back(static_cast<float>(e[a]));
     sweep.intensity.push_back(
         static_cast<uint8_t>(std::clamp(std::lround(pts[5 * i + 3]), 0L, 255L)));
@@ -226,9 +225,8 @@ data::av2::LidarSweep sweep_in_ego(const std::vector<float>& pts, const Pose3& l
 }
 
 // Renders and writes every image and sweep of one log on `threads` threads.
-void render_log(Av2LogWriter& writer, const World& world, const GroundPaint& paint,
-                const Rig& rig, const ScenePlan& sc, const LogCaptures& lc, const SynthOptions& o,
-                int threads) {
+void render_log(Av2LogWriter& writer, const World& world, const GroundPaint& paint, const Rig& rig,
+                const ScenePlan& sc, const LogCaptures& lc, const SynthOptions& o, int threads) {
   const int num_cams = static_cast<int>(rig.cameras.size());
   parallel_for(static_cast<size_t>(o.frames * lc.per_frame), threads, [&](size_t job_index) {
     const int job = static_cast<int>(job_index);
@@ -243,9 +241,8 @@ void render_log(Av2LogWriter& writer, const World& world, const GroundPaint& pai
                          std::vector<uint8_t>(img.data, img.data + img.total() * 3), img.cols,
                          img.rows);
     } else {
-      const std::vector<float> pts = sample_lidar(paint, ego * rig.lidar2ego, boxes,
-                                                  lidar_azimuth_steps(o.size),
-                                                  mix(sc.seed, 0xa2da, f));
+      const std::vector<float> pts = sample_lidar(
+          paint, ego * rig.lidar2ego, boxes, lidar_azimuth_steps(o.size), mix(sc.seed, 0xa2da, f));
       writer.write_sweep(lc.stamp[job], sweep_in_ego(pts, rig.lidar2ego));
     }
   });

@@ -13,8 +13,8 @@ constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
 struct CamSpec {
   const char* channel;
-  double f, cx, cy;       // at 1600×900
-  double tx, ty, tz;      // metres, ego frame
+  double f, cx, cy;   // at 1600×900
+  double tx, ty, tz;  // metres, ego frame
   double yaw_deg;
   double time_offset_ms;  // nuScenes cameras fire as the lidar sweeps past them
 };
@@ -91,7 +91,8 @@ Rig make_rig(SizePreset size) {
   const double s = w / 1600.0;
   Rig rig;
   for (const auto& c : kSpecs) rig.cameras.push_back(make_camera(c, w, h, s));
-  rig.lidar2ego.rotation = Eigen::Quaterniond(Eigen::AngleAxisd(-90.0 * kDeg, Eigen::Vector3d::UnitZ()));
+  rig.lidar2ego.rotation =
+      Eigen::Quaterniond(Eigen::AngleAxisd(-90.0 * kDeg, Eigen::Vector3d::UnitZ()));
   rig.lidar2ego.translation = Eigen::Vector3d(0.943713, 0.0, 1.84023);
   return rig;
 }

@@ -27,8 +27,8 @@ SizePreset parse_size(const std::string& name);
 const char* size_name(SizePreset s);
 
 struct RigCamera {
-  std::string channel;       ///< e.g. CAM_FRONT
-  int width = 0, height = 0; ///< pixels
+  std::string channel;                              ///< e.g. CAM_FRONT
+  int width = 0, height = 0;                        ///< pixels
   Eigen::Matrix3d K = Eigen::Matrix3d::Identity();  ///< pinhole, pixel centres at integers
   Pose3 cam2ego;             ///< OpenCV camera frame (x right, y down, z forward) → ego
   double time_offset_s = 0;  ///< capture time relative to the key frame's lidar

@@ -23,20 +23,31 @@ namespace {
 
 template <class T>
 ColumnType type_of() {
-  if constexpr (std::is_same_v<T, int8_t>) return ColumnType::kInt8;
-  else if constexpr (std::is_same_v<T, int16_t>) return ColumnType::kInt16;
-  else if constexpr (std::is_same_v<T, int32_t>) return ColumnType::kInt32;
-  else if constexpr (std::is_same_v<T, int64_t>) return ColumnType::kInt64;
-  else if constexpr (std::is_same_v<T, uint8_t>) return ColumnType::kUInt8;
-  else if constexpr (std::is_same_v<T, uint16_t>) return ColumnType::kUInt16;
-  else if constexpr (std::is_same_v<T, uint32_t>) return ColumnType::kUInt32;
-  else if constexpr (std::is_same_v<T, uint64_t>) return ColumnType::kUInt64;
-  else if constexpr (std::is_same_v<T, float>) return ColumnType::kFloat32;
-  else return ColumnType::kFloat64;
+  if constexpr (std::is_same_v<T, int8_t>)
+    return ColumnType::kInt8;
+  else if constexpr (std::is_same_v<T, int16_t>)
+    return ColumnType::kInt16;
+  else if constexpr (std::is_same_v<T, int32_t>)
+    return ColumnType::kInt32;
+  else if constexpr (std::is_same_v<T, int64_t>)
+    return ColumnType::kInt64;
+  else if constexpr (std::is_same_v<T, uint8_t>)
+    return ColumnType::kUInt8;
+  else if constexpr (std::is_same_v<T, uint16_t>)
+    return ColumnType::kUInt16;
+  else if constexpr (std::is_same_v<T, uint32_t>)
+    return ColumnType::kUInt32;
+  else if constexpr (std::is_same_v<T, uint64_t>)
+    return ColumnType::kUInt64;
+  else if constexpr (std::is_same_v<T, float>)
+    return ColumnType::kFloat32;
+  else
+    return ColumnType::kFloat64;
 }
 
 int64_t rows_of(const Column& c) {
-  if (c.type == ColumnType::kUtf8) return c.offsets.empty() ? 0 : static_cast<int64_t>(c.offsets.size()) - 1;
+  if (c.type == ColumnType::kUtf8)
+    return c.offsets.empty() ? 0 : static_cast<int64_t>(c.offsets.size()) - 1;
   return static_cast<int64_t>(c.values.size()) / column_type_width(c.type);
 }
 
@@ -44,9 +55,14 @@ int64_t rows_of(const Column& c) {
 std::pair<uint8_t, FbNodePtr> arrow_type(ColumnType t) {
   FbTableBuilder tb;
   switch (t) {
-    case ColumnType::kInt8: case ColumnType::kInt16: case ColumnType::kInt32:
-    case ColumnType::kInt64: case ColumnType::kUInt8: case ColumnType::kUInt16:
-    case ColumnType::kUInt32: case ColumnType::kUInt64: {
+    case ColumnType::kInt8:
+    case ColumnType::kInt16:
+    case ColumnType::kInt32:
+    case ColumnType::kInt64:
+    case ColumnType::kUInt8:
+    case ColumnType::kUInt16:
+    case ColumnType::kUInt32:
+    case ColumnType::kUInt64: {
       bool is_signed = t == ColumnType::kInt8 || t == ColumnType::kInt16 ||
                        t == ColumnType::kInt32 || t == ColumnType::kInt64;
       tb.scalar<int32_t>(0, 8 * column_type_width(t)).scalar<uint8_t>(1, is_signed ? 1 : 0);
@@ -123,8 +139,8 @@ struct BodyBuilder {
       size_t at = body.size();
       body.resize(at + bound);
       size_t r = LZ4F_compressFrame(body.data() + at, bound, p, n, &prefs);
-      DTCL_CHECK(!LZ4F_isError(r), ErrorKind::kRuntime, "", "LZ4 compression failed: ",
-                 LZ4F_getErrorName(r));
+      DTCL_CHECK(!LZ4F_isError(r), ErrorKind::kRuntime, "",
+                 "LZ4 compression failed: ", LZ4F_getErrorName(r));
       body.resize(at + r);
     } else if (n > 0) {
       body.insert(body.end(), p, p + n);
@@ -147,13 +163,20 @@ FeatherWriter& FeatherWriter::add(const std::string& name, const std::vector<T>&
 }
 
 template FeatherWriter& FeatherWriter::add<int8_t>(const std::string&, const std::vector<int8_t>&);
-template FeatherWriter& FeatherWriter::add<int16_t>(const std::string&, const std::vector<int16_t>&);
-template FeatherWriter& FeatherWriter::add<int32_t>(const std::string&, const std::vector<int32_t>&);
-template FeatherWriter& FeatherWriter::add<int64_t>(const std::string&, const std::vector<int64_t>&);
-template FeatherWriter& FeatherWriter::add<uint8_t>(const std::string&, const std::vector<uint8_t>&);
-template FeatherWriter& FeatherWriter::add<uint16_t>(const std::string&, const std::vector<uint16_t>&);
-template FeatherWriter& FeatherWriter::add<uint32_t>(const std::string&, const std::vector<uint32_t>&);
-template FeatherWriter& FeatherWriter::add<uint64_t>(const std::string&, const std::vector<uint64_t>&);
+template FeatherWriter& FeatherWriter::add<int16_t>(const std::string&,
+                                                    const std::vector<int16_t>&);
+template FeatherWriter& FeatherWriter::add<int32_t>(const std::string&,
+                                                    const std::vector<int32_t>&);
+template FeatherWriter& FeatherWriter::add<int64_t>(const std::string&,
+                                                    const std::vector<int64_t>&);
+template FeatherWriter& FeatherWriter::add<uint8_t>(const std::string&,
+                                                    const std::vector<uint8_t>&);
+template FeatherWriter& FeatherWriter::add<uint16_t>(const std::string&,
+                                                     const std::vector<uint16_t>&);
+template FeatherWriter& FeatherWriter::add<uint32_t>(const std::string&,
+                                                     const std::vector<uint32_t>&);
+template FeatherWriter& FeatherWriter::add<uint64_t>(const std::string&,
+                                                     const std::vector<uint64_t>&);
 template FeatherWriter& FeatherWriter::add<float>(const std::string&, const std::vector<float>&);
 template FeatherWriter& FeatherWriter::add<double>(const std::string&, const std::vector<double>&);
 
@@ -193,8 +216,8 @@ FeatherWriter& FeatherWriter::add_bools(const std::string& name, const std::vect
 
 FeatherWriter& FeatherWriter::add_column(Column column) {
   if (column.type == ColumnType::kUtf8 && column.offsets.empty()) column.offsets.push_back(0);
-  column.null_count = static_cast<int64_t>(
-      std::count(column.validity.begin(), column.validity.end(), uint8_t{0}));
+  column.null_count =
+      static_cast<int64_t>(std::count(column.validity.begin(), column.validity.end(), uint8_t{0}));
   columns_.push_back(std::move(column));
   return *this;
 }
@@ -213,8 +236,8 @@ std::vector<uint8_t> FeatherWriter::encode(Compression compression,
     DTCL_CHECK(rows_of(c) == rows, ErrorKind::kData, c.name, "column has ", rows_of(c),
                " rows, the first column has ", rows);
     DTCL_CHECK(c.validity.empty() || static_cast<int64_t>(c.validity.size()) == rows,
-               ErrorKind::kData, c.name, "validity has ", c.validity.size(), " entries for ",
-               rows, " rows");
+               ErrorKind::kData, c.name, "validity has ", c.validity.size(), " entries for ", rows,
+               " rows");
   }
 
   std::vector<uint8_t> out = {'A', 'R', 'R', 'O', 'W', '1', 0, 0};

@@ -20,7 +20,8 @@ std::vector<Vec2> sub_line(const std::vector<Vec2>& line, double a, double b) {
     const double len = (line[i + 1] - line[i]).norm();
     const double s1 = s + len;
     if (s1 >= a && s <= b && len > 0) {
-      const double ta = std::clamp((a - s) / len, 0.0, 1.0), tb = std::clamp((b - s) / len, 0.0, 1.0);
+      const double ta = std::clamp((a - s) / len, 0.0, 1.0),
+                   tb = std::clamp((b - s) / len, 0.0, 1.0);
       const Vec2 pa = line[i] + (line[i + 1] - line[i]) * ta;
       const Vec2 pb = line[i] + (line[i + 1] - line[i]) * tb;
       if (out.empty()) out.push_back(pa);
@@ -39,8 +40,8 @@ double line_length(const std::vector<Vec2>& line) {
 
 // The quad strip of half-width hw around a polyline, one quad per segment
 // plus round-free mitre joints (segments of our lines turn by < 2°).
-void fill_strip(cv::Mat& m, const std::vector<Vec2>& line, double hw, uint8_t value,
-                double x0, double y0, double res) {
+void fill_strip(cv::Mat& m, const std::vector<Vec2>& line, double hw, uint8_t value, double x0,
+                double y0, double res) {
   auto px = [&](const Vec2& p) {
     return cv::Point(static_cast<int>(std::lround((p.x() - x0) / res * kScale)),
                      static_cast<int>(std::lround((p.y() - y0) / res * kScale)));
@@ -100,15 +101,15 @@ Eigen::Vector3f material_colour(Material m) {
   return {0, 0, 0};
 }
 
-GroundPaint::GroundPaint(const World& world, double x0, double y0, double x1, double y1,
-                         double res)
+GroundPaint::GroundPaint(const World& world, double x0, double y0, double x1, double y1, double res)
     : x0_(x0), y0_(y0), res_(res) {
   const int w = std::max(1, static_cast<int>(std::ceil((x1 - x0) / res)));
   const int h = std::max(1, static_cast<int>(std::ceil((y1 - y0) / res)));
   mat_ = cv::Mat(h, w, CV_8UC1, cv::Scalar(static_cast<int>(Material::kGrass)));
   auto v = [](Material m) { return static_cast<uint8_t>(m); };
   for (const auto& p : world.walkways) fill_ring(mat_, p.ring, v(Material::kSidewalk), x0, y0, res);
-  for (const auto& p : world.road_segments) fill_ring(mat_, p.ring, v(Material::kAsphalt), x0, y0, res);
+  for (const auto& p : world.road_segments)
+    fill_ring(mat_, p.ring, v(Material::kAsphalt), x0, y0, res);
   // Kerb stones: a 0.3 m strip just outside every road boundary.
   for (const auto& c : world.curbs) {
     std::vector<Vec2> out;
@@ -116,13 +117,16 @@ GroundPaint::GroundPaint(const World& world, double x0, double y0, double x1, do
     fill_strip(mat_, out, 0.15, v(Material::kKerb), x0, y0, res);
   }
   // Re-fill the road so that the kerb strip lies outside the boundary only.
-  for (const auto& p : world.road_segments) fill_ring(mat_, p.ring, v(Material::kAsphalt), x0, y0, res);
+  for (const auto& p : world.road_segments)
+    fill_ring(mat_, p.ring, v(Material::kAsphalt), x0, y0, res);
   for (const auto& pl : world.paint) {
-    const uint8_t val = v(pl.kind == PaintKind::kYellowSolid ? Material::kYellowPaint : Material::kWhitePaint);
+    const uint8_t val =
+        v(pl.kind == PaintKind::kYellowSolid ? Material::kYellowPaint : Material::kWhitePaint);
     if (pl.kind == PaintKind::kWhiteDashed) {
       const double L = line_length(pl.line);
       for (double s = 0; s < L; s += pl.dash_on + pl.dash_off) {
-        fill_strip(mat_, sub_line(pl.line, s, std::min(L, s + pl.dash_on)), 0.5 * pl.width, val, x0, y0, res);
+        fill_strip(mat_, sub_line(pl.line, s, std::min(L, s + pl.dash_on)), 0.5 * pl.width, val, x0,
+                   y0, res);
       }
     } else {
       fill_strip(mat_, pl.line, 0.5 * pl.width, val, x0, y0, res);
@@ -148,7 +152,8 @@ Eigen::Vector3f GroundPaint::albedo(double x, double y, uint64_t seed) const {
     if (ci < 0 || cj < 0 || ci >= mat_.cols || cj >= mat_.rows) return Material::kGrass;
     return static_cast<Material>(mat_.at<uint8_t>(cj, ci));
   };
-  const Material m00 = cell(i, j), m10 = cell(i + 1, j), m01 = cell(i, j + 1), m11 = cell(i + 1, j + 1);
+  const Material m00 = cell(i, j), m10 = cell(i + 1, j), m01 = cell(i, j + 1),
+                 m11 = cell(i + 1, j + 1);
   Eigen::Vector3f c;
   if (m00 == m10 && m00 == m01 && m00 == m11) {
     c = material_colour(m00);
@@ -177,7 +182,8 @@ std::vector<Vec2> paint_sample_points(const World& world, double spacing) {
         out.push_back(sub_line(pl.line, s + 0.5 * pl.dash_on, s + 0.5 * pl.dash_on).front());
       }
     } else {
-      for (double s = 0.5 * spacing; s < L; s += spacing) out.push_back(sub_line(pl.line, s, s).front());
+      for (double s = 0.5 * spacing; s < L; s += spacing)
+        out.push_back(sub_line(pl.line, s, s).front());
     }
   }
   return out;

@@ -25,12 +25,14 @@ class MapBuilder {
   }
 
   std::string token(int layer, size_t index) {
-    return token_uuid(mix(seed_, 0x3a9, static_cast<uint64_t>(layer), static_cast<uint64_t>(index)));
+    return token_uuid(
+        mix(seed_, 0x3a9, static_cast<uint64_t>(layer), static_cast<uint64_t>(index)));
   }
 
   std::string node(const Vec2& p) {
     const Vec2 q = round_mm(p);
-    const std::pair<int64_t, int64_t> key(std::llround(q.x() * 1000.0), std::llround(q.y() * 1000.0));
+    const std::pair<int64_t, int64_t> key(std::llround(q.x() * 1000.0),
+                                          std::llround(q.y() * 1000.0));
     auto it = nodes_.find(key);
     if (it != nodes_.end()) return it->second;
     const std::string t = token(0, nodes_.size());
@@ -58,7 +60,8 @@ class MapBuilder {
     std::vector<std::string> nodes = node_list(ring);
     if (nodes.size() > 1 && nodes.front() == nodes.back()) nodes.pop_back();
     const std::string t = token(2, j_["polygon"].size());
-    j_["polygon"].push_back({{"token", t}, {"exterior_node_tokens", nodes}, {"holes", json::array()}});
+    j_["polygon"].push_back(
+        {{"token", t}, {"exterior_node_tokens", nodes}, {"holes", json::array()}});
     return t;
   }
 
@@ -116,7 +119,8 @@ std::string map_expansion_json(const World& world, uint64_t seed) {
                                  {"road_segment_token", seg_tokens.at(c.road_segment)}});
   }
   for (size_t i = 0; i < world.walkways.size(); ++i) {
-    b["walkway"].push_back({{"token", b.token(7, i)}, {"polygon_token", b.polygon(world.walkways[i].ring)}});
+    b["walkway"].push_back(
+        {{"token", b.token(7, i)}, {"polygon_token", b.polygon(world.walkways[i].ring)}});
   }
   for (size_t i = 0; i < world.stop_lines.size(); ++i) {
     b["stop_line"].push_back({{"token", b.token(8, i)},
@@ -131,8 +135,8 @@ std::string map_expansion_json(const World& world, uint64_t seed) {
     const std::string line = b.line(d.line);
     const std::string seg = d.road_segment >= 0 ? seg_tokens.at(d.road_segment) : std::string();
     if (d.road_divider) {
-      b["road_divider"].push_back({{"token", b.token(9, road_div++)}, {"line_token", line},
-                                   {"road_segment_token", seg}});
+      b["road_divider"].push_back(
+          {{"token", b.token(9, road_div++)}, {"line_token", line}, {"road_segment_token", seg}});
     } else {
       json segs = json::array();
       const auto nodes = b.node_list(d.line);
@@ -140,7 +144,8 @@ std::string map_expansion_json(const World& world, uint64_t seed) {
         segs.push_back({{"node_token", nodes[k]},
                         {"segment_type", k + 1 < nodes.size() ? "SINGLE_DASHED_WHITE" : "NIL"}});
       }
-      b["lane_divider"].push_back({{"token", b.token(10, lane_div++)}, {"line_token", line},
+      b["lane_divider"].push_back({{"token", b.token(10, lane_div++)},
+                                   {"line_token", line},
                                    {"lane_divider_segments", segs}});
     }
   }

@@ -16,15 +16,24 @@ json quat(const Eigen::Quaterniond& q) { return {q.w(), q.x(), q.y(), q.z()}; }
 json vec3(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
 
 enum TokenKind : uint64_t {
-  kSensor = 1, kCalib, kLog, kScene, kSample, kSampleData, kInstance, kAnnotation, kCategory,
-  kAttribute, kMap
+  kSensor = 1,
+  kCalib,
+  kLog,
+  kScene,
+  kSample,
+  kSampleData,
+  kInstance,
+  kAnnotation,
+  kCategory,
+  kAttribute,
+  kMap
 };
 
 }  // namespace
 
 const char* NuscTables::channel(int c) {
   static const char* kChannels[kNumChannels] = {"CAM_FRONT", "CAM_FRONT_RIGHT", "CAM_FRONT_LEFT",
-                                                "CAM_BACK", "CAM_BACK_LEFT", "CAM_BACK_RIGHT",
+                                                "CAM_BACK",  "CAM_BACK_LEFT",   "CAM_BACK_RIGHT",
                                                 "LIDAR_TOP"};
   return kChannels[c];
 }
@@ -35,8 +44,8 @@ std::string NuscTables::token(uint64_t kind, uint64_t a, uint64_t b, uint64_t c)
 
 NuscTables::NuscTables(uint64_t seed, const Rig& rig, const std::string& location)
     : seed_(seed), rig_(rig), location_(location) {
-  for (json* t : {&scene_, &sample_, &sample_data_, &ego_pose_, &calibrated_sensor_, &sensor_, &log_,
-                  &instance_, &sample_annotation_, &category_, &attribute_, &visibility_}) {
+  for (json* t : {&scene_, &sample_, &sample_data_, &ego_pose_, &calibrated_sensor_, &sensor_,
+                  &log_, &instance_, &sample_annotation_, &category_, &attribute_, &visibility_}) {
     *t = json::array();
   }
   for (int c = 0; c < kNumChannels; ++c) {
@@ -47,20 +56,23 @@ NuscTables::NuscTables(uint64_t seed, const Rig& rig, const std::string& locatio
   const char* cats[][2] = {{"vehicle.car", "Vehicle designed primarily for personal use."},
                            {"vehicle.truck", "Vehicles primarily designed to haul cargo."}};
   for (int i = 0; i < 2; ++i) {
-    category_.push_back({{"token", token(kCategory, i)}, {"name", cats[i][0]},
-                         {"description", cats[i][1]}, {"index", i}});
+    category_.push_back({{"token", token(kCategory, i)},
+                         {"name", cats[i][0]},
+                         {"description", cats[i][1]},
+                         {"index", i}});
   }
   const char* attrs[] = {"vehicle.moving", "vehicle.stopped", "vehicle.parked"};
   for (int i = 0; i < 3; ++i) {
-    attribute_.push_back({{"token", token(kAttribute, i)}, {"name", attrs[i]}, {"description", ""}});
+    attribute_.push_back(
+        {{"token", token(kAttribute, i)}, {"name", attrs[i]}, {"description", ""}});
   }
   const char* vis[][2] = {{"v0-40", "visibility of whole object is between 0 and 40%"},
                           {"v40-60", "visibility of whole object is between 40 and 60%"},
                           {"v60-80", "visibility of whole object is between 60 and 80%"},
                           {"v80-100", "visibility of whole object is between 80 and 100%"}};
   for (int i = 0; i < 4; ++i) {
-    visibility_.push_back({{"token", std::to_string(i + 1)}, {"level", vis[i][0]},
-                           {"description", vis[i][1]}});
+    visibility_.push_back(
+        {{"token", std::to_string(i + 1)}, {"level", vis[i][0]}, {"description", vis[i][1]}});
   }
 }
 
@@ -87,7 +99,9 @@ void NuscTables::add_calibrations(uint64_t si) {
 void NuscTables::add_samples(uint64_t si, const std::string& scene_token,
                              const std::vector<std::array<Capture, kNumChannels>>& captures) {
   const int n = static_cast<int>(captures.size());
-  auto sd_token = [&](int f, int c) { return f < 0 || f >= n ? std::string() : token(kSampleData, si, f, c); };
+  auto sd_token = [&](int f, int c) {
+    return f < 0 || f >= n ? std::string() : token(kSampleData, si, f, c);
+  };
   for (int f = 0; f < n; ++f) {
     sample_.push_back({{"token", sample_token(si, f, n)},
                        {"timestamp", captures[f][6].timestamp},
@@ -134,19 +148,18 @@ void NuscTables::add_annotations(uint64_t si,
     for (size_t k = 0; k < list.size(); ++k) {
       const Annotation& a = *list[k].second;
       const Eigen::Quaterniond q(Eigen::AngleAxisd(a.yaw, Eigen::Vector3d::UnitZ()));
-      sample_annotation_.push_back(
-          {{"token", ann_token(k)},
-           {"sample_token", sample_token(si, list[k].first, n)},
-           {"instance_token", inst},
-           {"visibility_token", "4"},
-           {"attribute_tokens", {token(kAttribute, a.moving ? 0 : 1)}},
-           {"translation", vec3(a.centre)},
-           {"size", {a.width, a.length, a.height}},
-           {"rotation", quat(q)},
-           {"prev", k == 0 ? std::string() : ann_token(k - 1)},
-           {"next", ann_token(k + 1)},
-           {"num_lidar_pts", -1},
-           {"num_radar_pts", 0}});
+      sample_annotation_.push_back({{"token", ann_token(k)},
+                                    {"sample_token", sample_token(si, list[k].first, n)},
+                                    {"instance_token", inst},
+                                    {"visibility_token", "4"},
+                                    {"attribute_tokens", {token(kAttribute, a.moving ? 0 : 1)}},
+                                    {"translation", vec3(a.centre)},
+                                    {"size", {a.width, a.length, a.height}},
+                                    {"rotation", quat(q)},
+                                    {"prev", k == 0 ? std::string() : ann_token(k - 1)},
+                                    {"next", ann_token(k + 1)},
+                                    {"num_lidar_pts", -1},
+                                    {"num_radar_pts", 0}});
     }
     instance_.push_back({{"token", inst},
                          {"category_token", token(kCategory, list.front().second->truck ? 1 : 0)},
@@ -187,14 +200,19 @@ void NuscTables::write(const std::string& dir) const {
                  {"log_tokens", log_tokens_},
                  {"category", "semantic_prior"},
                  {"filename", map_filename_}});
-  const std::pair<const char*, const json*> tables[] = {
-      {"attribute", &attribute_}, {"calibrated_sensor", &calibrated_sensor_},
-      {"category", &category_},   {"ego_pose", &ego_pose_},
-      {"instance", &instance_},   {"log", &log_},
-      {"map", &map},              {"sample", &sample_},
-      {"sample_annotation", &sample_annotation_}, {"sample_data", &sample_data_},
-      {"scene", &scene_},         {"sensor", &sensor_},
-      {"visibility", &visibility_}};
+  const std::pair<const char*, const json*> tables[] = {{"attribute", &attribute_},
+                                                        {"calibrated_sensor", &calibrated_sensor_},
+                                                        {"category", &category_},
+                                                        {"ego_pose", &ego_pose_},
+                                                        {"instance", &instance_},
+                                                        {"log", &log_},
+                                                        {"map", &map},
+                                                        {"sample", &sample_},
+                                                        {"sample_annotation", &sample_annotation_},
+                                                        {"sample_data", &sample_data_},
+                                                        {"scene", &scene_},
+                                                        {"sensor", &sensor_},
+                                                        {"visibility", &visibility_}};
   for (const auto& [name, table] : tables) {
     io::write_file_atomic(dir + "/" + name + ".json", table->dump(1));
   }

@@ -26,9 +26,9 @@ constexpr int kNumChannels = 7;
 
 /// One captured blob of a key frame.
 struct Capture {
-  std::string filename;  ///< relative to the dataset root
-  int64_t timestamp = 0; ///< µs
-  Pose3 ego2global;      ///< at the blob's own timestamp
+  std::string filename;   ///< relative to the dataset root
+  int64_t timestamp = 0;  ///< µs
+  Pose3 ego2global;       ///< at the blob's own timestamp
   int width = 0, height = 0;
 };
 
@@ -47,7 +47,8 @@ class NuscTables {
 
   /// Adds one scene: captures[frame][channel] (channels in kNumChannels
   /// order), annotations[frame].
-  void add_scene(const ScenePlan& scene, const std::vector<std::array<Capture, kNumChannels>>& captures,
+  void add_scene(const ScenePlan& scene,
+                 const std::vector<std::array<Capture, kNumChannels>>& captures,
                  const std::vector<std::vector<Annotation>>& annotations);
   /// The map table row (semantic-prior raster) for `filename`.
   void set_map_raster(const std::string& filename) { map_filename_ = filename; }

@@ -21,12 +21,14 @@ Eigen::Vector3f sky_colour(const ScenePlan& sc, const Eigen::Vector3d& dir) {
   const float t = static_cast<float>(std::sqrt(std::max(0.0, e) / (0.5 * kPi)));
   const float tint = static_cast<float>(0.5 * (sc.sky_tint + 1.0));
   const Eigen::Vector3f horizon(0.78f, 0.82f, 0.86f);
-  const Eigen::Vector3f zenith = Eigen::Vector3f(0.55f, 0.6f, 0.66f) * (1 - tint) +
-                                 Eigen::Vector3f(0.2f, 0.38f, 0.75f) * tint;
+  const Eigen::Vector3f zenith =
+      Eigen::Vector3f(0.55f, 0.6f, 0.66f) * (1 - tint) + Eigen::Vector3f(0.2f, 0.38f, 0.75f) * tint;
   return horizon * (1 - t) + zenith * t;
 }
 
-float hash_unit(uint64_t h) { return static_cast<float>(mix64(h) >> 40) / static_cast<float>(1 << 24); }
+float hash_unit(uint64_t h) {
+  return static_cast<float>(mix64(h) >> 40) / static_cast<float>(1 << 24);
+}
 
 // A box with its yaw's cosine and sine, computed once per image or sweep.
 struct PreparedBox {
@@ -39,18 +41,20 @@ std::vector<PreparedBox> prepare(const std::vector<Box>& boxes) {
   std::vector<PreparedBox> out;
   out.reserve(boxes.size());
   for (const auto& b : boxes) {
-    out.push_back({&b, std::cos(b.yaw), std::sin(b.yaw),
-                   0.5 * std::hypot(b.length, b.width) + 0.2});
+    out.push_back(
+        {&b, std::cos(b.yaw), std::sin(b.yaw), 0.5 * std::hypot(b.length, b.width) + 0.2});
   }
   return out;
 }
 
-RayHit cast(const Eigen::Vector3d& o, const Eigen::Vector3d& d, const std::vector<PreparedBox>& boxes);
+RayHit cast(const Eigen::Vector3d& o, const Eigen::Vector3d& d,
+            const std::vector<PreparedBox>& boxes);
 
 // Is the ground point (x, y) in the shadow of a box (sun from `sun`)?
 // March toward the sun to half the box height: the shadow of the box's
 // middle, a good-enough proxy for a box on flat ground.
-bool in_shadow(const std::vector<PreparedBox>& boxes, const Eigen::Vector3d& sun, double x, double y) {
+bool in_shadow(const std::vector<PreparedBox>& boxes, const Eigen::Vector3d& sun, double x,
+               double y) {
   for (const auto& pb : boxes) {
     const Box& b = *pb.box;
     const double k = 0.5 * b.height / std::max(0.2, sun.z());
@@ -67,7 +71,8 @@ struct GammaTable {
   static constexpr int kSize = 4096;
   float v[kSize + 1];
   GammaTable() {
-    for (int i = 0; i <= kSize; ++i) v[i] = 255.0f * std::pow(static_cast<float>(i) / kSize, 1.0f / 2.2f);
+    for (int i = 0; i <= kSize; ++i)
+      v[i] = 255.0f * std::pow(static_cast<float>(i) / kSize, 1.0f / 2.2f);
   }
   float operator()(float lin) const {
     const float x = std::clamp(lin, 0.0f, 1.0f) * kSize;
@@ -88,7 +93,8 @@ std::vector<Box> boxes_at(const World& world, const ScenePlan& scene, double t) 
     b.length = v.length;
     b.width = v.width;
     b.height = v.height;
-    b.colour = Eigen::Vector3f(static_cast<float>(v.r), static_cast<float>(v.g), static_cast<float>(v.b));
+    b.colour =
+        Eigen::Vector3f(static_cast<float>(v.r), static_cast<float>(v.g), static_cast<float>(v.b));
     out.push_back(b);
   }
   return out;
@@ -100,7 +106,8 @@ RayHit cast_ray(const Eigen::Vector3d& o, const Eigen::Vector3d& d, const std::v
 
 namespace {
 
-RayHit cast(const Eigen::Vector3d& o, const Eigen::Vector3d& d, const std::vector<PreparedBox>& boxes) {
+RayHit cast(const Eigen::Vector3d& o, const Eigen::Vector3d& d,
+            const std::vector<PreparedBox>& boxes) {
   RayHit hit;
   double best = std::numeric_limits<double>::infinity();
   if (d.z() < -1e-9 && o.z() > 0) {
@@ -148,8 +155,8 @@ RayHit cast(const Eigen::Vector3d& o, const Eigen::Vector3d& d, const std::vecto
     hit.box = static_cast<int>(i);
     Eigen::Vector3d n_local = Eigen::Vector3d::Zero();
     n_local[axis] = sign;
-    hit.normal = Eigen::Vector3d(c * n_local.x() - s * n_local.y(), s * n_local.x() + c * n_local.y(),
-                                 n_local.z());
+    hit.normal = Eigen::Vector3d(c * n_local.x() - s * n_local.y(),
+                                 s * n_local.x() + c * n_local.y(), n_local.z());
   }
   if (hit.kind != RayHit::kSky) hit.point = o + d * hit.t;
   return hit;
@@ -170,7 +177,8 @@ cv::Mat render_camera(const GroundPaint& paint, const ScenePlan& scene, const Ri
   const Eigen::Vector3f horizon = sky_colour(scene, Eigen::Vector3d(1, 0, 0));
   // Exposure: the scene's level, a slow drift over frames and a per-camera
   // auto-exposure difference.
-  const double drift = 1.0 + 0.08 * std::sin(0.9 * frame + 2.0 * hash_unit(mix(scene.seed, 0xe7)) * kPi);
+  const double drift =
+      1.0 + 0.08 * std::sin(0.9 * frame + 2.0 * hash_unit(mix(scene.seed, 0xe7)) * kPi);
   const double cam_gain = 0.94 + 0.12 * hash_unit(mix(scene.seed, 0xca, cam_index));
   const float gain = static_cast<float>(scene.exposure * drift * cam_gain);
   const uint64_t noise_seed = mix(scene.seed, 0x401, frame, cam_index);
@@ -199,7 +207,7 @@ cv::Mat render_camera(const GroundPaint& paint, const ScenePlan& scene, const Ri
         Eigen::Vector3f albedo = b.colour;
         if (hit.normal.z() < 0.5) {
           if (zrel > 0.58 && zrel < 0.93) albedo = Eigen::Vector3f(0.06f, 0.08f, 0.1f);  // glass
-          if (zrel < 0.22) albedo = Eigen::Vector3f(0.04f, 0.04f, 0.04f);               // wheels
+          if (zrel < 0.22) albedo = Eigen::Vector3f(0.04f, 0.04f, 0.04f);                // wheels
         }
         const float lambert = static_cast<float>(std::max(0.0, hit.normal.dot(sun)));
         c = albedo * (0.4f + 0.6f * lambert);
@@ -209,7 +217,8 @@ cv::Mat render_camera(const GroundPaint& paint, const ScenePlan& scene, const Ri
       c *= gain * vignette;
       // Sensor noise: a triangular distribution (sum of two uniforms) per
       // channel, all six 10-bit uniforms from one hash of the pixel.
-      const uint64_t pix = mix64(noise_seed ^ (static_cast<uint64_t>(v) * 65536u + static_cast<uint64_t>(u)));
+      const uint64_t pix =
+          mix64(noise_seed ^ (static_cast<uint64_t>(v) * 65536u + static_cast<uint64_t>(u)));
       for (int k = 0; k < 3; ++k) {
         const float n1 = static_cast<float>((pix >> (20 * k)) & 1023) / 1023.0f;
         const float n2 = static_cast<float>((pix >> (20 * k + 10)) & 1023) / 1023.0f;
@@ -233,7 +242,8 @@ std::vector<float> sample_lidar(const GroundPaint& paint, const Pose3& lidar2glo
     const double el = (-30.67 + ring * (41.34 / 31.0)) * kDeg;
     for (int a = 0; a < azimuth_steps; ++a) {
       const double az = 2.0 * kPi * a / azimuth_steps;
-      const Eigen::Vector3d dl(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
+      const Eigen::Vector3d dl(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az),
+                               std::sin(el));
       const RayHit hit = cast(o, R * dl, pboxes);
       if (hit.kind == RayHit::kSky || hit.t < 1.0 || hit.t > 70.0) continue;
       const uint64_t h = mix(seed, static_cast<uint64_t>(ring), static_cast<uint64_t>(a));

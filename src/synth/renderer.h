@@ -57,8 +57,8 @@ std::vector<float> sample_lidar(const GroundPaint& paint, const Pose3& lidar2glo
 /// Result of casting one ray.
 struct RayHit {
   enum Kind { kSky, kGround, kBox } kind = kSky;
-  double t = 0;                 ///< ray parameter (distance if dir is unit)
-  int box = -1;                 ///< index into boxes
+  double t = 0;  ///< ray parameter (distance if dir is unit)
+  int box = -1;  ///< index into boxes
   Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();
   Eigen::Vector3d point = Eigen::Vector3d::Zero();
 };

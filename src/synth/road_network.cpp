@@ -10,7 +10,7 @@ namespace dtcl::synth {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
-constexpr double kDeadEnd = 60.0;     // road length past the outer intersections
+constexpr double kDeadEnd = 60.0;  // road length past the outer intersections
 constexpr double kSidewalk = 3.0;
 
 Ring quad(const GridLine& g, double ua, double ub, double da, double db) {
@@ -55,9 +55,7 @@ double GridLine::slope(double u) const {
   return 0.0;
 }
 
-Vec2 GridLine::tangent(double u) const {
-  return (axis() + normal() * slope(u)).normalized();
-}
+Vec2 GridLine::tangent(double u) const { return (axis() + normal() * slope(u)).normalized(); }
 
 Vec2 GridLine::point(double u, double d) const {
   const Vec2 base = vertical ? Vec2(pos, 0) : Vec2(0, pos);
@@ -170,8 +168,8 @@ int add_piece_surfaces(World& w, int li, const RoadPiece& p) {
   for (int side : {-1, 1}) {
     MapPolygon walk;
     walk.grid_line = li;
-    walk.ring = side > 0 ? quad(g, p.u0, p.u1, H, H + kSidewalk)
-                         : quad(g, p.u0, p.u1, -H - kSidewalk, -H);
+    walk.ring =
+        side > 0 ? quad(g, p.u0, p.u1, H, H + kSidewalk) : quad(g, p.u0, p.u1, -H - kSidewalk, -H);
     w.walkways.push_back(walk);
     w.curbs.push_back(sample_line(g, p.u0, p.u1, side * H));
   }
@@ -182,8 +180,8 @@ int add_piece_surfaces(World& w, int li, const RoadPiece& p) {
 
 // Crossings and stop lines at the ends of piece `p` that meet an
 // intersection. Narrows [ua, ub], the span left for the dividers.
-void add_crossings(World& w, SynthRng& rng, int li, const RoadPiece& p, int seg_index,
-                   double& ua, double& ub) {
+void add_crossings(World& w, SynthRng& rng, int li, const RoadPiece& p, int seg_index, double& ua,
+                   double& ub) {
   const GridLine& g = w.lines[li];
   const double H = g.half_width(), m = 0.5 * g.median;
   for (int end : {0, 1}) {
@@ -198,8 +196,8 @@ void add_crossings(World& w, SynthRng& rng, int li, const RoadPiece& p, int seg_
     c.ua = std::min(c0, c1);
     c.ub = std::max(c0, c1);
     c.road_segment = seg_index;
-    c.ring = {round_mm(g.point(c.ua, -H)), round_mm(g.point(c.ub, -H)),
-              round_mm(g.point(c.ub, H)), round_mm(g.point(c.ua, H))};
+    c.ring = {round_mm(g.point(c.ua, -H)), round_mm(g.point(c.ub, -H)), round_mm(g.point(c.ub, H)),
+              round_mm(g.point(c.ua, H))};
     w.crossings.push_back(c);
     // Zebra stripes: 0.5 m bars along the road, 0.5 m apart.
     for (double d = -H + 0.35; d + 0.5 <= H - 0.1; d += 1.0) {
@@ -214,7 +212,10 @@ void add_crossings(World& w, SynthRng& rng, int li, const RoadPiece& p, int seg_
     stop.ring = quad(g, std::min(s0, s1), std::max(s0, s1), da, db);
     w.stop_lines.push_back(stop);
     w.paint_areas.push_back(stop.ring);
-    if (end == 0) ua = std::max(s0, s1) + 0.8; else ub = std::min(s0, s1) - 0.8;
+    if (end == 0)
+      ua = std::max(s0, s1) + 0.8;
+    else
+      ub = std::min(s0, s1) - 0.8;
   }
 }
 

@@ -30,21 +30,21 @@ using Ring = std::vector<Vec2>;  ///< polygon exterior, not closed (first != las
 
 /// One road between two intersections (or an intersection and a dead end).
 struct RoadPiece {
-  double u0 = 0, u1 = 0;   ///< axis coordinates of its ends
-  double amp = 0;          ///< lateral bump amplitude (m); 0 = straight
-  bool box0 = true;        ///< u0 end touches an intersection box
-  bool box1 = true;        ///< u1 end touches an intersection box
+  double u0 = 0, u1 = 0;  ///< axis coordinates of its ends
+  double amp = 0;         ///< lateral bump amplitude (m); 0 = straight
+  bool box0 = true;       ///< u0 end touches an intersection box
+  bool box1 = true;       ///< u1 end touches an intersection box
   /// Lateral offset of the centreline at u and its derivative d/du.
   double offset(double u) const;
   double slope(double u) const;
 };
 
 struct GridLine {
-  bool vertical = false;   ///< true: road along +y at x = pos; false: along +x at y = pos
+  bool vertical = false;  ///< true: road along +y at x = pos; false: along +x at y = pos
   double pos = 0;
-  int lanes = 1;           ///< lanes per direction
+  int lanes = 1;  ///< lanes per direction
   double lane_width = 3.5;
-  double median = 0;       ///< painted median width (0 = double yellow centre line)
+  double median = 0;  ///< painted median width (0 = double yellow centre line)
   double umin = 0, umax = 0;
   std::vector<RoadPiece> pieces;  ///< ordered by u
 
@@ -84,30 +84,30 @@ struct MapLine {
 
 struct MapPolygon {
   Ring ring;
-  int grid_line = -1;        ///< owner line (-1 for intersections)
+  int grid_line = -1;  ///< owner line (-1 for intersections)
   bool is_intersection = false;
 };
 
 struct Crossing {
-  Ring ring;                ///< 4 corners
+  Ring ring;  ///< 4 corners
   int grid_line = -1;
-  double ua = 0, ub = 0;    ///< axis extent on its line
-  int road_segment = -1;    ///< index into World::road_segments
+  double ua = 0, ub = 0;  ///< axis extent on its line
+  int road_segment = -1;  ///< index into World::road_segments
 };
 
 struct World {
   std::string location;
-  std::vector<double> xs, ys;                 ///< grid node coordinates
-  std::vector<GridLine> lines;                ///< rows (horizontal) first, then columns
-  std::vector<MapPolygon> road_segments;      ///< road pieces and intersection boxes
+  std::vector<double> xs, ys;             ///< grid node coordinates
+  std::vector<GridLine> lines;            ///< rows (horizontal) first, then columns
+  std::vector<MapPolygon> road_segments;  ///< road pieces and intersection boxes
   std::vector<MapPolygon> lanes;
-  std::vector<MapLine> dividers;              ///< road and lane dividers (GT class 0)
-  std::vector<Crossing> crossings;            ///< GT class 1
+  std::vector<MapLine> dividers;    ///< road and lane dividers (GT class 0)
+  std::vector<Crossing> crossings;  ///< GT class 1
   std::vector<MapPolygon> walkways;
   std::vector<MapPolygon> stop_lines;
-  std::vector<PaintLine> paint;               ///< every painted line marking
-  std::vector<Ring> paint_areas;              ///< zebra stripes, stop lines, median hatching (white)
-  std::vector<std::vector<Vec2>> curbs;       ///< road boundaries (open polylines), GT class 2
+  std::vector<PaintLine> paint;          ///< every painted line marking
+  std::vector<Ring> paint_areas;         ///< zebra stripes, stop lines, median hatching (white)
+  std::vector<std::vector<Vec2>> curbs;  ///< road boundaries (open polylines), GT class 2
   double xmin = 0, ymin = 0, xmax = 0, ymax = 0;  ///< extent incl. sidewalks
 
   /// Index of the horizontal line j / vertical line i.

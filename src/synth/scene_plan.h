@@ -27,7 +27,7 @@ struct Track {
   int line = 0;
   double dir = 1.0;
   double d = 0.0;
-  double u_start = 0.0;   ///< axis coordinate where s = 0
+  double u_start = 0.0;  ///< axis coordinate where s = 0
   double s0 = 0.0, v0 = 0.0, va = 0.0, w = 0.5;
   std::vector<double> s_table;  ///< arc length at u_start + dir·k·kStep
 
@@ -53,16 +53,16 @@ struct Vehicle {
 
 struct ScenePlan {
   int index = 0;
-  std::string name;           ///< scene-0001 style
+  std::string name;  ///< scene-0001 style
   int num_frames = 0;
-  int64_t t0_us = 0;          ///< first key frame timestamp (µs)
+  int64_t t0_us = 0;  ///< first key frame timestamp (µs)
   Track ego;
   std::vector<Vehicle> vehicles;
-  double exposure = 1.0;      ///< scene brightness factor
-  double sun_azimuth = 0.0;   ///< radians
-  double sun_elevation = 0.8; ///< radians
-  double sky_tint = 0.0;      ///< -1 (grey) .. 1 (deep blue)
-  uint64_t seed = 0;          ///< per-scene seed for textures and noise
+  double exposure = 1.0;       ///< scene brightness factor
+  double sun_azimuth = 0.0;    ///< radians
+  double sun_elevation = 0.8;  ///< radians
+  double sky_tint = 0.0;       ///< -1 (grey) .. 1 (deep blue)
+  uint64_t seed = 0;           ///< per-scene seed for textures and noise
 };
 
 /// Key frames are 0.5 s apart (2 Hz).

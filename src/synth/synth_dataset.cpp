@@ -13,12 +13,12 @@
 #include "core/error.h"
 #include "core/io/atomic_file.h"
 #include "core/log.h"
+#include "core/parallel_for.h"
 #include "core/stopwatch.h"
 #include "synth/av2_output.h"
 #include "synth/ground_paint.h"
 #include "synth/map_writer.h"
 #include "synth/nusc_tables.h"
-#include "core/parallel_for.h"
 #include "synth/preview.h"
 #include "synth/renderer.h"
 #include "synth/road_network.h"
@@ -43,7 +43,8 @@ void write_jpeg(const std::string& path, const cv::Mat& img) {
 }
 
 std::string blob_name(const std::string& log, const char* channel, int64_t ts, const char* ext) {
-  return std::string("samples/") + channel + "/" + log + "__" + channel + "__" + std::to_string(ts) + ext;
+  return std::string("samples/") + channel + "/" + log + "__" + channel + "__" +
+         std::to_string(ts) + ext;
 }
 
 }  // namespace
@@ -98,9 +99,9 @@ void write_map_files(const std::string& root, const World& world, uint64_t seed,
 // vehicle annotations of each key frame, and every capture's pose.
 struct SceneCaptures {
   std::vector<std::array<Capture, kNumChannels>> caps;  ///< [frame][channel]
-  std::vector<std::vector<Annotation>> anns;           ///< [frame]
-  std::vector<double> cap_time;                        ///< [frame · channel] scene seconds
-  std::vector<Pose3> positions;                        ///< ego2global of every capture
+  std::vector<std::vector<Annotation>> anns;            ///< [frame]
+  std::vector<double> cap_time;                         ///< [frame · channel] scene seconds
+  std::vector<Pose3> positions;                         ///< ego2global of every capture
 };
 
 // The vehicles within 60 m of `ego` at key-frame time t_kf.
@@ -141,8 +142,8 @@ SceneCaptures plan_captures(const World& world, const Rig& rig, const ScenePlan&
       cap.ego2global = sc.ego.pose(world, t);
       cap.width = c < 6 ? rig.cameras[c].width : 0;
       cap.height = c < 6 ? rig.cameras[c].height : 0;
-      cap.filename = blob_name(log_name, NuscTables::channel(c), cap.timestamp,
-                               c < 6 ? ".jpg" : ".pcd.bin");
+      cap.filename =
+          blob_name(log_name, NuscTables::channel(c), cap.timestamp, c < 6 ? ".jpg" : ".pcd.bin");
       out.cap_time[static_cast<size_t>(f) * kNumChannels + c] = t;
       out.positions.push_back(cap.ego2global);
     }
@@ -215,7 +216,8 @@ SynthStats generate_dataset(const SynthOptions& o) {
   DTCL_CHECK(o.scenes >= 1, ErrorKind::kUsage, "--scenes", "must be >= 1, got ", o.scenes);
   DTCL_CHECK(o.frames >= 2, ErrorKind::kUsage, "--frames", "must be >= 2, got ", o.frames);
   if (o.format == OutputFormat::kAv2) {
-    DTCL_CHECK(!o.preview, ErrorKind::kUsage, "--preview", "is only available with --format nuscenes");
+    DTCL_CHECK(!o.preview, ErrorKind::kUsage, "--preview",
+               "is only available with --format nuscenes");
     return generate_av2_logs(o);
   }
   const Stopwatch since_start;
@@ -262,9 +264,8 @@ SynthStats generate_dataset(const SynthOptions& o) {
   if (o.preview) {
     const cv::Mat sheet = contact_sheet(world, preview_images, preview_lidar);
     st.preview_path = root + "/preview.png";
-    DTCL_CHECK(cv::imwrite(st.preview_path, sheet, {cv::IMWRITE_PNG_COMPRESSION, 9}), ErrorKind::kIo,
-               st.preview_path,
-               "cannot write PNG");
+    DTCL_CHECK(cv::imwrite(st.preview_path, sheet, {cv::IMWRITE_PNG_COMPRESSION, 9}),
+               ErrorKind::kIo, st.preview_path, "cannot write PNG");
   }
   st.render_seconds = render_s;
   st.images_per_second = render_s > 0 ? st.images / render_s : 0.0;

@@ -31,15 +31,15 @@ enum class OutputFormat { kNuscenes, kAv2 };
 OutputFormat parse_format(const std::string& name);
 
 struct SynthOptions {
-  std::string out;              ///< dataset root (created)
-  int scenes = 8;               ///< number of scenes (>= 1)
-  int frames = 10;              ///< key frames per scene (>= 2); AV2: lidar sweeps per log (10 Hz)
+  std::string out;  ///< dataset root (created)
+  int scenes = 8;   ///< number of scenes (>= 1)
+  int frames = 10;  ///< key frames per scene (>= 2); AV2: lidar sweeps per log (10 Hz)
   uint64_t seed = 0;
   SizePreset size = SizePreset::kTiny;
-  int threads = 0;              ///< render threads; 0 = all cores
+  int threads = 0;  ///< render threads; 0 = all cores
   /// Absolute path written as `_base_` into config.yaml ("" = no config.yaml).
   std::string base_config;
-  bool preview = false;         ///< also write <out>/preview.png (contact sheet; nuScenes only)
+  bool preview = false;  ///< also write <out>/preview.png (contact sheet; nuScenes only)
   OutputFormat format = OutputFormat::kNuscenes;
 };
 
@@ -50,7 +50,7 @@ struct SynthStats {
   double render_seconds = 0;     ///< images + sweeps (rendering and encoding)
   double images_per_second = 0;  ///< camera images / render_seconds
   int threads = 0;
-  std::string preview_path;      ///< set when options.preview
+  std::string preview_path;  ///< set when options.preview
 };
 
 /// Generates the dataset in `options.format` (AV2: see av2_output.h).

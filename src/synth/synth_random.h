@@ -76,8 +76,8 @@ inline std::string token32(uint64_t h) {
 /// A hyphenated UUID-style token (map-expansion style) from a hash.
 inline std::string token_uuid(uint64_t h) {
   const std::string t = token32(h);
-  return t.substr(0, 8) + "-" + t.substr(8, 4) + "-" + t.substr(12, 4) + "-" +
-         t.substr(16, 4) + "-" + t.substr(20, 12);
+  return t.substr(0, 8) + "-" + t.substr(8, 4) + "-" + t.substr(12, 4) + "-" + t.substr(16, 4) +
+         "-" + t.substr(20, 12);
 }
 
 }  // namespace dtcl::synth

@@ -68,8 +68,8 @@ std::string ablation_markdown(const AblationGrid& grid, const std::vector<std::s
 }
 
 nlohmann::json ablation_json(const AblationGrid& grid, const std::vector<AblationRow>& rows) {
-  nlohmann::json j = {{"grid", grid.name}, {"description", grid.description},
-                      {"rows", nlohmann::json::array()}};
+  nlohmann::json j = {
+      {"grid", grid.name}, {"description", grid.description}, {"rows", nlohmann::json::array()}};
   for (const auto& r : rows) {
     j["rows"].push_back({{"variant", r.variant}, {"set", r.set}, {"result", r.result}});
   }

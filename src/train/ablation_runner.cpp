@@ -11,9 +11,12 @@ namespace dtcl::train {
 std::string variant_dir_name(const std::string& name) {
   std::string out;
   for (char c : name) {
-    if (std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_') out += c;
-    else if (c == '+') out += "plus_";
-    else out += '_';
+    if (std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_')
+      out += c;
+    else if (c == '+')
+      out += "plus_";
+    else
+      out += '_';
   }
   return out.empty() ? "variant" : out;
 }
@@ -52,8 +55,10 @@ std::vector<AblationRow> run_ablation(const std::string& config_file,
       row.result = {{"error", std::string(e.what())}};
     }
     rows.push_back(row);
-    io::write_file_atomic(work_dir + "/" + grid.name + ".md", ablation_markdown(grid, classes, rows));
-    io::write_file_atomic(work_dir + "/" + grid.name + ".json", ablation_json(grid, rows).dump(2) + "\n");
+    io::write_file_atomic(work_dir + "/" + grid.name + ".md",
+                          ablation_markdown(grid, classes, rows));
+    io::write_file_atomic(work_dir + "/" + grid.name + ".json",
+                          ablation_json(grid, rows).dump(2) + "\n");
   }
   return rows;
 }

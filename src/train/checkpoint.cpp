@@ -1,7 +1,7 @@
 #include "train/checkpoint.h"
 
-#include <ATen/core/Generator.h>
 #include <ATen/CPUGeneratorImpl.h>
+#include <ATen/core/Generator.h>
 #include <fcntl.h>
 #include <unistd.h>
 
@@ -84,8 +84,8 @@ void write_archive(torch::serialize::OutputArchive& root, const std::string& tmp
     DTCL_FAIL(ErrorKind::kIo, path, "cannot write checkpoint: ", e.what_without_backtrace());
   }
   if (::close(fd) != 0 && err == 0) err = errno;
-  DTCL_CHECK(err == 0, ErrorKind::kIo, path, "cannot write checkpoint (disk full?): ",
-             std::strerror(err));
+  DTCL_CHECK(err == 0, ErrorKind::kIo, path,
+             "cannot write checkpoint (disk full?): ", std::strerror(err));
 }
 
 }  // namespace
@@ -237,18 +237,19 @@ void load_model_tensors(torch::serialize::InputArchive& root, const std::string&
   std::map<std::string, at::Tensor> saved(saved_list.begin(), saved_list.end());
   std::vector<std::pair<std::string, at::Tensor>> wanted;
   for (const auto& p : model.named_parameters(true)) wanted.emplace_back(p.key(), p.value());
-  for (const auto& b : model.named_buffers(true)) wanted.emplace_back("buffer:" + b.key(), b.value());
+  for (const auto& b : model.named_buffers(true))
+    wanted.emplace_back("buffer:" + b.key(), b.value());
   for (const auto& [name, t] : wanted) {
     auto it = saved.find(name);
-    DTCL_CHECK(it != saved.end(), ErrorKind::kData, path,
-               "does not match the model: no tensor '", name, "' in the checkpoint");
+    DTCL_CHECK(it != saved.end(), ErrorKind::kData, path, "does not match the model: no tensor '",
+               name, "' in the checkpoint");
     DTCL_CHECK(it->second.sizes() == t.sizes(), ErrorKind::kData, path,
                "does not match the model: '", name, "' has shape ", shape_str(it->second),
                " in the checkpoint, ", shape_str(t), " in the model");
   }
   DTCL_CHECK(saved.size() == wanted.size(), ErrorKind::kData, path,
-             "does not match the model: the checkpoint has ", saved.size(),
-             " tensors, the model ", wanted.size());
+             "does not match the model: the checkpoint has ", saved.size(), " tensors, the model ",
+             wanted.size());
   torch::NoGradGuard ng;
   for (auto& [name, t] : wanted) t.copy_(saved[name]);
 }
@@ -362,8 +363,8 @@ std::optional<std::string> CheckpointManager::latest_intact(bool warn) const {
     const std::string damage = checkpoint_damage(*it);
     if (damage.empty()) {
       if (warn && !skipped.empty()) {
-        log::warn("resume auto: falling back to ", *it, " (", skipped.size(),
-                  " newer checkpoint", skipped.size() > 1 ? "s are" : " is", " damaged)");
+        log::warn("resume auto: falling back to ", *it, " (", skipped.size(), " newer checkpoint",
+                  skipped.size() > 1 ? "s are" : " is", " damaged)");
       }
       return *it;
     }

@@ -31,7 +31,7 @@ struct CheckpointMeta {
   std::string command_line;
   nlohmann::json eval;  ///< last evaluation record (null if none yet)
   double best_map = -1.0;
-  nlohmann::json extra; ///< anything else the caller keeps (trainer state)
+  nlohmann::json extra;  ///< anything else the caller keeps (trainer state)
   /// CRC-32 per saved tensor and over all (payload_record); set by
   /// save_checkpoint, null in checkpoints written before it existed.
   nlohmann::json payload;

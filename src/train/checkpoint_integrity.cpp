@@ -99,7 +99,8 @@ PayloadVerifier::PayloadVerifier(nlohmann::json record, std::string path)
   DTCL_CHECK(record_.is_object() && record_.value("algorithm", "") == "crc32" &&
                  record_.contains("tensors") && record_["tensors"].is_object() &&
                  record_.contains("crc32") && record_["crc32"].is_string(),
-             ErrorKind::kData, path_, "damaged checkpoint: malformed payload record in the metadata");
+             ErrorKind::kData, path_,
+             "damaged checkpoint: malformed payload record in the metadata");
 }
 
 void PayloadVerifier::check(const NamedTensors& tensors) {
@@ -122,8 +123,9 @@ void PayloadVerifier::finish() const {
   uint32_t all = 0;
   for (const auto& [name, cb] : seen_) all = io::crc32_combine(all, cb.first, cb.second);
   const std::string want = record_["crc32"].get<std::string>();
-  DTCL_CHECK(hex32(all) == want, ErrorKind::kData, path_, "damaged checkpoint: the payload's CRC-32 is ",
-             hex32(all), ", the record says ", want);
+  DTCL_CHECK(hex32(all) == want, ErrorKind::kData, path_,
+             "damaged checkpoint: the payload's CRC-32 is ", hex32(all), ", the record says ",
+             want);
 }
 
 void verify_payload(const nlohmann::json& record, const NamedTensors& tensors,
@@ -135,7 +137,8 @@ void verify_payload(const nlohmann::json& record, const NamedTensors& tensors,
 
 NamedTensors adamw_state_tensors(torch::optim::Optimizer& opt, torch::nn::Module& model) {
   std::map<const void*, std::string> names;
-  for (const auto& p : model.named_parameters(true)) names[p.value().unsafeGetTensorImpl()] = p.key();
+  for (const auto& p : model.named_parameters(true))
+    names[p.value().unsafeGetTensorImpl()] = p.key();
   NamedTensors out;
   for (const auto& group : opt.param_groups()) {
     for (const auto& p : group.params()) {

@@ -34,8 +34,8 @@ DistEnv dist_env_from_environment() {
   if (const char* a = std::getenv("MASTER_ADDR"); a != nullptr && *a != '\0') e.master_addr = a;
   DTCL_CHECK(e.rank < e.world_size, ErrorKind::kUsage, "RANK", "must be < WORLD_SIZE (",
              e.world_size, "), got ", e.rank);
-  DTCL_CHECK(e.master_port <= 65535, ErrorKind::kUsage, "MASTER_PORT",
-             "must be a TCP port, got ", e.master_port);
+  DTCL_CHECK(e.master_port <= 65535, ErrorKind::kUsage, "MASTER_PORT", "must be a TCP port, got ",
+             e.master_port);
   return e;
 }
 
@@ -61,18 +61,18 @@ Distributed::Distributed(const DistEnv& env, std::chrono::seconds timeout)
     }
     pg_ = c10::make_intrusive<c10d::ProcessGroupGloo>(store_, env_.rank, env_.world_size, opts);
   } catch (const c10::Error& e) {
-    DTCL_FAIL(ErrorKind::kRuntime, "distributed",
-              "rendezvous at ", env_.master_addr, ":", env_.master_port, " failed for rank ",
-              env_.rank, " of ", env_.world_size, ": ", e.what_without_backtrace());
+    DTCL_FAIL(ErrorKind::kRuntime, "distributed", "rendezvous at ", env_.master_addr, ":",
+              env_.master_port, " failed for rank ", env_.rank, " of ", env_.world_size, ": ",
+              e.what_without_backtrace());
   }
   // A tenth of the timeout, within [100 ms, 500 ms]: naming a dead rank
   // takes three periods after the failure.
-  const auto period = std::clamp(timeout_ / 10, std::chrono::milliseconds(100),
-                                 std::chrono::milliseconds(500));
+  const auto period =
+      std::clamp(timeout_ / 10, std::chrono::milliseconds(100), std::chrono::milliseconds(500));
   heartbeat_ = std::make_unique<Heartbeat>(env_.master_addr, env_.master_port, env_.rank,
                                            env_.world_size, period, timeout_);
-  log::info("distributed: rank ", env_.rank, " of ", env_.world_size, " (gloo, ",
-            env_.master_addr, ":", env_.master_port, ")");
+  log::info("distributed: rank ", env_.rank, " of ", env_.world_size, " (gloo, ", env_.master_addr,
+            ":", env_.master_port, ")");
 }
 
 Distributed::~Distributed() = default;
@@ -146,7 +146,9 @@ std::vector<double> Distributed::allreduce_sum(const std::vector<double>& values
   return std::vector<double>(t[0].data_ptr<double>(), t[0].data_ptr<double>() + t[0].numel());
 }
 
-double Distributed::allreduce_sum(double value) { return allreduce_sum(std::vector<double>{value})[0]; }
+double Distributed::allreduce_sum(double value) {
+  return allreduce_sum(std::vector<double>{value})[0];
+}
 
 std::vector<double> Distributed::allgather(const std::vector<double>& values) {
   if (!pg_) return values;
@@ -155,7 +157,8 @@ std::vector<double> Distributed::allgather(const std::vector<double>& values) {
   for (int r = 0; r < env_.world_size; ++r) out[0].push_back(torch::empty_like(in[0]));
   wait("all-gather", [&] { pg_->allgather(out, in)->wait(timeout_); });
   std::vector<double> all;
-  for (auto& t : out[0]) all.insert(all.end(), t.data_ptr<double>(), t.data_ptr<double>() + t.numel());
+  for (auto& t : out[0])
+    all.insert(all.end(), t.data_ptr<double>(), t.data_ptr<double>() + t.numel());
   return all;
 }
 

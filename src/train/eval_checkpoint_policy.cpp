@@ -6,8 +6,14 @@ EvalCheckpointPolicy::EvalCheckpointPolicy(TrainTask& task, Distributed& dist,
                                            const TrainConfig& cfg, int64_t iters_per_epoch,
                                            CheckpointManager* ckpts, torch::optim::Optimizer* opt,
                                            CheckpointMeta& meta, StepLogger& logger)
-    : task_(task), dist_(dist), cfg_(cfg), ipe_(iters_per_epoch), ckpts_(ckpts), opt_(opt),
-      meta_(meta), logger_(logger) {}
+    : task_(task),
+      dist_(dist),
+      cfg_(cfg),
+      ipe_(iters_per_epoch),
+      ckpts_(ckpts),
+      opt_(opt),
+      meta_(meta),
+      logger_(logger) {}
 
 bool EvalCheckpointPolicy::evaluate(int64_t iter) {
   torch::nn::Module& model = task_.model();
@@ -54,8 +60,9 @@ EvalCheckpointPolicy::Periodic EvalCheckpointPolicy::after_step(int64_t iter, bo
   const int64_t epochs_done = iter / ipe_;
   p.evaluated = epoch_end && cfg_.eval_interval > 0 && epochs_done % cfg_.eval_interval == 0;
   if (p.evaluated) p.best = evaluate(iter);
-  const bool due = (epoch_end && epochs_done % cfg_.checkpoint.interval_epochs == 0) ||
-                   (cfg_.checkpoint.interval_iters > 0 && iter % cfg_.checkpoint.interval_iters == 0);
+  const bool due =
+      (epoch_end && epochs_done % cfg_.checkpoint.interval_epochs == 0) ||
+      (cfg_.checkpoint.interval_iters > 0 && iter % cfg_.checkpoint.interval_iters == 0);
   if (!stopping && (due || p.best)) save(iter, p.best);
   return p;
 }

@@ -11,8 +11,7 @@ void ExperimentConfig::validate(const config::Key& k) const {
   check_method_rules(*this, k);
 }
 
-ResolvedConfig load_experiment(const std::string& file,
-                               const std::vector<std::string>& overrides) {
+ResolvedConfig load_experiment(const std::string& file, const std::vector<std::string>& overrides) {
   ResolvedConfig rc;
   rc.config = config::load<ExperimentConfig>(file, overrides);
   rc.source_file = file;

@@ -31,17 +31,16 @@ double clip_grad_global_norm(const std::vector<torch::Tensor>& params, double ma
   return norm;
 }
 
-bool NonFiniteGuard::check(int64_t iter,
-                           const std::vector<std::pair<std::string, double>>& terms) {
+bool NonFiniteGuard::check(int64_t iter, const std::vector<std::pair<std::string, double>>& terms) {
   for (const auto& [name, value] : terms) {
     if (std::isfinite(value)) continue;
     ++consecutive_;
     if (consecutive_ >= patience_) {
-      DTCL_FAIL(ErrorKind::kRuntime, "train", patience_, " non-finite steps in a row (last: ",
-                name, "); stopping — lower the lr, enable clipping or check the data");
+      DTCL_FAIL(ErrorKind::kRuntime, "train", patience_, " non-finite steps in a row (last: ", name,
+                "); stopping — lower the lr, enable clipping or check the data");
     }
-    log::warn("iteration ", iter, ": non-finite loss term ", name, " (", value,
-              "); step skipped (", consecutive_, "/", patience_, " in a row)");
+    log::warn("iteration ", iter, ": non-finite loss term ", name, " (", value, "); step skipped (",
+              consecutive_, "/", patience_, " in a row)");
     return false;
   }
   consecutive_ = 0;

@@ -98,17 +98,18 @@ std::string Heartbeat::describe_silent(Clock::time_point since) {
     std::lock_guard<std::mutex> lock(mu_);
     lost = store_lost_;
   }
-  if (lost && rank_ != 0) return "rank 0, which hosts the rendezvous store, is unreachable (it died)";
+  if (lost && rank_ != 0)
+    return "rank 0, which hosts the rendezvous store, is unreachable (it died)";
   if (silent.empty()) return "";
   std::string ranks;
   for (size_t k = 0; k < silent.size(); ++k) {
     ranks += (k ? ", " : "") + std::to_string(silent[k]);
   }
   char secs[32];
-  std::snprintf(secs, sizeof(secs), "%.1f",
-                std::chrono::duration<double>(2 * period_).count());
-  return std::string(silent.size() > 1 ? "ranks " : "rank ") + ranks + " stopped responding (no heartbeat for " + secs +
-         " s after the failure; " + (silent.size() > 1 ? "they died or hang" : "it died or hangs") + ")";
+  std::snprintf(secs, sizeof(secs), "%.1f", std::chrono::duration<double>(2 * period_).count());
+  return std::string(silent.size() > 1 ? "ranks " : "rank ") + ranks +
+         " stopped responding (no heartbeat for " + secs + " s after the failure; " +
+         (silent.size() > 1 ? "they died or hang" : "it died or hangs") + ")";
 }
 
 }  // namespace dtcl::train

@@ -54,8 +54,8 @@ namespace {
 /// This process's environment without the torchrun variables, plus `extra`.
 std::vector<std::string> worker_base_env(const std::vector<std::string>& extra) {
   std::vector<std::string> env;
-  const char* skip[] = {"RANK=", "WORLD_SIZE=", "LOCAL_RANK=", "LOCAL_WORLD_SIZE=",
-                        "MASTER_ADDR=", "MASTER_PORT="};
+  const char* skip[] = {
+      "RANK=", "WORLD_SIZE=", "LOCAL_RANK=", "LOCAL_WORLD_SIZE=", "MASTER_ADDR=", "MASTER_PORT="};
   for (char** e = environ; *e != nullptr; ++e) {
     bool drop = false;
     for (const char* s : skip) drop = drop || std::strncmp(*e, s, std::strlen(s)) == 0;
@@ -86,8 +86,8 @@ std::vector<pid_t> spawn_workers(int nproc, int port, const std::string& executa
     for (const auto& a : env) cenv.push_back(const_cast<char*>(a.c_str()));
     cenv.push_back(nullptr);
     pid_t pid = 0;
-    const int rc = ::posix_spawn(&pid, executable.c_str(), nullptr, nullptr, cargv.data(),
-                                 cenv.data());
+    const int rc =
+        ::posix_spawn(&pid, executable.c_str(), nullptr, nullptr, cargv.data(), cenv.data());
     if (rc != 0) {
       for (pid_t p : pids) ::kill(p, SIGTERM);
       for (pid_t p : pids) ::waitpid(p, nullptr, 0);

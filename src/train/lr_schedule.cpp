@@ -25,8 +25,8 @@ double LrSchedule::factor(int64_t iter) const {
   const double m = cfg_.min_lr_ratio;
   double f = m + (1.0 - m) * 0.5 * (1.0 + std::cos(kPi * progress));
   if (iter < cfg_.warmup_iters) {
-    const double k = (1.0 - static_cast<double>(iter) / cfg_.warmup_iters) *
-                     (1.0 - cfg_.warmup_ratio);
+    const double k =
+        (1.0 - static_cast<double>(iter) / cfg_.warmup_iters) * (1.0 - cfg_.warmup_ratio);
     f *= 1.0 - k;
   }
   return f;

@@ -26,11 +26,13 @@ losses::CriterionOptions criterion_options(const ExperimentConfig& cfg) {
 }
 
 MapTask::MapTask(const ExperimentConfig& cfg, const c10::Device& device, MapTaskOptions opts)
-    : cfg_(cfg), device_(device), opts_(std::move(opts)),
+    : cfg_(cfg),
+      device_(device),
+      opts_(std::move(opts)),
       ahead_([this](const BatchRequest& r) { return build_batch(r); }) {
   train_ds_ = data::make_dataset(cfg_.data, cfg_.data.train_split);
-  DTCL_CHECK(train_ds_->size() > 0, ErrorKind::kData, cfg_.data.root,
-             "training split '", cfg_.data.train_split, "' has no samples");
+  DTCL_CHECK(train_ds_->size() > 0, ErrorKind::kData, cfg_.data.root, "training split '",
+             cfg_.data.train_split, "' has no samples");
   model_ = models::build_model(cfg_.model, data::model_data_spec(cfg_.data));
   if (opts_.load_pretrained) {
     models::load_pretrained_backbone(*model_->backbone, cfg_.model.backbone.pretrained);
@@ -65,8 +67,9 @@ std::vector<double> MapTask::load(const BatchRequest& request) {
   st.batch = ahead_.get(request);
   // GridMask draws per micro-batch from (seed, epoch, its first sample), so
   // a resumed run masks as the run it continues.
-  st.augment_seed = mix_seed(data::epoch_seed(static_cast<uint64_t>(cfg_.seed), request.epoch),
-                             request.indices.empty() ? 0 : static_cast<uint64_t>(request.indices[0]));
+  st.augment_seed =
+      mix_seed(data::epoch_seed(static_cast<uint64_t>(cfg_.seed), request.epoch),
+               request.indices.empty() ? 0 : static_cast<uint64_t>(request.indices[0]));
   const auto counts = criterion_->count(st.batch).to_vector();
   batch_ = st.batch;
   staged_.push_back(std::move(st));

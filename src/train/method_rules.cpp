@@ -62,9 +62,9 @@ void check_aux_seg(const ExperimentConfig& c, const config::Key& k) {
       require(p.head, loss_key, "needs its head: set model.aux_seg.", p.head_key, ": true");
       require(p.data, loss_key, "needs its masks: set data.aux_seg.", p.data_key, ": true");
     } else {
-      require(!p.head, k / "model" / "aux_seg" / p.head_key,
-              "the head trains only through loss.", p.loss_key, ", which is off: set loss.",
-              p.loss_key, ".enabled: true or model.aux_seg.", p.head_key, ": false");
+      require(!p.head, k / "model" / "aux_seg" / p.head_key, "the head trains only through loss.",
+              p.loss_key, ", which is off: set loss.", p.loss_key,
+              ".enabled: true or model.aux_seg.", p.head_key, ": false");
     }
   }
   if (m.bev || m.pv) {

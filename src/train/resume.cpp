@@ -11,9 +11,8 @@ ResumeFrom ResumeFrom::parse(const std::string& flag) {
   return file(flag);
 }
 
-int64_t resume_run(const ResumeFrom& from, const CheckpointManager* ckpts,
-                   torch::nn::Module& model, torch::optim::Optimizer* opt, CheckpointMeta& meta,
-                   bool is_main) {
+int64_t resume_run(const ResumeFrom& from, const CheckpointManager* ckpts, torch::nn::Module& model,
+                   torch::optim::Optimizer* opt, CheckpointMeta& meta, bool is_main) {
   std::string path;
   if (from.mode == ResumeFrom::Mode::kLatest) {
     if (ckpts) {
@@ -42,12 +41,12 @@ int64_t resume_run(const ResumeFrom& from, const CheckpointManager* ckpts,
 
 void load_from(const std::string& path, torch::nn::Module& model, bool is_main) {
   const PartialLoad r = load_weights_partial(path, model);
-  DTCL_CHECK(r.copied > 0, ErrorKind::kData, path,
-             "train.load_from: no tensor matches the model (", r.unexpected.size(),
-             " tensors in the checkpoint, none of them the model's)");
+  DTCL_CHECK(r.copied > 0, ErrorKind::kData, path, "train.load_from: no tensor matches the model (",
+             r.unexpected.size(), " tensors in the checkpoint, none of them the model's)");
   if (!is_main) return;
   log::info("load_from ", path, ": ", r.copied, " tensors copied; optimiser and schedule fresh");
-  for (const auto& k : r.missing) log::warn("load_from ", path, ": missing key ", k, " (kept as initialised)");
+  for (const auto& k : r.missing)
+    log::warn("load_from ", path, ": missing key ", k, " (kept as initialised)");
   for (const auto& k : r.unexpected) log::warn("load_from ", path, ": unexpected key ", k);
   for (const auto& k : r.mismatched) log::warn("load_from ", path, ": size mismatch ", k);
 }

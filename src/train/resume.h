@@ -42,8 +42,7 @@ void load_from(const std::string& path, torch::nn::Module& model, bool is_main);
 /// with others is warned about (on `is_main`), and its evaluation record and
 /// best mAP are copied into `meta`. kLatest needs `ckpts` (null: fresh) and
 /// skips damaged checkpoints, saying so.
-int64_t resume_run(const ResumeFrom& from, const CheckpointManager* ckpts,
-                   torch::nn::Module& model, torch::optim::Optimizer* opt, CheckpointMeta& meta,
-                   bool is_main);
+int64_t resume_run(const ResumeFrom& from, const CheckpointManager* ckpts, torch::nn::Module& model,
+                   torch::optim::Optimizer* opt, CheckpointMeta& meta, bool is_main);
 
 }  // namespace dtcl::train

@@ -34,11 +34,12 @@ TrainResult run_training(const ResolvedConfig& rc, const RunOptions& opts,
   if (cfg.train.num_threads > 0 || dist.world_size() > 1) {
     // Several workers on one machine share its cores.
     const int cores = core_count();
-    const int per = cfg.train.num_threads > 0 ? cfg.train.num_threads
-                                              : std::max(1, cores / dist.world_size());
+    const int per =
+        cfg.train.num_threads > 0 ? cfg.train.num_threads : std::max(1, cores / dist.world_size());
     configure_threads(per);
   }
-  if (dist.is_main()) log::info(runtime_summary(), "; kernels: ", ops::kernel_threads(), " threads");
+  if (dist.is_main())
+    log::info(runtime_summary(), "; kernels: ", ops::kernel_threads(), " threads");
   torch::manual_seed(static_cast<uint64_t>(cfg.seed));
 
   std::unique_ptr<TrainTask> task = make_task(cfg, device, dist);

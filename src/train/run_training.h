@@ -21,9 +21,9 @@
 namespace dtcl::train {
 
 struct RunOptions {
-  std::string work_dir;  ///< "" = work_dirs/<config name>
-  ResumeFrom resume;     ///< fresh, the work dir's latest, or a file
-  std::string device;    ///< "" = train.device
+  std::string work_dir;        ///< "" = work_dirs/<config name>
+  ResumeFrom resume;           ///< fresh, the work dir's latest, or a file
+  std::string device;          ///< "" = train.device
   bool deterministic = false;  ///< overrides train.deterministic when true
   std::string command_line;
   /// Run exactly one optimiser step and write nothing but what the task

@@ -31,7 +31,9 @@ void StopSignals::install() {
 
 bool StopSignals::requested() { return g_signal != 0; }
 int StopSignals::signal_number() { return static_cast<int>(g_signal); }
-int StopSignals::exit_code() { return 128 + (g_signal != 0 ? static_cast<int>(g_signal) : SIGTERM); }
+int StopSignals::exit_code() {
+  return 128 + (g_signal != 0 ? static_cast<int>(g_signal) : SIGTERM);
+}
 void StopSignals::reset() { g_signal = 0; }
 
 }  // namespace dtcl::train

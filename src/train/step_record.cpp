@@ -88,7 +88,8 @@ void StepRecorder::add_forward(const data::Batch& batch, const models::MapPredic
           "GridMask");
     write(s + "lidar2img.npy", f.model2img[b].to(at::kDouble),
           "model frame -> pixels of the padded image (img_metas lidar2img)");
-    write(s + "can_bus.npy", f.can_bus[b].to(at::kDouble), "img_metas can_bus as the head reads it");
+    write(s + "can_bus.npy", f.can_bus[b].to(at::kDouble),
+          "img_metas can_bus as the head reads it");
     if (lss) {
       write(s + "camera2ego.npy", f.cam2ego[b].to(at::kDouble), "static camera -> ego");
       write(s + "camera_intrinsics.npy", intrinsics4(f.cam_intrinsics[b]),
@@ -122,21 +123,25 @@ void StepRecorder::add_forward(const data::Batch& batch, const models::MapPredic
     }
   }
   keep_pred("pred_cls", pred.cls_logits, 1, "class logits of every decoder layer [L, B, Q, C]");
-  keep_pred("pred_pts", pred.points, 1, "points of every decoder layer, normalised to [0, 1] over the range");
+  keep_pred("pred_pts", pred.points, 1,
+            "points of every decoder layer, normalised to [0, 1] over the range");
   keep_pred("pred_cls_one2many", pred.o2m_cls_logits, 1, "one-to-many class logits [L, B, Q', C]");
   keep_pred("pred_pts_one2many", pred.o2m_points, 1, "one-to-many points, normalised");
   keep_pred("pred_depth", pred.depth, 0, "LSS depth distribution [B, N, D, h, w]");
-  keep_pred("dtcl_embeddings", pred.embeddings, 0, "AIFCL instance embeddings of the last layer [B, Q, D]");
+  keep_pred("dtcl_embeddings", pred.embeddings, 0,
+            "AIFCL instance embeddings of the last layer [B, Q, D]");
   keep_pred("dtcl_instance_maps", pred.instance_maps, 0, "VPPSM instance maps");
   keep_pred("dtcl_semantic_logits", pred.semantic_logits, 0, "VPPSM semantic logits");
   for (size_t k = 0; k < history.size(); ++k) {
     const std::string h = "dtcl_history" + std::to_string(k) + "_";
-    keep_pred(h + "cls", history[k].cls_logits[-1], 0, "history frame k: last-layer logits (no grad)");
-    keep_pred(h + "pts", history[k].points[-1], 0, "history frame k: last-layer points, normalised");
+    keep_pred(h + "cls", history[k].cls_logits[-1], 0,
+              "history frame k: last-layer logits (no grad)");
+    keep_pred(h + "pts", history[k].points[-1], 0,
+              "history frame k: last-layer points, normalised");
     keep_pred(h + "embeddings", history[k].embeddings, 0, "history frame k: AIFCL embeddings");
   }
   keep_pred("dtcl_history2current_se2", batch.history2current_se2, 0,
-       "SE(2) of each history model frame into the current one [B, K, 3, 3]");
+            "SE(2) of each history model frame into the current one [B, K, 3, 3]");
   add_dtcl_terms(pred, out, s0);
   num_pos_ = out.norm.num_pos;
 }
@@ -151,21 +156,23 @@ void StepRecorder::add_dtcl_terms(const models::MapPredictions& pred,
               "VPPSM: normalised (u, v) reference point of each point query [B, Q*P, 2]");
     if (pred.weighted_instance_maps.defined()) {
       const auto w = pred.weighted_instance_maps.detach().flatten(2);  // [B, Q, H*W]
-      keep_pred("dtcl_vppsm_weights", w.gather(2, pred.vppsm_indices.flatten(1, 2).view(
-                                                      {w.size(0), w.size(1), -1})),
-                0, "VPPSM: H_w(Map_inst) at each selected cell, the weight top-k ranked [B, Q, P]");
+      keep_pred("dtcl_vppsm_weights",
+                w.gather(2, pred.vppsm_indices.flatten(1, 2).view({w.size(0), w.size(1), -1})), 0,
+                "VPPSM: H_w(Map_inst) at each selected cell, the weight top-k ranked [B, Q, P]");
     }
   }
   auto instances = [&](const losses::AifclInputs& in, const std::string& tag,
                        const std::string& what) {
     for (size_t b = 0; b < in.size(); ++b) {
-      const std::string p = "dtcl_aifcl_" + tag + "_s" + std::to_string(s0 + static_cast<int64_t>(b)) + "_";
+      const std::string p =
+          "dtcl_aifcl_" + tag + "_s" + std::to_string(s0 + static_cast<int64_t>(b)) + "_";
       const auto& x = in[b];
       if (x.size() == 0) continue;
       write(p + "labels.npy", x.labels.to(at::kLong), what + ": class of the matched GT");
       write(p + "cost.npy", x.cost.to(at::kFloat), what + ": matching cost (lower = better score)");
       write(p + "embeddings.npy", x.embeddings.to(at::kFloat), what + ": instance embedding");
-      write(p + "centres.npy", x.centres.to(at::kFloat), what + ": box centre, metres, current frame");
+      write(p + "centres.npy", x.centres.to(at::kFloat),
+            what + ": box centre, metres, current frame");
     }
   };
   instances(r.aifcl_current, "current", "AIFCL current instance");
@@ -175,11 +182,13 @@ void StepRecorder::add_dtcl_terms(const models::MapPredictions& pred,
     auto rows = [&](const auto& v, int64_t width) {
       auto a = at::empty({static_cast<int64_t>(v.size()), width}, at::kLong);
       for (size_t i = 0; i < v.size(); ++i)
-        for (int64_t j = 0; j < width; ++j) a[static_cast<int64_t>(i)][j] = v[i][static_cast<size_t>(j)] + (j == 0 ? s0 : 0);
+        for (int64_t j = 0; j < width; ++j)
+          a[static_cast<int64_t>(i)][j] = v[i][static_cast<size_t>(j)] + (j == 0 ? s0 : 0);
       return a;
     };
-    write("dtcl_aifcl_pairs_from_s" + std::to_string(s0) + ".npy", rows(t.pairs, 4),
-          "AIFCL anchors: (sample, class, v row of current instances, k+ row of history instances)");
+    write(
+        "dtcl_aifcl_pairs_from_s" + std::to_string(s0) + ".npy", rows(t.pairs, 4),
+        "AIFCL anchors: (sample, class, v row of current instances, k+ row of history instances)");
     write("dtcl_aifcl_negatives_from_s" + std::to_string(s0) + ".npy", rows(t.negatives, 5),
           "AIFCL negatives: (sample, class, label, source 0 current / 1 memory bank, row)");
     for (size_t c = 0; c < t.bank_before.size(); ++c) {
@@ -202,7 +211,8 @@ void StepRecorder::add_dtcl_terms(const models::MapPredictions& pred,
 
 void StepRecorder::add_gradients(torch::nn::Module& model) {
   const auto& rules = weights::weight_rules(naming_format(cfg_.model));
-  auto source_of = [&](const std::string& ours) -> std::pair<const weights::WeightRule*, std::string> {
+  auto source_of =
+      [&](const std::string& ours) -> std::pair<const weights::WeightRule*, std::string> {
     for (const auto& r : rules) {
       if (r.transform == weights::WeightTransform::kDrop) continue;
       if (auto s = weights::invert_weight_rule(r, ours)) return {&r, *s};
@@ -255,12 +265,9 @@ void StepRecorder::finish(const std::vector<std::string>& term_names,
       }
     }
   }
-  nlohmann::json index = {{"format", "dtcl-step-1"},
-                          {"config_hash", config_hash_},
-                          {"samples", tokens_},
-                          {"terms", t},
-                          {"num_pos", num_pos_},
-                          {"total", total},
+  nlohmann::json index = {{"format", "dtcl-step-1"}, {"config_hash", config_hash_},
+                          {"samples", tokens_},      {"terms", t},
+                          {"num_pos", num_pos_},     {"total", total},
                           {"files", files_}};
   io::write_file_atomic(dir_ + "/index.json", index.dump(2) + "\n");
 }

@@ -9,8 +9,9 @@
 //     s{s}_img.npy f32 [N, 3, H, W]      the tensor the backbone receives (after GridMask)
 //     s{s}_lidar2img.npy f64 [N, 4, 4]   model frame → padded image pixels
 //     s{s}_can_bus.npy f64 [18]
-//     s{s}_camera2ego / _camera_intrinsics / _img_aug_matrix f64 [N, 4, 4], s{s}_lidar2ego [4, 4]  (LSS)
-//     s{s}_gt_labels.npy i64 [G], s{s}_gt_pts_{g}.npy f64 [K, 2], s{s}_gt_shifts.npy f32 [G, S, P, 2]
+//     s{s}_camera2ego / _camera_intrinsics / _img_aug_matrix f64 [N, 4, 4], s{s}_lidar2ego [4, 4]
+//     (LSS) s{s}_gt_labels.npy i64 [G], s{s}_gt_pts_{g}.npy f64 [K, 2], s{s}_gt_shifts.npy f32 [G,
+//     S, P, 2]
 //   pred_cls f32 [L, B, Q, C] (logits), pred_pts f32 [L, B, Q, P, 2] (normalised), *_one2many,
 //   pred_depth (LSS); assign_l{l}_s{s}.npy i64 [G, 2] (query, ordering) per GT instance;
 //   grad/<MapTR key>.npy f32 for every trainable parameter (grad/ours/<name>.npy without one).

@@ -2,7 +2,6 @@
 
 #include <ATen/autocast_mode.h>
 
-
 #include "core/error.h"
 #include "core/stopwatch.h"
 
@@ -11,8 +10,15 @@ namespace dtcl::train {
 StepRunner::StepRunner(TrainTask& task, Distributed& dist, const TrainConfig& cfg,
                        ShardLayout layout, const std::vector<ParamGroup>& groups,
                        torch::optim::Optimizer& opt, const LrSchedule& schedule)
-    : task_(task), dist_(dist), cfg_(cfg), layout_(layout), groups_(groups), opt_(opt),
-      schedule_(schedule), guard_(cfg.nonfinite_patience), loss_scale_(cfg.amp ? 512.0 : 1.0) {
+    : task_(task),
+      dist_(dist),
+      cfg_(cfg),
+      layout_(layout),
+      groups_(groups),
+      opt_(opt),
+      schedule_(schedule),
+      guard_(cfg.nonfinite_patience),
+      loss_scale_(cfg.amp ? 512.0 : 1.0) {
   for (const auto& g : groups) params_.insert(params_.end(), g.params.begin(), g.params.end());
   if (cfg.amp) {
     DTCL_CHECK(!params_.empty() && params_.front().is_cuda(), ErrorKind::kConfig, "train.amp",
@@ -44,9 +50,8 @@ void StepRunner::accumulate(int64_t iter, int64_t total, StepStats& s) {
                "the task's load returned ", c.size(), " counts, earlier ", counts.local.size());
     for (size_t k = 0; k < c.size(); ++k) counts.local[k] += c[k];
   }
-  counts.global = counts.world_size > 1 && !counts.local.empty()
-                      ? dist_.allreduce_sum(counts.local)
-                      : counts.local;
+  counts.global = counts.world_size > 1 && !counts.local.empty() ? dist_.allreduce_sum(counts.local)
+                                                                 : counts.local;
   // The terms stay tensors until the step's end: one read for all of them.
   std::vector<torch::Tensor> sums;
   torch::Tensor total_sum;
@@ -71,8 +76,8 @@ void StepRunner::accumulate(int64_t iter, int64_t total, StepStats& s) {
       for (const auto& [name, v] : lt.terms) s.term_names.push_back(name);
       sums.assign(s.term_names.size(), torch::Tensor());
     }
-    DTCL_CHECK(lt.terms.size() == sums.size(), ErrorKind::kRuntime, "train",
-               "micro-batch ", a, " logged ", lt.terms.size(), " terms, the first ", sums.size());
+    DTCL_CHECK(lt.terms.size() == sums.size(), ErrorKind::kRuntime, "train", "micro-batch ", a,
+               " logged ", lt.terms.size(), " terms, the first ", sums.size());
     for (size_t k = 0; k < sums.size(); ++k) {
       const auto v = lt.terms[k].second.detach().to(torch::kDouble).reshape({});
       sums[k] = sums[k].defined() ? sums[k] + v : v;

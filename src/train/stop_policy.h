@@ -23,7 +23,8 @@ class StopPolicy {
  public:
   /// Starts the time-budget clock; `start_iter` is this run's first step.
   StopPolicy(const TrainConfig& cfg, int64_t start_iter)
-      : budget_minutes_(cfg.time_budget_minutes), max_iters_(cfg.max_iters),
+      : budget_minutes_(cfg.time_budget_minutes),
+        max_iters_(cfg.max_iters),
         start_iter_(start_iter) {}
 
   /// This rank's votes now.

@@ -38,9 +38,9 @@ struct OptimizerConfig {
   std::vector<std::string> backbone_keys{"backbone"};
   /// mmcv's default optimiser constructor decays every parameter; these
   /// (off by default, as there) exempt norms and biases.
-  bool no_decay_norm = false;      ///< no weight decay on normalisation weights
-  bool no_decay_bias = false;      ///< no weight decay on biases
-  bool no_decay_embedding = false; ///< no weight decay on embeddings
+  bool no_decay_norm = false;       ///< no weight decay on normalisation weights
+  bool no_decay_bias = false;       ///< no weight decay on biases
+  bool no_decay_embedding = false;  ///< no weight decay on embeddings
   /// Scale lr linearly with effective batch / reference_batch (0 = off).
   int reference_batch = 0;
 
@@ -63,9 +63,9 @@ struct OptimizerConfig {
     config::require(weight_decay >= 0, k / "weight_decay", "must be >= 0, got ", weight_decay);
     config::require(backbone_lr_mult >= 0, k / "backbone_lr_mult", "must be >= 0, got ",
                     backbone_lr_mult);
-    config::require(betas.size() == 2 && betas[0] >= 0 && betas[0] < 1 && betas[1] >= 0 &&
-                        betas[1] < 1,
-                    k / "betas", "must be two values in [0, 1)");
+    config::require(
+        betas.size() == 2 && betas[0] >= 0 && betas[0] < 1 && betas[1] >= 0 && betas[1] < 1,
+        k / "betas", "must be two values in [0, 1)");
     config::require(eps > 0, k / "eps", "must be > 0, got ", eps);
     config::require(reference_batch >= 0, k / "reference_batch", "must be >= 0, got ",
                     reference_batch);
@@ -73,10 +73,10 @@ struct OptimizerConfig {
 };
 
 struct ScheduleConfig {
-  int warmup_iters = 500;      ///< linear warm-up length in iterations (optimiser steps)
+  int warmup_iters = 500;           ///< linear warm-up length in iterations (optimiser steps)
   double warmup_ratio = 1.0 / 3.0;  ///< lr factor at iteration 0 of the warm-up
-  double min_lr_ratio = 1e-3;  ///< cosine floor as a fraction of the base lr
-  bool by_epoch = true;        ///< cosine value updated per epoch (mmcv) or per iteration
+  double min_lr_ratio = 1e-3;       ///< cosine floor as a fraction of the base lr
+  bool by_epoch = true;             ///< cosine value updated per epoch (mmcv) or per iteration
 
   template <class V>
   void visit(V& v) {
@@ -120,20 +120,20 @@ struct TrainConfig {
   int epochs = 24;
   int num_threads = 0;  ///< intra-op threads, 0 = all cores
   std::string device = "cpu";
-  int accumulate = 1;       ///< forwards per optimiser step
+  int accumulate = 1;            ///< forwards per optimiser step
   double clip_grad_norm = 35.0;  ///< global L2 norm; 0 = off
-  bool amp = false;         ///< mixed precision (CUDA only)
+  bool amp = false;              ///< mixed precision (CUDA only)
   AmpScope amp_scope = AmpScope::kBackboneNeck;
   bool deterministic = false;
-  int eval_interval = 2;    ///< evaluate every N epochs (0 = only at the end)
-  int log_interval = 10;    ///< metrics.jsonl / TensorBoard every N steps
-  int nonfinite_patience = 5;  ///< stop after K non-finite steps in a row
+  int eval_interval = 2;           ///< evaluate every N epochs (0 = only at the end)
+  int log_interval = 10;           ///< metrics.jsonl / TensorBoard every N steps
+  int nonfinite_patience = 5;      ///< stop after K non-finite steps in a row
   double time_budget_minutes = 0;  ///< stop (and save) after this wall time; 0 = off
-  int max_iters = 0;        ///< stop after optimiser step N of the run (resumes count on); 0 = off
+  int max_iters = 0;  ///< stop after optimiser step N of the run (resumes count on); 0 = off
   /// Start from this checkpoint's weights (ours, or converted from MapTR)
   /// with a fresh optimiser and schedule, as mmdet's load_from.
   std::string load_from;
-  int dist_timeout_s = 300; ///< collective timeout in distributed runs
+  int dist_timeout_s = 300;  ///< collective timeout in distributed runs
   OptimizerConfig optimizer;
   ScheduleConfig schedule;
   CheckpointConfig checkpoint;
@@ -165,8 +165,7 @@ struct TrainConfig {
     config::require(accumulate >= 1, k / "accumulate", "must be >= 1, got ", accumulate);
     config::require(clip_grad_norm >= 0, k / "clip_grad_norm", "must be >= 0, got ",
                     clip_grad_norm);
-    config::require(eval_interval >= 0, k / "eval_interval", "must be >= 0, got ",
-                    eval_interval);
+    config::require(eval_interval >= 0, k / "eval_interval", "must be >= 0, got ", eval_interval);
     config::require(log_interval >= 1, k / "log_interval", "must be >= 1, got ", log_interval);
     config::require(nonfinite_patience >= 1, k / "nonfinite_patience", "must be >= 1, got ",
                     nonfinite_patience);

@@ -74,8 +74,8 @@ void Trainer::log_setup(const ShardLayout& layout, double lr, int64_t total,
 TrainResult Trainer::run() {
   const TrainConfig& cfg = opts_.cfg;
   const bool is_main = dist_.is_main();
-  const ShardLayout layout{task_.num_train_samples(), opts_.seed, opts_.batch_size,
-                           cfg.accumulate, dist_.world_size()};
+  const ShardLayout layout{task_.num_train_samples(), opts_.seed, opts_.batch_size, cfg.accumulate,
+                           dist_.world_size()};
   layout.check();
   const int64_t ipe = layout.iters_per_epoch();
   const LrSchedule schedule(cfg.schedule, ipe, cfg.epochs);

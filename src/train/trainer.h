@@ -45,15 +45,15 @@ struct TrainerOptions {
 };
 
 struct TrainResult {
-  int64_t start_iter = 0;  ///< first optimiser step of this run (> 0 after resume)
-  int64_t end_iter = 0;    ///< optimiser steps completed
-  int64_t total_iters = 0; ///< steps of the whole schedule
+  int64_t start_iter = 0;      ///< first optimiser step of this run (> 0 after resume)
+  int64_t end_iter = 0;        ///< optimiser steps completed
+  int64_t total_iters = 0;     ///< steps of the whole schedule
   std::vector<double> losses;  ///< total loss of each step run, averaged over ranks
   int64_t skipped_steps = 0;   ///< steps skipped by the non-finite guard
   nlohmann::json last_eval;    ///< last evaluation record (null if none)
   std::string last_checkpoint;
-  bool interrupted = false;    ///< stopped by SIGINT / SIGTERM
-  bool completed = false;      ///< reached the end of the schedule
+  bool interrupted = false;  ///< stopped by SIGINT / SIGTERM
+  bool completed = false;    ///< reached the end of the schedule
   double wall_seconds = 0;
   double data_seconds = 0;
 };

@@ -38,7 +38,8 @@ void draw_line(cv::Mat& img, const Polyline& line, const ToPixel& to_px, const c
 
 BevView BevView::from_range(const std::vector<double>& pc_range, double px_per_m) {
   DTCL_CHECK(pc_range.size() == 4 && pc_range[0] < pc_range[2] && pc_range[1] < pc_range[3],
-             ErrorKind::kConfig, "data.pc_range", "expected [xmin, ymin, xmax, ymax] with min < max");
+             ErrorKind::kConfig, "data.pc_range",
+             "expected [xmin, ymin, xmax, ymax] with min < max");
   BevView v;
   v.x_min = pc_range[0];
   v.y_min = pc_range[1];
@@ -55,8 +56,8 @@ cv::Point2d BevView::to_pixel(const Point2& p) const {
   return {(p.x - x_min) * px_per_m, (y_max - p.y) * px_per_m};
 }
 
-cv::Mat draw_bev(const std::vector<ScoredInstance>& vectors, const BevView& view,
-                 double score_thr, const std::string& title) {
+cv::Mat draw_bev(const std::vector<ScoredInstance>& vectors, const BevView& view, double score_thr,
+                 const std::string& title) {
   cv::Mat img(view.height(), view.width(), CV_8UC3, cv::Scalar(255, 255, 255));
   // The ego car: a small grey box at the origin, pointing forward.
   const cv::Point2d o = view.to_pixel({0.0, 0.0});
@@ -96,13 +97,12 @@ cv::Mat draw_pred_beside_gt(const std::vector<ScoredInstance>& preds,
 std::vector<cv::Mat> rasterize(const std::vector<ScoredInstance>& vectors, int num_classes,
                                const BevView& view, double score_thr) {
   std::vector<cv::Mat> masks;
-  for (int c = 0; c < num_classes; ++c) masks.emplace_back(view.height(), view.width(), CV_8U,
-                                                           cv::Scalar(0));
+  for (int c = 0; c < num_classes; ++c)
+    masks.emplace_back(view.height(), view.width(), CV_8U, cv::Scalar(0));
   auto to_px = [&](const Point2& p) { return view.to_pixel(p); };
   for (const ScoredInstance& v : vectors) {
     if (v.score < score_thr || v.label < 0 || v.label >= num_classes) continue;
-    draw_line(masks[static_cast<size_t>(v.label)], v.points, to_px, cv::Scalar(255),
-              view.line_px);
+    draw_line(masks[static_cast<size_t>(v.label)], v.points, to_px, cv::Scalar(255), view.line_px);
   }
   // Binary occupancy: anti-aliased edges are thresholded away.
   for (cv::Mat& m : masks) cv::threshold(m, m, 127, 255, cv::THRESH_BINARY);

@@ -38,8 +38,8 @@ struct BevView {
 
 /// One BEV panel: GT (score ignored) or predictions with score >= score_thr,
 /// each in its class colour, with the ego at the centre and a title.
-cv::Mat draw_bev(const std::vector<ScoredInstance>& vectors, const BevView& view,
-                 double score_thr, const std::string& title);
+cv::Mat draw_bev(const std::vector<ScoredInstance>& vectors, const BevView& view, double score_thr,
+                 const std::string& title);
 
 /// Predictions (left) beside GT (right), one picture.
 cv::Mat draw_pred_beside_gt(const std::vector<ScoredInstance>& preds,

@@ -38,16 +38,17 @@ cv::Mat draw_on_camera(const data::CameraInfo& camera, const std::vector<ScoredI
       const int steps = std::max(1, static_cast<int>(std::ceil(len / kStep)));
       for (int s = (i == 1 ? 0 : 1); s <= steps; ++s) {
         const double t = static_cast<double>(s) / steps;
-        const Eigen::Vector4d q = P * Eigen::Vector4d(a.x + (b.x - a.x) * t,
-                                                      a.y + (b.y - a.y) * t, ground_z, 1.0);
+        const Eigen::Vector4d q =
+            P * Eigen::Vector4d(a.x + (b.x - a.x) * t, a.y + (b.y - a.y) * t, ground_z, 1.0);
         if (q.z() < kMinDepth) {
           have_prev = false;
           continue;
         }
         const cv::Point2d uv(q.x() / q.z(), q.y() / q.z());
         if (have_prev) {
-          cv::line(img, cv::Point(static_cast<int>(std::lround(prev.x * 16)),
-                                  static_cast<int>(std::lround(prev.y * 16))),
+          cv::line(img,
+                   cv::Point(static_cast<int>(std::lround(prev.x * 16)),
+                             static_cast<int>(std::lround(prev.y * 16))),
                    cv::Point(static_cast<int>(std::lround(uv.x * 16)),
                              static_cast<int>(std::lround(uv.y * 16))),
                    color, 3, cv::LINE_AA, 4);
@@ -73,11 +74,11 @@ cv::Mat draw_on_cameras(const data::FrameInfo& frame, const std::vector<ScoredIn
   for (const data::CameraInfo& cam : frame.cameras) {
     cv::Mat img = draw_on_camera(cam, vectors, ground_z, score_thr);
     if (tile_width > 0 && img.cols != tile_width) {
-      cv::resize(img, img, cv::Size(tile_width, std::max(1, img.rows * tile_width / img.cols)),
-                 0, 0, cv::INTER_AREA);
+      cv::resize(img, img, cv::Size(tile_width, std::max(1, img.rows * tile_width / img.cols)), 0,
+                 0, cv::INTER_AREA);
     }
-    cv::putText(img, cam.name, {8, 24}, cv::FONT_HERSHEY_SIMPLEX, 0.7, cv::Scalar(255, 255, 255),
-                2, cv::LINE_AA);
+    cv::putText(img, cam.name, {8, 24}, cv::FONT_HERSHEY_SIMPLEX, 0.7, cv::Scalar(255, 255, 255), 2,
+                cv::LINE_AA);
     tiles.push_back(img);
   }
   if (tiles.empty()) return cv::Mat(1, 1, CV_8UC3, cv::Scalar(0, 0, 0));

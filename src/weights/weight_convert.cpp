@@ -17,7 +17,8 @@ std::string shape_of(const torch::Tensor& t) {
 // Ours (models/lss.h lss_camera_vector): fx fy cx cy a00 a01 a10 a11 t0 t1
 // cam[3x4]; MapTRv2 get_mlp_input: fx fy cx cy a00 a01 t0 a10 a11 t1 cam[3x4].
 // Entry i of ours is entry kLssFrom[i] of theirs.
-const int64_t kLssFrom[22] = {0, 1, 2, 3, 4, 5, 7, 8, 6, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21};
+const int64_t kLssFrom[22] = {0,  1,  2,  3,  4,  5,  7,  8,  6,  9,  10,
+                              11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21};
 
 torch::Tensor lss_index() {
   return torch::from_blob(const_cast<int64_t*>(kLssFrom), {22}, torch::kLong);
@@ -29,8 +30,7 @@ torch::Tensor transform(const WeightRule& rule, const torch::Tensor& src, const 
                         const models::ModelConfig& m) {
   switch (rule.transform) {
     case WeightTransform::kCopy:
-    case WeightTransform::kCopyIfBuilt:
-      return src;
+    case WeightTransform::kCopyIfBuilt: return src;
     case WeightTransform::kLeadingRows:
       if (src.dim() != dst.dim() || src.dim() == 0 || src.size(0) < dst.size(0)) return {};
       return src.narrow(0, 0, dst.size(0));
@@ -49,10 +49,8 @@ torch::Tensor transform(const WeightRule& rule, const torch::Tensor& src, const 
       if (src.dim() == 2 && src.size(1) == 22) return src.index_select(1, lss_index());
       return {};
     }
-    case WeightTransform::kConvBiasIntoBn:
-      return src;
-    case WeightTransform::kDrop:
-      break;
+    case WeightTransform::kConvBiasIntoBn: return src;
+    case WeightTransform::kDrop: break;
   }
   return {};
 }
@@ -208,8 +206,7 @@ torch::Tensor to_source_layout(const WeightRule& rule, const torch::Tensor& ours
                                const models::ModelConfig& m) {
   switch (rule.transform) {
     case WeightTransform::kCopy:
-    case WeightTransform::kCopyIfBuilt:
-      return ours;
+    case WeightTransform::kCopyIfBuilt: return ours;
     case WeightTransform::kLeadingRows: {
       if (ours.dim() == 0 || ours.size(0) >= kMapTRLevelEmbedRows) return ours;
       std::vector<int64_t> pad(ours.sizes().begin(), ours.sizes().end());
@@ -227,10 +224,8 @@ torch::Tensor to_source_layout(const WeightRule& rule, const torch::Tensor& ours
       const int64_t dim = ours.dim() == 1 ? 0 : 1;
       return torch::zeros_like(ours).index_copy_(dim, lss_index(), ours);
     }
-    case WeightTransform::kConvBiasIntoBn:
-      return torch::zeros_like(ours);
-    case WeightTransform::kDrop:
-      break;
+    case WeightTransform::kConvBiasIntoBn: return torch::zeros_like(ours);
+    case WeightTransform::kDrop: break;
   }
   DTCL_FAIL(ErrorKind::kRuntime, rule.source, "a dropped source tensor has no layout of ours");
 }

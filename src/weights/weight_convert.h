@@ -7,7 +7,8 @@
 //   auto src = models::read_state_dict("maptr_tiny_r50_24e.pth");
 //   auto model = models::build_model(rc.config.model, data::model_data_spec(rc.config.data));
 //   ConvertReport r = convert_weights(src, SourceFormat::kMapTR, rc.config.model, *model, {});
-//   train::write_converted_checkpoint("maptr_tiny.ckpt", model, rc, r, ...);  // train/converted_checkpoint.h
+//   train::write_converted_checkpoint("maptr_tiny.ckpt", model, rc, r, ...);  //
+//   train/converted_checkpoint.h
 #pragma once
 
 #include <torch/torch.h>

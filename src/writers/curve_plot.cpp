@@ -34,13 +34,23 @@ void draw_curve_png(const Curve& curve, const std::string& path, int width, int 
     y1 = std::max(y1, y);
   }
   DTCL_CHECK(x0 <= x1, ErrorKind::kData, curve.name, "no finite point to plot");
-  if (x1 - x0 < 1e-12) { x0 -= 0.5; x1 += 0.5; }
-  if (y1 - y0 < 1e-12) { y0 -= 0.5; y1 += 0.5; }
+  if (x1 - x0 < 1e-12) {
+    x0 -= 0.5;
+    x1 += 0.5;
+  }
+  if (y1 - y0 < 1e-12) {
+    y0 -= 0.5;
+    y1 += 0.5;
+  }
   const int left = 70, right = 20, top = 40, bottom = 45;
   cv::Mat img(height, width, CV_8UC3, cv::Scalar(255, 255, 255));
   const int pw = width - left - right, ph = height - top - bottom;
-  auto px = [&](double x) { return left + static_cast<int>(std::lround((x - x0) / (x1 - x0) * pw)); };
-  auto py = [&](double y) { return top + ph - static_cast<int>(std::lround((y - y0) / (y1 - y0) * ph)); };
+  auto px = [&](double x) {
+    return left + static_cast<int>(std::lround((x - x0) / (x1 - x0) * pw));
+  };
+  auto py = [&](double y) {
+    return top + ph - static_cast<int>(std::lround((y - y0) / (y1 - y0) * ph));
+  };
   const cv::Scalar axis(60, 60, 60), grid(225, 225, 225), line(180, 90, 20);
   for (int k = 0; k <= 4; ++k) {
     const double fx = x0 + (x1 - x0) * k / 4.0, fy = y0 + (y1 - y0) * k / 4.0;
@@ -63,8 +73,10 @@ void draw_curve_png(const Curve& curve, const std::string& path, int width, int 
       continue;
     }
     const cv::Point p(px(x), py(y));
-    if (have_prev) cv::line(img, prev, p, line, 2, cv::LINE_AA);
-    else cv::circle(img, p, 2, line, cv::FILLED);
+    if (have_prev)
+      cv::line(img, prev, p, line, 2, cv::LINE_AA);
+    else
+      cv::circle(img, p, 2, line, cv::FILLED);
     prev = p;
     have_prev = true;
   }

@@ -20,8 +20,7 @@ struct Curve {
 /// Draws `curve` (x = iteration) as a `width` × `height` PNG at `path`, with
 /// axes, five ticks per axis and the name as title. Throws dtcl::Error(kIo)
 /// if the file cannot be written, kData if the curve has no finite point.
-void draw_curve_png(const Curve& curve, const std::string& path, int width = 640,
-                    int height = 400);
+void draw_curve_png(const Curve& curve, const std::string& path, int width = 640, int height = 400);
 
 /// Extracts every numeric field of the "train" records (x = "iter") and the
 /// "mAP" of the "eval" records from `metrics_path`.

@@ -12,20 +12,13 @@ namespace {
 
 const char* descr(at::ScalarType s) {
   switch (s) {
-    case at::kFloat:
-      return "<f4";
-    case at::kDouble:
-      return "<f8";
-    case at::kLong:
-      return "<i8";
-    case at::kInt:
-      return "<i4";
-    case at::kByte:
-      return "|u1";
-    case at::kBool:
-      return "|b1";
-    default:
-      return nullptr;
+    case at::kFloat: return "<f4";
+    case at::kDouble: return "<f8";
+    case at::kLong: return "<i8";
+    case at::kInt: return "<i4";
+    case at::kByte: return "|u1";
+    case at::kBool: return "|b1";
+    default: return nullptr;
   }
 }
 

@@ -77,11 +77,16 @@ struct Cursor {
     return out;
   }
   void skip(int wire) {
-    if (wire == 0) varint();
-    else if (wire == 1) bytes(8);
-    else if (wire == 2) bytes(varint());
-    else if (wire == 5) bytes(4);
-    else DTCL_FAIL(ErrorKind::kData, "tfevents", "unsupported wire type ", wire);
+    if (wire == 0)
+      varint();
+    else if (wire == 1)
+      bytes(8);
+    else if (wire == 2)
+      bytes(varint());
+    else if (wire == 5)
+      bytes(4);
+    else
+      DTCL_FAIL(ErrorKind::kData, "tfevents", "unsupported wire type ", wire);
   }
 };
 
@@ -161,10 +166,14 @@ std::vector<TfScalar> read_tfevents_scalars(const std::string& path) {
     while (!ev.done()) {
       const uint64_t key = ev.varint();
       const int field = static_cast<int>(key >> 3), wire = static_cast<int>(key & 7);
-      if (field == 1 && wire == 1) std::memcpy(&wall, ev.bytes(8).data(), 8);
-      else if (field == 2 && wire == 0) step = static_cast<int64_t>(ev.varint());
-      else if (field == 5 && wire == 2) summary = ev.bytes(ev.varint());
-      else ev.skip(wire);
+      if (field == 1 && wire == 1)
+        std::memcpy(&wall, ev.bytes(8).data(), 8);
+      else if (field == 2 && wire == 0)
+        step = static_cast<int64_t>(ev.varint());
+      else if (field == 5 && wire == 2)
+        summary = ev.bytes(ev.varint());
+      else
+        ev.skip(wire);
     }
     Cursor sm{summary};
     while (!sm.done()) {

@@ -67,8 +67,8 @@ TEST(Cli, TrainWithoutTheImageNetFileStopsFirst) {
   const std::string cfg = dtcl::test::source_dir() + "/configs/dtcl_b_nusc.yaml";
   const std::string empty = dtcl::test::make_temp_dir("no_weights");
   const std::string work = empty + "/work";
-  auto r = dtcl::test::run_dtcl_env("-u DTCL_WEIGHTS",
-                                    "train " + cfg + " --set data.root=/nonexistent --work-dir " + work);
+  auto r = dtcl::test::run_dtcl_env(
+      "-u DTCL_WEIGHTS", "train " + cfg + " --set data.root=/nonexistent --work-dir " + work);
   EXPECT_EQ(r.code, 1) << r.output;
   EXPECT_NE(r.output.find("error: model.backbone.pretrained: ImageNet weights "
                           "'weights/resnet50-0676ba61.pth' not found"),
@@ -77,13 +77,15 @@ TEST(Cli, TrainWithoutTheImageNetFileStopsFirst) {
   EXPECT_NE(r.output.find("--set model.backbone.pretrained=none"), std::string::npos) << r.output;
   EXPECT_FALSE(std::filesystem::exists(work));
   // $DTCL_WEIGHTS is where weights/ files are looked up.
-  const auto env = dtcl::test::run_dtcl_env("DTCL_WEIGHTS=" + empty,
-                                            "train " + cfg + " --set data.root=/nonexistent --work-dir " + work);
+  const auto env = dtcl::test::run_dtcl_env(
+      "DTCL_WEIGHTS=" + empty, "train " + cfg + " --set data.root=/nonexistent --work-dir " + work);
   EXPECT_NE(env.output.find("'" + empty + "/resnet50-0676ba61.pth' not found"), std::string::npos)
       << env.output;
   // Training from scratch on purpose gets past the check (and fails on the data).
-  r = run_dtcl("train " + cfg + " --set data.root=/nonexistent --set model.backbone.pretrained=none"
-               " --work-dir " + work);
+  r = run_dtcl("train " + cfg +
+               " --set data.root=/nonexistent --set model.backbone.pretrained=none"
+               " --work-dir " +
+               work);
   EXPECT_EQ(r.output.find("model.backbone.pretrained"), std::string::npos) << r.output;
 }
 

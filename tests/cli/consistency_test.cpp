@@ -65,8 +65,9 @@ TEST(CliConsistency, GtCarriesPosesAndPerfectPredictionsScoreOne) {
                "/submission_vector.json");
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_TRUE(has(r.output, "axes turned")) << r.output;
-  r = run_dtcl("eval --results " + dir + "/submission_vector.json --results-format submission --gt " +
-               dir + "/gt.json --consistency --out " + dir + "/m2.json");
+  r = run_dtcl("eval --results " + dir +
+               "/submission_vector.json --results-format submission --gt " + dir +
+               "/gt.json --consistency --out " + dir + "/m2.json");
   ASSERT_EQ(r.code, 0) << r.output;
   const nlohmann::json m2 = load(dir + "/m2.json");
   EXPECT_EQ(m2["AP"], m["AP"]);
@@ -82,8 +83,9 @@ TEST(CliConsistency, GtCarriesPosesAndPerfectPredictionsScoreOne) {
   EXPECT_EQ(r.code, 0) << r.output;
   r = run_dtcl("eval --results " + dir + "/res.json --gt " + dir + "/old_gt.json --consistency");
   EXPECT_EQ(r.code, 1) << r.output;
-  EXPECT_TRUE(has(r.output, "error: " + dir + "/old_gt.json: C-mAP needs every sample's "
-                                              "\"scene_token\" and \"model2global\""))
+  EXPECT_TRUE(has(r.output, "error: " + dir +
+                                "/old_gt.json: C-mAP needs every sample's "
+                                "\"scene_token\" and \"model2global\""))
       << r.output;
 }
 

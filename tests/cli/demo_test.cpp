@@ -28,15 +28,17 @@ size_t count_ending(const std::string& dir, const std::string& suffix) {
   size_t n = 0;
   for (const auto& e : fs::directory_iterator(dir)) {
     const std::string name = e.path().filename().string();
-    n += name.size() >= suffix.size() && name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0;
+    n += name.size() >= suffix.size() &&
+         name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0;
   }
   return n;
 }
 
 TEST(DemoCli, TrainsEvaluatesAndDraws) {
   const std::string work = dtcl::test::make_temp_dir("cli_demo");
-  const auto r = run_dtcl("demo --scenes 2 --data " + demo_world() + " --work-dir " + work +
-                          " --minutes 10 --pictures 1 --set train.max_iters=3 --set train.eval_interval=100");
+  const auto r =
+      run_dtcl("demo --scenes 2 --data " + demo_world() + " --work-dir " + work +
+               " --minutes 10 --pictures 1 --set train.max_iters=3 --set train.eval_interval=100");
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_TRUE(has(r.output, "demo: using the dataset in " + demo_world())) << r.output;
   // Both splits' GT comes from the prepare cache the demo builds (or finds).
@@ -48,8 +50,8 @@ TEST(DemoCli, TrainsEvaluatesAndDraws) {
   // where the pictures, the merged scene map and the video are.
   EXPECT_TRUE(has(r.output, "demo: training      3 of ")) << r.output;
   EXPECT_FALSE(has(r.output, "STOPPED by the time budget")) << r.output;
-  for (const char* row : {"demo:   divider       0.", "demo:   ped_crossing  0.", "demo:   boundary      0.",
-                          "demo:   mAP           0."}) {
+  for (const char* row : {"demo:   divider       0.", "demo:   ped_crossing  0.",
+                          "demo:   boundary      0.", "demo:   mAP           0."}) {
     EXPECT_TRUE(has(r.output, row)) << row << "\n" << r.output;
   }
   EXPECT_TRUE(has(r.output, "demo: pictures      " + work + "/pictures/ (1 PNG")) << r.output;
@@ -73,10 +75,12 @@ TEST(DemoCli, TrainsEvaluatesAndDraws) {
 
   // A second demo in the same work directory resumes instead of starting
   // over: max_iters counts the run's steps (mmcv's), so it stops at 5.
-  const auto again = run_dtcl("demo --scenes 2 --data " + demo_world() + " --work-dir " + work +
-                              " --minutes 10 --pictures 0 --set train.max_iters=5 --set train.eval_interval=100");
+  const auto again =
+      run_dtcl("demo --scenes 2 --data " + demo_world() + " --work-dir " + work +
+               " --minutes 10 --pictures 0 --set train.max_iters=5 --set train.eval_interval=100");
   ASSERT_EQ(again.code, 0) << again.output;
-  EXPECT_TRUE(has(again.output, "resumed from " + work + "/checkpoints/iter_000000003.ckpt at iteration 3"))
+  EXPECT_TRUE(
+      has(again.output, "resumed from " + work + "/checkpoints/iter_000000003.ckpt at iteration 3"))
       << again.output;
   EXPECT_TRUE(has(again.output, "demo: training      5 of ")) << again.output;
 }
@@ -99,9 +103,10 @@ TEST(DemoCli, TheSameRunGivesBitwiseTheSameNumbers) {
   std::vector<std::string> works;
   for (int run = 0; run < 2; ++run) {
     works.push_back(dtcl::test::make_temp_dir("cli_demo_repro"));
-    const auto r = run_dtcl("demo --scenes 2 --data " + demo_world() + " --work-dir " + works.back() +
-                            " --pictures 0 --set train.max_iters=3 --set train.log_interval=1"
-                            " --set train.eval_interval=100");
+    const auto r =
+        run_dtcl("demo --scenes 2 --data " + demo_world() + " --work-dir " + works.back() +
+                 " --pictures 0 --set train.max_iters=3 --set train.log_interval=1"
+                 " --set train.eval_interval=100");
     ASSERT_EQ(r.code, 0) << r.output;
   }
   const std::vector<double> a = step_losses(works[0]), b = step_losses(works[1]);
@@ -130,7 +135,7 @@ TEST(DemoCli, AWorldOfAnotherSizeIsNamedNotUsed) {
   const auto r = run_dtcl("demo --scenes 3 --data " + demo_world() + " --minutes 1");
   EXPECT_EQ(r.code, 2) << r.output;
   EXPECT_TRUE(has(r.output, demo_world() + ": holds a world of 2 scenes, the demo asks for 3 "
-                            "(--scenes): pass --scenes 2 to train on it"))
+                                           "(--scenes): pass --scenes 2 to train on it"))
       << r.output;
   EXPECT_FALSE(has(r.output, "demo: untrained mAP")) << r.output;
 }

@@ -48,7 +48,8 @@ std::string train_args(const std::string& work, const std::string& extra,
                        const std::string& data = world()) {
   return "train " + data + "/config.yaml --work-dir " + work +
          " --set data.batch_size=1 --set train.eval_interval=0 --set train.log_interval=1"
-         " --set train.checkpoint.interval_iters=1 " + extra;
+         " --set train.checkpoint.interval_iters=1 " +
+         extra;
 }
 
 /// A dtcl process started in the background, its output in a log file.
@@ -113,8 +114,8 @@ struct Proc {
 
 /// Starts `dtcl <args>` with `env` ("KEY=VALUE") added and, if
 /// `fsize_limit` > 0, RLIMIT_FSIZE set to it.
-Proc spawn(const std::string& args, const std::string& log, const std::vector<std::string>& env = {},
-           rlim_t fsize_limit = 0) {
+Proc spawn(const std::string& args, const std::string& log,
+           const std::vector<std::string>& env = {}, rlim_t fsize_limit = 0) {
   std::vector<std::string> argv{"dtcl"};
   std::istringstream in(args);
   for (std::string a; in >> a;) argv.push_back(a);
@@ -127,7 +128,9 @@ Proc spawn(const std::string& args, const std::string& log, const std::vector<st
     ::dup2(fd, 2);
     for (const auto& e : env) ::putenv(const_cast<char*>(e.c_str()));
     if (fsize_limit > 0) {
-      struct rlimit rl {fsize_limit, fsize_limit};
+      struct rlimit rl {
+        fsize_limit, fsize_limit
+      };
       ::setrlimit(RLIMIT_FSIZE, &rl);
     }
     std::vector<char*> cargv;
@@ -172,12 +175,14 @@ void expect_stop_by_signal(int sig, int want_code) {
   EXPECT_EQ(dtcl::train::read_checkpoint_meta(ckpt(work, iter)).iter, iter);
   if (sig != SIGTERM) return;
   // max_iters counts the run's steps: one more than the checkpoint's.
-  const auto r = run_dtcl(
-      train_args(work, "--resume auto --set train.max_iters=" + std::to_string(iter + 1)));
+  const auto r =
+      run_dtcl(train_args(work, "--resume auto --set train.max_iters=" + std::to_string(iter + 1)));
   EXPECT_EQ(r.code, 0) << r.output;
-  EXPECT_TRUE(has(r.output, "resumed from " + ckpt(work, iter) + " at iteration " + std::to_string(iter)))
+  EXPECT_TRUE(
+      has(r.output, "resumed from " + ckpt(work, iter) + " at iteration " + std::to_string(iter)))
       << r.output;
-  EXPECT_TRUE(has(r.output, "train: steps " + std::to_string(iter) + " -> " + std::to_string(iter + 1)))
+  EXPECT_TRUE(
+      has(r.output, "train: steps " + std::to_string(iter) + " -> " + std::to_string(iter + 1)))
       << r.output;
 }
 
@@ -192,15 +197,18 @@ TEST(FaultsCli, ResumeAutoSkipsADamagedNewestCheckpoint) {
   ASSERT_TRUE(fs::exists(ckpt(work, 1)) && fs::exists(ckpt(work, 2))) << first.output;
   // Four bytes flipped in the middle of the newest checkpoint.
   std::string bytes = dtcl::io::read_file(ckpt(work, 2));
-  for (size_t k = 0; k < 4; ++k) bytes[bytes.size() / 2 + k] = static_cast<char>(~bytes[bytes.size() / 2 + k]);
+  for (size_t k = 0; k < 4; ++k)
+    bytes[bytes.size() / 2 + k] = static_cast<char>(~bytes[bytes.size() / 2 + k]);
   dtcl::io::write_file_atomic(ckpt(work, 2), bytes);
-  const auto direct = run_dtcl(train_args(work, "--resume " + ckpt(work, 2) + " --set train.max_iters=1"));
+  const auto direct =
+      run_dtcl(train_args(work, "--resume " + ckpt(work, 2) + " --set train.max_iters=1"));
   EXPECT_NE(direct.code, 0) << direct.output;
   EXPECT_TRUE(has(direct.output, ckpt(work, 2) + ": damaged checkpoint: entry '")) << direct.output;
   // max_iters counts the run's steps: checkpoint 1, then step 2.
   const auto r = run_dtcl(train_args(work, "--resume auto --set train.max_iters=2"));
   EXPECT_EQ(r.code, 0) << r.output;
-  EXPECT_TRUE(has(r.output, "resume auto: skipping damaged checkpoint " + ckpt(work, 2) + ": entry '"))
+  EXPECT_TRUE(
+      has(r.output, "resume auto: skipping damaged checkpoint " + ckpt(work, 2) + ": entry '"))
       << r.output;
   EXPECT_TRUE(has(r.output, "resume auto: falling back to " + ckpt(work, 1))) << r.output;
   EXPECT_TRUE(has(r.output, "resumed from " + ckpt(work, 1) + " at iteration 1")) << r.output;
@@ -215,7 +223,8 @@ TEST(FaultsCli, LauncherStopsTheOtherWorkerWhenOneIsKilled) {
   std::ifstream children("/proc/" + std::to_string(p.pid) + "/task/" + std::to_string(p.pid) +
                          "/children");
   for (pid_t c; children >> c;) {
-    const std::string env = std::string(1, '\0') + dtcl::io::read_file("/proc/" + std::to_string(c) + "/environ");
+    const std::string env =
+        std::string(1, '\0') + dtcl::io::read_file("/proc/" + std::to_string(c) + "/environ");
     if (has(env, std::string("\0RANK=1\0", 8))) victim = c;
   }
   ASSERT_GT(victim, 0) << p.output();
@@ -232,12 +241,12 @@ TEST(FaultsCli, UnderTorchrunsEnvironmentADeadRankEndsTheOtherNamingIt) {
   const std::string work = dtcl::test::make_temp_dir("cli_faults_torchrun");
   const int port = dtcl::train::find_free_port();
   const int timeout_s = 20;
-  const std::string args = train_args(work, "--set train.max_iters=100000 --set train.dist_timeout_s=" +
-                                                std::to_string(timeout_s));
+  const std::string args = train_args(
+      work, "--set train.max_iters=100000 --set train.dist_timeout_s=" + std::to_string(timeout_s));
   auto env = [&](int rank) {
-    return std::vector<std::string>{"RANK=" + std::to_string(rank), "LOCAL_RANK=" + std::to_string(rank),
-                                    "WORLD_SIZE=2", "MASTER_ADDR=127.0.0.1",
-                                    "MASTER_PORT=" + std::to_string(port)};
+    return std::vector<std::string>{"RANK=" + std::to_string(rank),
+                                    "LOCAL_RANK=" + std::to_string(rank), "WORLD_SIZE=2",
+                                    "MASTER_ADDR=127.0.0.1", "MASTER_PORT=" + std::to_string(port)};
   };
   Proc r0 = spawn(args, work + "/rank0.txt", env(0));
   Proc r1 = spawn(args, work + "/rank1.txt", env(1));
@@ -250,7 +259,8 @@ TEST(FaultsCli, UnderTorchrunsEnvironmentADeadRankEndsTheOtherNamingIt) {
   EXPECT_LT(r0.code, 128) << "rank 0 must exit with an error, not be killed:\n" << out;
   EXPECT_TRUE(has(out, "failed on rank 0 of 2: rank 1 stopped responding")) << out;
   EXPECT_LT(secs, static_cast<double>(timeout_s)) << out;
-  std::printf("rank 0 exited %.1f s after rank 1 was killed (dist_timeout_s %d)\n", secs, timeout_s);
+  std::printf("rank 0 exited %.1f s after rank 1 was killed (dist_timeout_s %d)\n", secs,
+              timeout_s);
 }
 
 TEST(FaultsCli, CheckpointWriteCutShortIsAnErrorAndThePreviousOneIsResumed) {
@@ -284,7 +294,8 @@ std::vector<std::string> last_frame_images(const std::string& data) {
   std::map<std::string, std::string> last;  // scene prefix -> newest file
   for (const auto& e : fs::directory_iterator(data + "/samples/CAM_FRONT")) {
     const std::string f = e.path().string();
-    const std::string scene = e.path().filename().string().substr(0, e.path().filename().string().find("__"));
+    const std::string scene =
+        e.path().filename().string().substr(0, e.path().filename().string().find("__"));
     if (last[scene] < f) last[scene] = f;
   }
   std::vector<std::string> out;

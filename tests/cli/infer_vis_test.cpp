@@ -12,10 +12,10 @@
 
 #include "data/dataset.h"
 #include "data/dataset_factory.h"
-#include "synth/synth_dataset.h"
 #include "eval/map_json.h"
 #include "models/dtcl_mapper.h"
 #include "run_dtcl.h"
+#include "synth/synth_dataset.h"
 #include "synth_test_options.h"
 #include "test_paths.h"
 #include "train/checkpoint.h"
@@ -108,7 +108,8 @@ TEST(CliInfer, RawImagesWithTheSamplesCalibrationGiveTheSampleVectors) {
   double max_diff = 0.0;
   for (size_t i = 0; i < z.vectors[0].size(); ++i)
     for (size_t k = 0; k < z.vectors[0][i].points.size(); ++k)
-      max_diff = std::max(max_diff, std::abs(z.vectors[0][i].points[k].x - a.vectors[0][i].points[k].x));
+      max_diff =
+          std::max(max_diff, std::abs(z.vectors[0][i].points[k].x - a.vectors[0][i].points[k].x));
   EXPECT_GT(max_diff, 1e-3);
 }
 
@@ -119,9 +120,9 @@ TEST(CliInfer, RawOutIsEveryQueryBeforeTopK) {
   const World& w = world();
   const data::Sample s = w.val->sample(0);
   const std::string dir = test::make_temp_dir("cli_infer_raw");
-  auto r = run_dtcl("infer " + w.config + " " + w.ckpt + w.sets + " --sample " + s.current.token +
-                    " --out " + dir + " --raw-out " + dir + "/raw.json --raw-detail " + dir +
-                    "/detail");
+  auto r =
+      run_dtcl("infer " + w.config + " " + w.ckpt + w.sets + " --sample " + s.current.token +
+               " --out " + dir + " --raw-out " + dir + "/raw.json --raw-detail " + dir + "/detail");
   ASSERT_EQ(r.code, 0) << r.output;
   const nlohmann::json raw = nlohmann::json::parse(std::ifstream(dir + "/raw.json"));
   const auto& scores = raw["scores"];
@@ -166,8 +167,8 @@ TEST(CliInfer, UsageErrorsOfRawInputs) {
   auto r = run_dtcl("infer " + w.config + " " + w.ckpt + w.sets + " --sample " + s.current.token +
                     " --write-calib " + dir + "/calib.json --out " + dir);
   ASSERT_EQ(r.code, 0) << r.output;
-  r = run_dtcl("infer " + w.config + " " + w.ckpt + " --image " +
-               s.current.cameras[0].image_path + " --calib " + dir + "/calib.json");
+  r = run_dtcl("infer " + w.config + " " + w.ckpt + " --image " + s.current.cameras[0].image_path +
+               " --calib " + dir + "/calib.json");
   EXPECT_EQ(r.code, 2);
   EXPECT_EQ(r.output,
             "error: --image: expected 6 images, one per camera in data.cameras order (CAM_FRONT, "

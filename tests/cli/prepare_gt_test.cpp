@@ -50,19 +50,22 @@ void check_prepare_and_gt(const std::string& format, const std::string& cache_na
   // Another point count: another key; the old cache is refused, not reused.
   r = run_dtcl("prepare " + cfg + " --split val --set data.num_points=30");
   EXPECT_EQ(r.code, 1) << r.output;
-  EXPECT_TRUE(has(r.output, "error: " + cache +
-                                ": a cache for another configuration exists; pass --force to replace it"))
+  EXPECT_TRUE(has(
+      r.output,
+      "error: " + cache + ": a cache for another configuration exists; pass --force to replace it"))
       << r.output;
   r = run_dtcl("gt " + cfg + " --split val --out " + root + "/gt30.json --set data.num_points=30");
   EXPECT_EQ(r.code, 1) << r.output;
-  EXPECT_TRUE(has(r.output, "error: " + cache + ": prepare cache was built for another configuration"))
+  EXPECT_TRUE(
+      has(r.output, "error: " + cache + ": prepare cache was built for another configuration"))
       << r.output;
 
   std::filesystem::remove(cache + "/manifest.json");
   r = run_dtcl("prepare " + cfg + " --split val");
   EXPECT_EQ(r.code, 1) << r.output;
-  EXPECT_TRUE(has(r.output, "error: " + cache +
-                                ": a partial cache exists (interrupted?); pass --force to rebuild it"))
+  EXPECT_TRUE(has(
+      r.output,
+      "error: " + cache + ": a partial cache exists (interrupted?); pass --force to rebuild it"))
       << r.output;
   r = run_dtcl("prepare " + cfg + " --split val --force");
   ASSERT_EQ(r.code, 0) << r.output;

@@ -45,8 +45,9 @@ inline const std::string& tiny_cli_world(const std::string& tag) {
   auto it = worlds.find(tag);
   if (it != worlds.end()) return it->second;
   const std::string d = make_temp_dir(tag);
-  const auto r = run_dtcl("synth --out " + d + " --scenes 2 --frames 3 --seed 0 --threads 2 --quiet" +
-                          " --base-config " + source_dir() + "/configs/dtcl_tiny_synth.yaml");
+  const auto r =
+      run_dtcl("synth --out " + d + " --scenes 2 --frames 3 --seed 0 --threads 2 --quiet" +
+               " --base-config " + source_dir() + "/configs/dtcl_tiny_synth.yaml");
   EXPECT_EQ(r.code, 0) << r.output;
   return worlds[tag] = d;
 }

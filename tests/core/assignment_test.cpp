@@ -114,8 +114,7 @@ TEST(LinearAssignment, ForbiddenPairsAreAvoided) {
     for (auto& x : c) x = uni(rng) < 0.3 ? kInf : uni(rng);
     const double best = brute_force(c, rows, cols);
     if (std::isinf(best)) {
-      DTCL_EXPECT_THROW_WITH(solve(c, rows, cols),
-                             "linear_assignment: cost matrix is infeasible");
+      DTCL_EXPECT_THROW_WITH(solve(c, rows, cols), "linear_assignment: cost matrix is infeasible");
       continue;
     }
     const auto a = solve(c, rows, cols);
@@ -163,7 +162,8 @@ TEST(LinearAssignment, LargeRectangularAgreesWithSquarePadding) {
   // And the transposed problem has the same optimum.
   std::vector<double> t(c.size());
   for (int64_t r = 0; r < rows; ++r)
-    for (int64_t k = 0; k < cols; ++k) t[static_cast<size_t>(k * rows + r)] = c[static_cast<size_t>(r * cols + k)];
+    for (int64_t k = 0; k < cols; ++k)
+      t[static_cast<size_t>(k * rows + r)] = c[static_cast<size_t>(r * cols + k)];
   EXPECT_NEAR(solve(t, cols, rows).total_cost, a.total_cost, 1e-9);
 }
 

@@ -26,8 +26,7 @@ struct HeadCfg {
   }
   void validate(const config::Key& k) const {
     config::require(num_queries > 0, k / "num_queries", "must be > 0, got ", num_queries);
-    config::require(dropout >= 0 && dropout < 1, k / "dropout", "must be in [0, 1), got ",
-                    dropout);
+    config::require(dropout >= 0 && dropout < 1, k / "dropout", "must be in [0, 1), got ", dropout);
   }
 };
 
@@ -88,8 +87,8 @@ TEST_F(ConfigTest, NestedBasesResolveRelativeToTheirFile) {
 
 TEST_F(ConfigTest, OverridesApplyLastAndAreTypeChecked) {
   const auto f = write("c.yaml", "head: {num_queries: 10}\n");
-  const auto cfg = config::load<RootCfg>(
-      f, {"head.num_queries=7", "head.layer_weights=[0.5, 2]", "name=run1"});
+  const auto cfg =
+      config::load<RootCfg>(f, {"head.num_queries=7", "head.layer_weights=[0.5, 2]", "name=run1"});
   EXPECT_EQ(cfg.head.num_queries, 7);
   EXPECT_EQ(cfg.head.layer_weights, (std::vector<double>{0.5, 2}));
   EXPECT_EQ(cfg.name, "run1");
@@ -120,9 +119,8 @@ TEST_F(ConfigTest, TypeErrorsNameTheKeyAndExpectedType) {
                          "head: expected a mapping of keys, got '5'");
   DTCL_EXPECT_THROW_WITH(config::load<RootCfg>(write("d.yaml", "head: {num_queries: 2.5}\n")),
                          "head.num_queries: expected an integer, got '2.5'");
-  DTCL_EXPECT_THROW_WITH(
-      config::load<RootCfg>(write("e.yaml", "head: {layer_weights: [1, x]}\n")),
-      "head.layer_weights[1]: expected a number, got 'x'");
+  DTCL_EXPECT_THROW_WITH(config::load<RootCfg>(write("e.yaml", "head: {layer_weights: [1, x]}\n")),
+                         "head.layer_weights[1]: expected a number, got 'x'");
 }
 
 TEST_F(ConfigTest, ValidateReportsRangeAndCrossFieldRules) {
@@ -168,8 +166,7 @@ TEST(ConfigKeys, ListsEveryLeafWithItsType) {
   std::vector<std::string> got;
   for (const auto& k : keys) got.push_back(k.path + ":" + k.type);
   EXPECT_EQ(got, (std::vector<std::string>{"name:string", "flag:bool", "head.num_queries:int",
-                                           "head.dropout:float",
-                                           "head.mode:one of {fast, exact}",
+                                           "head.dropout:float", "head.mode:one of {fast, exact}",
                                            "head.layer_weights:list of float"}));
 }
 

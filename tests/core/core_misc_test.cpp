@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <sys/mman.h>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -8,7 +9,6 @@
 #include <fstream>
 #include <iterator>
 #include <sstream>
-#include <sys/mman.h>
 
 #include "core/error.h"
 #include "core/geometry/polyline.h"
@@ -172,7 +172,8 @@ TEST(Allocator, LinkedAllocatorIsActiveAndReported) {
   EXPECT_EQ(dtcl::loaded_allocator(), DTCL_LINKED_ALLOCATOR);
   EXPECT_NE(dtcl::runtime_summary().find(std::string("allocator: ") + DTCL_LINKED_ALLOCATOR),
             std::string::npos);
-  if (std::string(DTCL_LINKED_ALLOCATOR) != "tcmalloc_minimal") GTEST_SKIP() << "system malloc build";
+  if (std::string(DTCL_LINKED_ALLOCATOR) != "tcmalloc_minimal")
+    GTEST_SKIP() << "system malloc build";
   constexpr size_t kBytes = size_t{64} << 20;
   void* a = std::malloc(kBytes);
   ASSERT_NE(a, nullptr);

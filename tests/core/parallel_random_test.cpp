@@ -21,7 +21,8 @@ TEST(ParallelFor, RunsEveryJobOnceOnAnyThreadCount) {
   for (int threads : {0, 1, 2, 5, 64}) {
     std::vector<std::atomic<int>> runs(37);
     parallel_for(runs.size(), worker_threads(threads), [&](size_t i) { runs[i]++; });
-    for (size_t i = 0; i < runs.size(); ++i) EXPECT_EQ(runs[i].load(), 1) << "job " << i << ", threads " << threads;
+    for (size_t i = 0; i < runs.size(); ++i)
+      EXPECT_EQ(runs[i].load(), 1) << "job " << i << ", threads " << threads;
   }
   parallel_for(0, 4, [](size_t) { FAIL() << "no job for n = 0"; });
 }
@@ -68,7 +69,8 @@ TEST(Shuffle, IsAPermutationWithAPinnedOrder) {
   std::iota(expect.begin(), expect.end(), 0);
   std::mt19937_64 ref(42);
   for (int i = 9; i > 0; --i) {
-    std::swap(expect[static_cast<size_t>(i)], expect[static_cast<size_t>(ref() % static_cast<uint64_t>(i + 1))]);
+    std::swap(expect[static_cast<size_t>(i)],
+              expect[static_cast<size_t>(ref() % static_cast<uint64_t>(i + 1))]);
   }
   EXPECT_EQ(v, expect);
   EXPECT_EQ(v, (std::vector<int>{1, 7, 9, 0, 3, 8, 4, 2, 5, 6}));  // libstdc++ and libc++ alike

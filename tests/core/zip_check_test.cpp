@@ -169,8 +169,9 @@ TEST(ZipCheck, TruncatedOrForeignFileIsACentralDirectoryError) {
   ASSERT_EQ(d.size(), 1u);
   EXPECT_EQ(d[0].entry, "central directory");
   DTCL_EXPECT_THROW_WITH(read_zip_directory(path),
-                         path + ": damaged zip archive: no end-of-central-directory record "
-                                "(truncated or not a zip archive)");
+                         path +
+                             ": damaged zip archive: no end-of-central-directory record "
+                             "(truncated or not a zip archive)");
   DTCL_EXPECT_THROW_WITH(check_zip(dir + "/none.zip"), dir + "/none.zip: cannot open the file");
 }
 

@@ -57,10 +57,10 @@ TEST(AuxSegTargets, BevPixelIsScaledAboutTheCentreThenShiftedByHalfTheCanvas) {
 
 TEST(AuxSegTargets, BevMaskDrawsEveryInstanceIntoItsClassChannel) {
   const std::vector<MapInstance> gt{
-      {0, {{-2.5, -1.5}, {2.5, -1.5}}},              // row 0, cols 0..5
-      {2, {{0.2, -1.9}, {0.2, 1.9}}},                // col 3, rows 0..3
-      {1, {{1.0, 1.0}}},                             // one vertex: skipped
-      {5, {{0.0, 0.0}, {1.0, 1.0}}},                 // label outside the classes: skipped
+      {0, {{-2.5, -1.5}, {2.5, -1.5}}},  // row 0, cols 0..5
+      {2, {{0.2, -1.9}, {0.2, 1.9}}},    // col 3, rows 0..3
+      {1, {{1.0, 1.0}}},                 // one vertex: skipped
+      {5, {{0.0, 0.0}, {1.0, 1.0}}},     // label outside the classes: skipped
   };
   const auto m = bev_seg_mask(gt, small_bev(1));
   ASSERT_EQ(m.size(), 3u * 24u);

@@ -10,11 +10,11 @@
 #include "core/error.h"
 #include "data/av2/av2_dataset.h"
 #include "data/av2/av2_image.h"
-#include "synth/av2_log_writer.h"
 #include "data/dataset.h"
 #include "data/dataset_factory.h"
 #include "data/gt_export.h"
 #include "data/loader/collate.h"
+#include "synth/av2_log_writer.h"
 #include "test_paths.h"
 
 namespace dtcl::data::av2 {
@@ -78,7 +78,8 @@ std::string write_log(const std::string& root) {
       const int64_t t = kT0 + k * step + (cam < 7 ? 2'000'000LL * cam : 0);
       if (cam == 7 && k % 2 != 0) continue;
       stamps.push_back(t);
-      poses.push_back(Pose3::from_wxyz({1, 0, 0, 0}, {1e-9 * static_cast<double>(t - kT0) * 10.0, 0, 0.5}));
+      poses.push_back(
+          Pose3::from_wxyz({1, 0, 0, 0}, {1e-9 * static_cast<double>(t - kT0) * 10.0, 0, 0.5}));
       if (cam == 7) {
         if (k / 2 < kSweeps) {
           LidarSweep s;
@@ -156,8 +157,8 @@ TEST_F(Av2DatasetTest, TrainUsesEveryFrameAndDropsUnsyncedSweeps) {
   EXPECT_EQ(ds.num_dropped(), 1);
   ASSERT_EQ(ds.size(), 5u);
   Sample s = ds.sample(1);
-  EXPECT_EQ(s.current.token, "00000000-synt-h000-0000-000000000001_" +
-                                 std::to_string(kT0 + 100'000'000));
+  EXPECT_EQ(s.current.token,
+            "00000000-synt-h000-0000-000000000001_" + std::to_string(kT0 + 100'000'000));
   EXPECT_EQ(s.current.location, "PIT");
   ASSERT_EQ(s.current.cameras.size(), 7u);
   for (size_t c = 0; c < 7; ++c) {
@@ -233,9 +234,11 @@ TEST_F(Av2DatasetTest, VectorGtInTheEgoFrame) {
   Sample later = ds.sample(2);
   double min_x0 = 1e9, min_x2 = 1e9;
   for (const MapInstance& g : s.gt)
-    if (g.label == 1) for (const Point2& p : g.points) min_x0 = std::min(min_x0, p.x);
+    if (g.label == 1)
+      for (const Point2& p : g.points) min_x0 = std::min(min_x0, p.x);
   for (const MapInstance& g : later.gt)
-    if (g.label == 1) for (const Point2& p : g.points) min_x2 = std::min(min_x2, p.x);
+    if (g.label == 1)
+      for (const Point2& p : g.points) min_x2 = std::min(min_x2, p.x);
   EXPECT_NEAR(min_x0, 10.0, 1e-9);
   EXPECT_NEAR(min_x2, 8.0, 1e-9);
   ASSERT_EQ(later.history_gt.size(), 1u);

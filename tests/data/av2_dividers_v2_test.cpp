@@ -236,10 +236,10 @@ TEST(Av2DividersV2, APathThatReachesNoLeafYieldsNothing) {
   // A lollipop: 1 leads into the loop 2 → 3 → back to (0,-10). (-20,-10) is
   // a root, but every node has a successor, so there is no leaf to reach.
   const Lane l1{1, {{-20, -10}, {0, -10}}, {{-20, -13.5}, {0, -13.5}}, 9, {}, {}, {}};
-  const Lane l2{2, {{0, -10}, {10, -10}, {10, 0}}, {{0, -13.5}, {13.5, -13.5}, {13.5, 0}}, 9,
-                {}, {}, {}};
-  const Lane l3{3, {{10, 0}, {0, 0}, {0, -10}}, {{13.5, 3.5}, {-3.5, 3.5}, {-3.5, -10}}, 9,
-                {}, {}, {}};
+  const Lane l2{
+      2, {{0, -10}, {10, -10}, {10, 0}}, {{0, -13.5}, {13.5, -13.5}, {13.5, 0}}, 9, {}, {}, {}};
+  const Lane l3{3, {{10, 0}, {0, 0}, {0, -10}}, {{13.5, 3.5}, {-3.5, 3.5}, {-3.5, -10}}, 9, {}, {},
+                {}};
   EXPECT_TRUE(dividers(make_map({l1, l2, l3})).empty());
   // Without 3 the path ends at (10,0).
   const auto d = dividers(make_map({l1, l2}));

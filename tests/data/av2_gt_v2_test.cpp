@@ -8,11 +8,11 @@
 #include <iterator>
 #include <utility>
 
+#include "av2_fixture_paths.h"
 #include "core/error.h"
 #include "data/av2/av2_gt.h"
 #include "data/av2/av2_log.h"
 #include "data/av2/av2_map.h"
-#include "av2_fixture_paths.h"
 
 namespace dtcl::data::av2 {
 namespace {
@@ -88,8 +88,7 @@ TEST(Av2GtV2, DummyMapByHand) {
   ASSERT_EQ(cl.size(), 2u);
   expect_point(cl[0]->points.front(), 0.5 * (873.97 + 874.01) - 895,
                0.5 * (-101.75 - 105.15) + 102);
-  expect_point(cl[0]->points.back(), 0.5 * (920.68 + 920.73) - 895,
-               0.5 * (-99.53 - 103.09) + 102);
+  expect_point(cl[0]->points.back(), 0.5 * (920.68 + 920.73) - 895, 0.5 * (-99.53 - 103.09) + 102);
   bool through_joint = false;
   for (const Point2& p : cl[0]->points) {
     if (std::fabs(p.x - (890.435 - 895)) < 1e-6 && std::fabs(p.y - (-102.41 + 102)) < 1e-6) {
@@ -99,8 +98,7 @@ TEST(Av2GtV2, DummyMapByHand) {
   EXPECT_TRUE(through_joint);
   expect_point(cl[1]->points.front(), 0.5 * (874.01 + 874.05) - 895,
                0.5 * (-105.15 - 108.52) + 102);
-  expect_point(cl[1]->points.back(), 0.5 * (890.58 + 890.84) - 895,
-               0.5 * (-104.2 - 107.69) + 102);
+  expect_point(cl[1]->points.back(), 0.5 * (890.58 + 890.84) - 895, 0.5 * (-104.2 - 107.69) + 102);
   // 520's boundaries are straight: simplify(0.2) leaves its two end points.
   EXPECT_EQ(cl[1]->points.size(), 2u);
 
@@ -189,7 +187,8 @@ TEST(Av2GtV2, RealMapEveryClassInsideRange) {
 
 double length(const Polyline& l) {
   double s = 0;
-  for (size_t i = 0; i + 1 < l.size(); ++i) s += std::hypot(l[i + 1].x - l[i].x, l[i + 1].y - l[i].y);
+  for (size_t i = 0; i + 1 < l.size(); ++i)
+    s += std::hypot(l[i + 1].x - l[i].x, l[i + 1].y - l[i].y);
   return s;
 }
 
@@ -216,9 +215,8 @@ TEST(Av2GtV2, RealMapDividersAtTheLogsPoses) {
   Av2Log log(log_dir());
   Av2Map m = read_av2_map(log.map_path());
   const std::pair<int64_t, double> expected[] = {
-      {315966265259836000, 32.8055}, {315966265360032000, 32.7363},
-      {315966254172412940, 28.8520}, {315966256837425441, 55.7248},
-      {315966259487425437, 42.3475}, {315966262142441192, 34.4069},
+      {315966265259836000, 32.8055}, {315966265360032000, 32.7363}, {315966254172412940, 28.8520},
+      {315966256837425441, 55.7248}, {315966259487425437, 42.3475}, {315966262142441192, 34.4069},
       {315966264799927212, 32.9129}, {315966267449927220, 28.3670}};
   const LaneSegment* last = m.lane(38114404);
   ASSERT_NE(last, nullptr);

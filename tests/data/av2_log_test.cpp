@@ -3,9 +3,9 @@
 // sensor indexing and camera synchronisation.
 #include <gtest/gtest.h>
 
+#include "av2_fixture_paths.h"
 #include "core/error.h"
 #include "data/av2/av2_log.h"
-#include "av2_fixture_paths.h"
 
 namespace dtcl::data::av2 {
 namespace {
@@ -31,8 +31,7 @@ TEST(Av2Log, CalibrationOfTheTestLog) {
   EXPECT_EQ(c.intrinsics.at("ring_front_left").width, 2048);
   // Cameras look outwards: ring_front_center's optical axis (camera z)
   // points along ego +x.
-  Eigen::Vector3d axis =
-      c.sensor2ego.at("ring_front_center").rotation * Eigen::Vector3d(0, 0, 1);
+  Eigen::Vector3d axis = c.sensor2ego.at("ring_front_center").rotation * Eigen::Vector3d(0, 0, 1);
   EXPECT_GT(axis.x(), 0.99);
 }
 
@@ -84,7 +83,7 @@ TEST(Av2Sync, ClosestImageWithinTolerance) {
   const std::vector<int64_t> cams = {1000, 51000, 101000};
   const int64_t tol = 16'670;
   EXPECT_EQ(closest_within(cams, 50000, tol), 51000);
-  EXPECT_EQ(closest_within(cams, 76000, tol), -1);       // 25 us from both
+  EXPECT_EQ(closest_within(cams, 76000, tol), -1);        // 25 us from both
   EXPECT_EQ(closest_within(cams, 76000, 25'000), 51000);  // tie → earlier
   EXPECT_EQ(closest_within(cams, 1000 - tol, tol), 1000);
   EXPECT_EQ(closest_within(cams, 1000 - tol - 1, tol), -1);

@@ -5,11 +5,11 @@
 #include <cmath>
 #include <filesystem>
 
+#include "av2_fixture_paths.h"
 #include "core/error.h"
 #include "data/av2/av2_gt.h"
 #include "data/av2/av2_log.h"
 #include "data/av2/av2_map.h"
-#include "av2_fixture_paths.h"
 
 namespace dtcl::data::av2 {
 namespace {

@@ -40,8 +40,10 @@ TEST(Av2Prepare, KeyCoversTheAv2Settings) {
     return PrepareCache(c, c.val_split).key();
   };
   EXPECT_EQ(key_with([](DataConfig&) {}), base.key());
-  EXPECT_EQ(key_with([](DataConfig& c) { c.av2.image_pad_size = 1024; }), base.key());  // pixels only
-  EXPECT_EQ(key_with([](DataConfig& c) { c.av2.train_interval = 3; }), base.key());    // not this split's
+  EXPECT_EQ(key_with([](DataConfig& c) { c.av2.image_pad_size = 1024; }),
+            base.key());  // pixels only
+  EXPECT_EQ(key_with([](DataConfig& c) { c.av2.train_interval = 3; }),
+            base.key());  // not this split's
   EXPECT_NE(key_with([](DataConfig& c) { c.av2.val_interval = 2; }), base.key());
   EXPECT_NE(key_with([](DataConfig& c) { c.av2.gt_rules = "maptr"; }), base.key());
   EXPECT_NE(key_with([](DataConfig& c) { c.av2.sync_tolerance_ms = 5.0; }), base.key());

@@ -18,8 +18,8 @@ TEST(BatchDevice, TheFieldListCoversEveryMember) {
   EXPECT_EQ(sizeof(FrameBatch), tensors * sizeof(at::Tensor) +
                                     lists * sizeof(std::vector<at::Tensor>) +
                                     sizeof(std::vector<std::string>));
-  EXPECT_EQ(sizeof(Batch), sizeof(FrameBatch) + sizeof(std::vector<FrameBatch>) +
-                               2 * sizeof(at::Tensor));
+  EXPECT_EQ(sizeof(Batch),
+            sizeof(FrameBatch) + sizeof(std::vector<FrameBatch>) + 2 * sizeof(at::Tensor));
 }
 
 TEST(BatchDevice, ToDeviceKeepsEveryField) {

@@ -29,15 +29,32 @@ json calib() {
               {"height", 32},
               {"intrinsics", {{32.0, 0.0, 32.0}, {0.0, 32.0, 16.0}, {0.0, 0.0, 1.0}}},
               {"sensor2ego", pose}};
-  return {{"ego2global", {{"rotation", {1.0, 0.0, 0.0, 0.0}}, {"translation", {600.0, 1600.0, 0.0}}}},
-          {"lidar2ego", pose},
-          {"cameras", {cam}}};
+  return {
+      {"ego2global", {{"rotation", {1.0, 0.0, 0.0, 0.0}}, {"translation", {600.0, 1600.0, 0.0}}}},
+      {"lidar2ego", pose},
+      {"cameras", {cam}}};
 }
 
 // A MapTR img_metas can_bus: translation, quaternion, 9 signals, yaw rad, deg.
 std::vector<double> maptr_vector() {
-  return {600.0, 1600.0, 0.0, 0.5, 0.5, 0.5, 0.5, 0.25, -0.5, 9.75,
-          0.01,  -0.02,  0.03, 4.5, 0.125, 0.0, 1.5707963267948966, 90.0};
+  return {600.0,
+          1600.0,
+          0.0,
+          0.5,
+          0.5,
+          0.5,
+          0.5,
+          0.25,
+          -0.5,
+          9.75,
+          0.01,
+          -0.02,
+          0.03,
+          4.5,
+          0.125,
+          0.0,
+          1.5707963267948966,
+          90.0};
 }
 
 FrameInfo parse(const json& j) { return frame_from_calib_json(j, "calib.json", kImages, kCams); }
@@ -63,7 +80,8 @@ TEST(CalibCanBus, ParsedVerbatimAndCollatedAsAFirstFrame) {
   const at::Tensor cb = b.current.can_bus;
   ASSERT_EQ(cb.sizes(), at::IntArrayRef({1, 18}));
   for (int64_t i = 0; i < 18; ++i) {
-    const float want = i < 3 || i == 17 ? 0.0f : static_cast<float>(maptr_vector()[static_cast<size_t>(i)]);
+    const float want =
+        i < 3 || i == 17 ? 0.0f : static_cast<float>(maptr_vector()[static_cast<size_t>(i)]);
     EXPECT_EQ(cb[0][i].item<float>(), want) << i;
   }
   EXPECT_TRUE(at::equal(b.history[0].can_bus, cb));

@@ -84,9 +84,10 @@ TEST(CalibJson, DatasetFrameRoundTrips) {
     c.width = 1600;
     c.height = 900;
     c.intrinsics << 1266.4, 0, 816.3, 0, 1266.4, 491.5, 0, 0, 1;
-    c.cam2ego = Pose3::from_wxyz({0.5, -0.5, 0.5 + 0.1 * static_cast<double>(i), -0.5},
-                                 {1.7, 0.01, 1.5});
-    c.ego2global = Pose3::from_wxyz({0.3, 0.0, 0.0, 0.95}, {400.6 + static_cast<double>(i), 1100.3, 0.0});
+    c.cam2ego =
+        Pose3::from_wxyz({0.5, -0.5, 0.5 + 0.1 * static_cast<double>(i), -0.5}, {1.7, 0.01, 1.5});
+    c.ego2global =
+        Pose3::from_wxyz({0.3, 0.0, 0.0, 0.95}, {400.6 + static_cast<double>(i), 1100.3, 0.0});
     c.cam2model = global2model * c.ego2global * c.cam2ego;
     Eigen::Matrix4d k4 = Eigen::Matrix4d::Identity();
     k4.topLeftCorner<3, 3>() = c.intrinsics;
@@ -146,9 +147,10 @@ TEST(CalibJson, ErrorsNameTheKeyAndTheExpectedForm) {
 
   j = valid_calib();
   j["ego2global"]["rotation"] = {2.0, 0.0, 0.0, 0.0};
-  DTCL_EXPECT_THROW_WITH(parse(j),
-                         "calib.json: ego2global.rotation: expected a unit quaternion [w, x, y, z], "
-                         "got norm² 4.000000");
+  DTCL_EXPECT_THROW_WITH(
+      parse(j),
+      "calib.json: ego2global.rotation: expected a unit quaternion [w, x, y, z], "
+      "got norm² 4.000000");
 
   j = valid_calib();
   j["cameras"][1]["name"] = "CAM_C";
@@ -184,9 +186,7 @@ TEST(CalibJson, UnreadableAndMalformedFiles) {
   DTCL_EXPECT_THROW_WITH(read_calib_json("/nonexistent/calib.json", kImages, kCams),
                          "/nonexistent/calib.json: cannot open the calibration file");
   const std::string path = test::make_temp_dir("calib_json_bad") + "/bad.json";
-  {
-    std::ofstream(path) << "{\"cameras\": [";
-  }
+  { std::ofstream(path) << "{\"cameras\": ["; }
   DTCL_EXPECT_THROW_CONTAINS(read_calib_json(path, kImages, kCams), path + ": malformed JSON: ");
 }
 

@@ -5,16 +5,14 @@
 #include <cmath>
 #include <fstream>
 
+#include "av2_fixture_paths.h"
 #include "core/error.h"
 #include "data/av2/feather_table.h"
-#include "av2_fixture_paths.h"
 
 namespace dtcl::data::feather {
 namespace {
 
-std::string av2(const std::string& rel) {
-  return test::av2_test_data_dir() + "/" + rel;
-}
+std::string av2(const std::string& rel) { return test::av2_test_data_dir() + "/" + rel; }
 const std::string kLog = "sensor/val/7fab2350-7eaf-3b7e-a39d-6937a4c1bede/";
 
 TEST(FeatherReader, CalibrationHasElevenSensors) {
@@ -158,8 +156,7 @@ TEST(FeatherReader, MissingColumnAndWrongTypeErrors) {
   DTCL_EXPECT_THROW_WITH(t.column<int32_t>("x"),
                          path + ": column 'x' is float16, cannot be read as int32");
   DTCL_EXPECT_THROW_WITH(t.column<int8_t>("laser_number"),
-                         path +
-                             ": column 'laser_number' is uint8, cannot be read as int8");
+                         path + ": column 'laser_number' is uint8, cannot be read as int8");
 }
 
 TEST(FeatherReader, NotAFeatherFile) {

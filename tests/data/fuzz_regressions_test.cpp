@@ -73,15 +73,17 @@ TEST(FuzzRegressions, NuscMapWithAFarNodeKeepsItsGroundTruth) {
 // -DDTCL_SANITIZE_ADDRESS=ON the old code fails this test with the
 // use-after-free.
 TEST(FuzzRegressions, NuscenesEgoPoseRetryDropsTheStreamedToken) {
-  const std::string fixture = test::fixtures_dir() + "/mmdetection3d/tests/data/lyft/v1.01-train/v1.01-train";
+  const std::string fixture =
+      test::fixtures_dir() + "/mmdetection3d/tests/data/lyft/v1.01-train/v1.01-train";
   DTCL_REQUIRE_FIXTURE(fixture);
   const std::string root = test::make_temp_dir("fuzz_nusc");
   const std::string dir = root + "/v1.0-fuzz";
   std::filesystem::create_directories(dir);
   for (const char* t : {"sensor", "calibrated_sensor", "log", "scene", "sample", "sample_data"})
     std::filesystem::copy_file(fixture + "/" + t + ".json", dir + "/" + t + ".json");
-  const std::string ego = write_file(dir, "ego_pose.json",
-      R"([{"rotation": [1, 0, 0, 0], "translation": [0, 0, 0], "timestamp": 1},
+  const std::string ego =
+      write_file(dir, "ego_pose.json",
+                 R"([{"rotation": [1, 0, 0, 0], "translation": [0, 0, 0], "timestamp": 1},
           {"token": "e1", "rotation": [1, 0, 0, 0], "translation": [0, 0, 0], "timestamp": "late"}])");
   try {
     (void)nusc::NuScenesDb::load(root, "v1.0-fuzz");

@@ -12,8 +12,8 @@
 
 #include "core/error.h"
 #include "data/lidar_sweep.h"
-#include "data/loader/collate.h"
 #include "data/loader/batch_prefetch.h"
+#include "data/loader/collate.h"
 #include "data/loader/data_loader.h"
 #include "data/loader/load_batch.h"
 #include "data/map/aux_seg_targets.h"
@@ -166,7 +166,8 @@ TEST(LoaderBatch, AuxSegMasksFollowTheGridsAndTheProjection) {
   bs.width = w.cfg.bev_w;
   bs.range = Range2d::from_pc_range(w.cfg.pc_range);
   const auto bev = map::bev_seg_mask(s.gt, bs);
-  EXPECT_TRUE(std::equal(bev.begin(), bev.end(), t.bev_seg_mask[0].contiguous().data_ptr<uint8_t>()));
+  EXPECT_TRUE(
+      std::equal(bev.begin(), bev.end(), t.bev_seg_mask[0].contiguous().data_ptr<uint8_t>()));
   map::PvSegSpec ps;
   ps.feat_h = 2;
   ps.feat_w = 3;
@@ -240,8 +241,9 @@ TEST(LoaderBatch, MissingImageFailsOrIsSkipped) {
   DataLoader strict(w.dataset(), w.cfg, plain());
   Batch b;
   DTCL_EXPECT_THROW_WITH(strict.next(b),
-                         w.root + "/samples/CAM_BACK/CAM_BACK0001.jpg: image file not found (set "
-                                  "data.skip_bad_samples: true to skip such samples)");
+                         w.root +
+                             "/samples/CAM_BACK/CAM_BACK0001.jpg: image file not found (set "
+                             "data.skip_bad_samples: true to skip such samples)");
   w.cfg.skip_bad_samples = true;
   auto ds = w.dataset();  // skips sample 1 when building the split
   EXPECT_EQ(ds->size(), 2u);
@@ -280,15 +282,17 @@ TEST(LoaderBatch, LoadBatchReplacesOrDropsABadSample) {
   DataConfig strict = w.cfg;
   strict.skip_bad_samples = false;
   DTCL_EXPECT_THROW_WITH(load_batch(*ds, {0, 1}, strict, lo),
-                         w.root + "/samples/CAM_BACK/CAM_BACK0001.jpg: image file not found (set "
-                                  "data.skip_bad_samples: true to skip such samples)");
+                         w.root +
+                             "/samples/CAM_BACK/CAM_BACK0001.jpg: image file not found (set "
+                             "data.skip_bad_samples: true to skip such samples)");
 }
 
 // A reader whose sample `empty` has no GT (a frame with no map element in
 // range), the rest as the wrapped one.
 class WithoutGtAt : public Dataset {
  public:
-  WithoutGtAt(std::shared_ptr<const Dataset> ds, size_t empty) : ds_(std::move(ds)), empty_(empty) {}
+  WithoutGtAt(std::shared_ptr<const Dataset> ds, size_t empty)
+      : ds_(std::move(ds)), empty_(empty) {}
   std::string name() const override { return ds_->name(); }
   size_t size() const override { return ds_->size(); }
   Sample sample(size_t i) const override {

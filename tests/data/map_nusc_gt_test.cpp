@@ -226,7 +226,8 @@ TEST(MapNuscGt, BadMapsAreRefusedWithTheirName) {
                          "m.json: map expansion version 1.2 is not supported "
                          "(expected >= 1.3)");
   DTCL_EXPECT_THROW_WITH(NuscMap::parse("{\"version\":\"1.3\",\"node\":[],\"line\":[],"
-                                        "\"polygon\":[]}", "m.json"),
+                                        "\"polygon\":[]}",
+                                        "m.json"),
                          "m.json: map expansion has no layer 'road_divider'");
   DTCL_EXPECT_THROW_CONTAINS(NuscMap::parse("{\"version\":", "m.json"), "m.json: malformed JSON");
   DTCL_EXPECT_THROW_WITH(NuscMap::load("/nonexistent/x.json"),
@@ -235,8 +236,7 @@ TEST(MapNuscGt, BadMapsAreRefusedWithTheirName) {
   d.line(NuscMap::kLaneDivider, {{0, 0}, {1, 1}});
   std::string j = d.json();
   j.replace(j.find("\"n1\"]"), 5, "\"zz\"]");
-  DTCL_EXPECT_THROW_WITH(NuscMap::parse(j, "m.json"),
-                         "m.json: unknown node token zz in line l0");
+  DTCL_EXPECT_THROW_WITH(NuscMap::parse(j, "m.json"), "m.json: unknown node token zz in line l0");
 }
 
 }  // namespace

@@ -68,7 +68,7 @@ TEST(MapTargets, MoreThanNineteenShiftsAreSubsampledBySeed) {
   bool same_c = true;
   for (size_t i = 0; i < 19; ++i) {
     expect_line(pa[i], pb[i]);
-    EXPECT_NE(pa[i][0].x, kOrderingPadding);  // no padding: 24 > 19 real rows
+    EXPECT_NE(pa[i][0].x, kOrderingPadding);              // no padding: 24 > 19 real rows
     EXPECT_NEAR(pa[i].front().x, pa[i].back().x, 1e-12);  // each row closed
     same_c = same_c && pa[i][0] == pc[i][0];
   }

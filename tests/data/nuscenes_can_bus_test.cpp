@@ -92,9 +92,11 @@ TEST(CanBusExpansion, BadFilesNameFileMessageKeyAndForm) {
   DTCL_EXPECT_THROW_WITH(parse("[3]"),
                          "p.json: message 0: expected an object {utime, pos, orientation, accel, "
                          "rotation_rate, vel}, got a number");
-  const std::string good = "{" + ok + R"("accel": [0, 0, 0], "rotation_rate": [0, 0, 0], "vel": [0, 0, 0]})";
+  const std::string good =
+      "{" + ok + R"("accel": [0, 0, 0], "rotation_rate": [0, 0, 0], "vel": [0, 0, 0]})";
   DTCL_EXPECT_THROW_WITH(
-      parse("[" + good + ", {" + ok + R"("accel": [0, 0], "rotation_rate": [0, 0, 0], "vel": [0, 0, 0]}])"),
+      parse("[" + good + ", {" + ok +
+            R"("accel": [0, 0], "rotation_rate": [0, 0, 0], "vel": [0, 0, 0]}])"),
       "p.json: message 1, key \"accel\": expected an array of 3 numbers, got 2");
   DTCL_EXPECT_THROW_WITH(
       parse("[{" + ok + R"("accel": [0, "a", 0], "rotation_rate": [0, 0, 0], "vel": [0, 0, 0]}])"),
@@ -105,7 +107,8 @@ TEST(CanBusExpansion, BadFilesNameFileMessageKeyAndForm) {
       parse(R"([{"utime": 1.5, "pos": [0, 0, 0]}])"),
       "p.json: message 0, key \"utime\": expected an integer (µs), got a floating-point number");
   DTCL_EXPECT_THROW_WITH(
-      parse("[{" + ok + R"("accel": [0, 0, 0], "rotation_rate": [0, 0, 0], "vel": [0, 0, 0], "steer": 1}])"),
+      parse("[{" + ok +
+            R"("accel": [0, 0, 0], "rotation_rate": [0, 0, 0], "vel": [0, 0, 0], "steer": 1}])"),
       "p.json: message 0, key \"steer\": unexpected key (a pose message has exactly utime, pos, "
       "orientation, accel, rotation_rate, vel)");
   DTCL_EXPECT_THROW_WITH(parse(R"([{"utime": 1, "utime": 2}])"),
@@ -153,8 +156,10 @@ TEST(CanBusExpansion, ChosenMessageLandsInTheBatch) {
   const at::Tensor cb = b.current.can_bus;
   ASSERT_EQ(cb.sizes(), at::IntArrayRef({2, 18}));
   for (int64_t i = 0; i < 9; ++i) {
-    EXPECT_FLOAT_EQ(cb[0][7 + i].item<float>(), static_cast<float>(message(2)[static_cast<size_t>(i)]));
-    EXPECT_FLOAT_EQ(cb[1][7 + i].item<float>(), static_cast<float>(message(5)[static_cast<size_t>(i)]));
+    EXPECT_FLOAT_EQ(cb[0][7 + i].item<float>(),
+                    static_cast<float>(message(2)[static_cast<size_t>(i)]));
+    EXPECT_FLOAT_EQ(cb[1][7 + i].item<float>(),
+                    static_cast<float>(message(5)[static_cast<size_t>(i)]));
   }
   EXPECT_EQ(cb[0][0].item<float>(), 0.0f);
   EXPECT_EQ(cb[1][0].item<float>(), 5.0f);
@@ -173,17 +178,21 @@ TEST(CanBusExpansion, ModesAndScenesWithoutData) {
   DataConfig req = w.cfg;
   req.can_bus = CanBusSource::kRequired;
   DTCL_EXPECT_THROW_WITH(NuScenesDataset(req, "train"),
-                         w.root + "/can_bus: CAN-bus expansion folder not found (data.can_bus: "
-                                  "required; unpack the expansion's can_bus.zip there or set "
-                                  "data.can_bus_dir)");
+                         w.root +
+                             "/can_bus: CAN-bus expansion folder not found (data.can_bus: "
+                             "required; unpack the expansion's can_bus.zip there or set "
+                             "data.can_bus_dir)");
   w.add_expansion();
   DataConfig none = w.cfg;
   none.can_bus = CanBusSource::kNone;
   EXPECT_FALSE(NuScenesDataset(none, "train").sample(0).current.can_bus.has_value());
   // data.can_bus_dir points elsewhere (MapTR's layout: beside the root).
   DataConfig moved = w.cfg;
-  std::filesystem::rename(w.root + "/can_bus", w.root + "/../" + std::filesystem::path(w.root).filename().string() + "_can_bus");
-  moved.can_bus_dir = w.root + "/../" + std::filesystem::path(w.root).filename().string() + "_can_bus";
+  std::filesystem::rename(
+      w.root + "/can_bus",
+      w.root + "/../" + std::filesystem::path(w.root).filename().string() + "_can_bus");
+  moved.can_bus_dir =
+      w.root + "/../" + std::filesystem::path(w.root).filename().string() + "_can_bus";
   moved.can_bus = CanBusSource::kRequired;
   const Sample s = NuScenesDataset(moved, "train").sample(0);
   ASSERT_TRUE(s.current.can_bus.has_value());
@@ -201,8 +210,9 @@ TEST(CanBusExpansion, ModesAndScenesWithoutData) {
   std::filesystem::create_directories(bad.root + "/can_bus");
   io::write_file_atomic(bad.root + "/can_bus/scene-0061_pose.json", "[{\"utime\": \"x\"}]");
   DTCL_EXPECT_THROW_WITH(NuScenesDataset(bad.cfg, "train"),
-                         bad.root + "/can_bus/scene-0061_pose.json: message 0, key \"utime\": "
-                                    "expected an integer (µs), got a string");
+                         bad.root +
+                             "/can_bus/scene-0061_pose.json: message 0, key \"utime\": "
+                             "expected an integer (µs), got a string");
 }
 
 }  // namespace

@@ -16,7 +16,9 @@ namespace {
 using io::read_file;
 using io::write_file_atomic;
 
-std::string lyft_root() { return test::fixtures_dir() + "/mmdetection3d/tests/data/lyft/v1.01-train"; }
+std::string lyft_root() {
+  return test::fixtures_dir() + "/mmdetection3d/tests/data/lyft/v1.01-train";
+}
 
 TEST(NuscenesDb, LoadsTheLyftExcerpt) {
   DTCL_REQUIRE_FIXTURE(lyft_root());
@@ -31,9 +33,9 @@ TEST(NuscenesDb, LoadsTheLyftExcerpt) {
   EXPECT_EQ(s.token, "199e3146d98e6a2047bafbc222b92f5b67c4640a69b0d1d35b710242de816679");
   EXPECT_EQ(s.token.size(), 64u);
   EXPECT_EQ(s.timestamp, 1556675185903083);  // float 1556675185903083.2 in the file
-  EXPECT_EQ(s.prev, kNone);                   // dangling links
+  EXPECT_EQ(s.prev, kNone);                  // dangling links
   EXPECT_EQ(s.next, kNone);
-  EXPECT_EQ(s.data.size(), 10u);              // every row is a key frame
+  EXPECT_EQ(s.data.size(), 10u);  // every row is a key frame
   EXPECT_EQ(db.location_of(db.scenes()[0]), "Palo Alto");
   // The scene's first_sample_token is absent from the excerpt: the chain
   // falls back to the scene's samples in time order.
@@ -107,15 +109,18 @@ class NuscenesDbBad : public ::testing::Test {
 
 TEST_F(NuscenesDbBad, MissingTable) {
   std::filesystem::remove(dir + "/ego_pose.json");
-  DTCL_EXPECT_THROW_WITH(NuScenesDb::load(root, "v1.0-mini"), dir + "/ego_pose.json: table not found");
+  DTCL_EXPECT_THROW_WITH(NuScenesDb::load(root, "v1.0-mini"),
+                         dir + "/ego_pose.json: table not found");
   DTCL_EXPECT_THROW_WITH(NuScenesDb::load(root, "v9"), root + "/v9: table directory not found");
 }
 
 TEST_F(NuscenesDbBad, ZeroQuaternionNamesTheRow) {
   replace_in("ego_pose.json", "\"rotation\":[1.0,0.0,0.0,0.0]", "\"rotation\":[0,0,0,0]");
-  DTCL_EXPECT_THROW_WITH(NuScenesDb::load(root, "v1.0-mini"),
-                         dir + "/ego_pose.json row ego0000: invalid rotation quaternion (w, x, y, z) = "
-                               "(0, 0, 0, 0): expected a finite non-zero quaternion");
+  DTCL_EXPECT_THROW_WITH(
+      NuScenesDb::load(root, "v1.0-mini"),
+      dir +
+          "/ego_pose.json row ego0000: invalid rotation quaternion (w, x, y, z) = "
+          "(0, 0, 0, 0): expected a finite non-zero quaternion");
 }
 
 TEST_F(NuscenesDbBad, NanIsMalformedJson) {
@@ -126,14 +131,16 @@ TEST_F(NuscenesDbBad, NanIsMalformedJson) {
 
 TEST_F(NuscenesDbBad, UnknownTokenNamesBoth) {
   replace_in("sample_data.json", "\"ego_pose_token\":\"ego0003\"", "\"ego_pose_token\":\"zzz\"");
-  DTCL_EXPECT_THROW_WITH(NuScenesDb::load(root, "v1.0-mini"),
-                         dir + "/sample_data.json: row sd0003 refers to unknown ego_pose token 'zzz'");
+  DTCL_EXPECT_THROW_WITH(
+      NuScenesDb::load(root, "v1.0-mini"),
+      dir + "/sample_data.json: row sd0003 refers to unknown ego_pose token 'zzz'");
 }
 
 TEST_F(NuscenesDbBad, TruncatedTable) {
   std::string s = read_file(dir + "/sample.json");
   write_file_atomic(dir + "/sample.json", s.substr(0, s.size() / 2));
-  DTCL_EXPECT_THROW_CONTAINS(NuScenesDb::load(root, "v1.0-mini"), dir + "/sample.json: malformed JSON");
+  DTCL_EXPECT_THROW_CONTAINS(NuScenesDb::load(root, "v1.0-mini"),
+                             dir + "/sample.json: malformed JSON");
 }
 
 }  // namespace

@@ -37,7 +37,8 @@ TEST(JsonRowsStreamed, BlocksGiveTheRowsInOrder) {
   std::vector<std::string> want;
   for (int i = 0; i < 200; ++i) {
     want.push_back("tok" + std::to_string(i));
-    text += (i ? ",\n" : "") + std::string("{\"t\": \"") + want.back() + "\", \"v\": [1.5, [2, 3]], \"e\": \"a\\\"b\"}";
+    text += (i ? ",\n" : "") + std::string("{\"t\": \"") + want.back() +
+            "\", \"v\": [1.5, [2, 3]], \"e\": \"a\\\"b\"}";
   }
   text += "]\n";
   for (size_t block : {size_t{7}, size_t{64}, size_t{1000}, size_t{1} << 20}) {
@@ -52,14 +53,17 @@ TEST(JsonRowsStreamed, BlocksGiveTheRowsInOrder) {
 
 TEST(JsonRowsStreamed, RowsLongerThanABlock) {
   const std::string long_s(500, 'x');
-  const Read r = streamed("[{\"t\":\"a\",\"s\":\"" + long_s + "\"},{\"t\":\"b\",\"s\":\"" + long_s + "\"}]", 16);
+  const Read r = streamed(
+      "[{\"t\":\"a\",\"s\":\"" + long_s + "\"},{\"t\":\"b\",\"s\":\"" + long_s + "\"}]", 16);
   EXPECT_TRUE(r.ok);
   EXPECT_EQ(r.tokens, (std::vector<std::string>{"a", "b"}));
 }
 
 TEST(JsonRowsStreamed, HandsBackWhatItCannotCut) {
   // The block's only "}," is inside a string: the cut chunk has an open string.
-  EXPECT_FALSE(streamed("[{\"s\":\"aaaa},bbbbbbbbbbbbbbbbbbbbbbbbbbbb\",\"t\":\"x\"},{\"t\":\"y\"}]", 16).ok);
+  EXPECT_FALSE(
+      streamed("[{\"s\":\"aaaa},bbbbbbbbbbbbbbbbbbbbbbbbbbbb\",\"t\":\"x\"},{\"t\":\"y\"}]", 16)
+          .ok);
   // The block's last "}," closes a nested object, not a row.
   EXPECT_FALSE(streamed("[{\"a\":[{\"x\":1},{\"x\":2}],\"t\":\"p\"},{\"t\":\"q\"}]", 20).ok);
   EXPECT_FALSE(streamed("{\"t\":\"not an array\"}", 64).ok);

@@ -37,8 +37,8 @@ struct NuscWorld {
   std::string version = "v1.0-mini";
   std::string scene = "scene-0061";
   std::string location = "test-town";
-  std::vector<std::string> cameras{"CAM_FRONT",     "CAM_FRONT_RIGHT", "CAM_FRONT_LEFT",
-                                   "CAM_BACK",      "CAM_BACK_LEFT",   "CAM_BACK_RIGHT"};
+  std::vector<std::string> cameras{"CAM_FRONT", "CAM_FRONT_RIGHT", "CAM_FRONT_LEFT",
+                                   "CAM_BACK",  "CAM_BACK_LEFT",   "CAM_BACK_RIGHT"};
 
   static std::string tok(const std::string& kind, int i) {
     char buf[64];
@@ -79,8 +79,8 @@ struct NuscWorld {
       } else {
         const double f = width / 2.0;
         calib << "\"translation\":[1.5,0.0,1.5],\"rotation\":[0.5,-0.5,0.5,-0.5],"
-              << "\"camera_intrinsic\":[[" << f << ",0.0," << width / 2.0 << "],[0.0," << f
-              << "," << height / 2.0 << "],[0.0,0.0,1.0]]}";
+              << "\"camera_intrinsic\":[[" << f << ",0.0," << width / 2.0 << "],[0.0," << f << ","
+              << height / 2.0 << "],[0.0,0.0,1.0]]}";
       }
     }
     sensor << "]";
@@ -106,11 +106,11 @@ struct NuscWorld {
                                        : "samples/" + ch + "/" + tok(ch, k) + ".jpg";
         if (sd_row) sd << ",";
         sd << "{\"token\":\"" << tok("sd", sd_row) << "\",\"sample_token\":\"" << tok("sample", k)
-           << "\",\"ego_pose_token\":\"" << tok("ego", ego_row) << "\",\"calibrated_sensor_token\":\""
-           << tok("calib", c) << "\",\"filename\":\"" << file << "\",\"fileformat\":\""
-           << (lidar ? "pcd" : "jpg") << "\",\"width\":" << (lidar ? 0 : width)
-           << ",\"height\":" << (lidar ? 0 : height) << ",\"timestamp\":" << ts
-           << ",\"is_key_frame\":true,\"prev\":\"\",\"next\":\"\"}";
+           << "\",\"ego_pose_token\":\"" << tok("ego", ego_row)
+           << "\",\"calibrated_sensor_token\":\"" << tok("calib", c) << "\",\"filename\":\"" << file
+           << "\",\"fileformat\":\"" << (lidar ? "pcd" : "jpg")
+           << "\",\"width\":" << (lidar ? 0 : width) << ",\"height\":" << (lidar ? 0 : height)
+           << ",\"timestamp\":" << ts << ",\"is_key_frame\":true,\"prev\":\"\",\"next\":\"\"}";
         ++sd_row;
         ++ego_row;
         if (lidar) {
@@ -140,19 +140,21 @@ struct NuscWorld {
     write_file_atomic(dir + "/sample_data.json", sd.str());
     write_file_atomic(dir + "/log.json",
                       "[{\"token\":\"log0000\",\"logfile\":\"l\",\"vehicle\":\"v\","
-                      "\"date_captured\":\"2018-01-01\",\"location\":\"" + location + "\"}]");
+                      "\"date_captured\":\"2018-01-01\",\"location\":\"" +
+                          location + "\"}]");
     std::ostringstream scene_json;
     scene_json << "[{\"token\":\"scene0000\",\"name\":\"" << scene
                << "\",\"description\":\"\",\"log_token\":\"log0000\",\"nbr_samples\":" << frames
                << ",\"first_sample_token\":\"" << tok("sample", 0) << "\",\"last_sample_token\":\""
                << tok("sample", frames - 1) << "\"}]";
     write_file_atomic(dir + "/scene.json", scene_json.str());
-    write_file_atomic(root + "/maps/expansion/" + location + ".json",
-                      "{\"version\":\"1.3\",\"canvas_edge\":[300,300],"
-                      "\"node\":[{\"token\":\"a\",\"x\":50,\"y\":102},{\"token\":\"b\",\"x\":200,"
-                      "\"y\":102}],\"line\":[{\"token\":\"l\",\"node_tokens\":[\"a\",\"b\"]}],"
-                      "\"polygon\":[],\"road_divider\":[],\"lane_divider\":[{\"token\":\"d\","
-                      "\"line_token\":\"l\"}],\"ped_crossing\":[],\"road_segment\":[],\"lane\":[]}");
+    write_file_atomic(
+        root + "/maps/expansion/" + location + ".json",
+        "{\"version\":\"1.3\",\"canvas_edge\":[300,300],"
+        "\"node\":[{\"token\":\"a\",\"x\":50,\"y\":102},{\"token\":\"b\",\"x\":200,"
+        "\"y\":102}],\"line\":[{\"token\":\"l\",\"node_tokens\":[\"a\",\"b\"]}],"
+        "\"polygon\":[],\"road_divider\":[],\"lane_divider\":[{\"token\":\"d\","
+        "\"line_token\":\"l\"}],\"ped_crossing\":[],\"road_segment\":[],\"lane\":[]}");
     write_file_atomic(root + "/splits.json",
                       "{\"train\":[\"" + scene + "\"],\"val\":[\"" + scene + "\"]}");
   }

@@ -19,7 +19,8 @@ namespace {
 std::string nusc_dir() { return test::fixtures_dir() + "/mmdetection3d/tests/data/nuscenes"; }
 std::string cam_image() {
   return nusc_dir() +
-         "/samples/CAM_BACK_LEFT/n015-2018-07-18-11-07-57+0800__CAM_BACK_LEFT__1531883530447423.jpg";
+         "/samples/CAM_BACK_LEFT/"
+         "n015-2018-07-18-11-07-57+0800__CAM_BACK_LEFT__1531883530447423.jpg";
 }
 
 TEST(PipelineImage, GeometryOfTheNuscenesSetting) {
@@ -105,14 +106,16 @@ TEST(PipelineImage, BadImagesAreRefusedWithTheirPath) {
                          dir + "/text.jpg: cannot decode image (not a JPEG or PNG?)");
   ImageGeometry wrong = image_geometry(1920, 1080, opt);
   std::vector<float> buf2(static_cast<size_t>(3 * wrong.padded_h * wrong.padded_w));
-  DTCL_EXPECT_THROW_WITH(load_image(cam_image(), opt, nullptr, buf2.data(), wrong),
-                         cam_image() + ": image is 1600x900 (decoded at 1/2), the table says 1920x1080");
+  DTCL_EXPECT_THROW_WITH(
+      load_image(cam_image(), opt, nullptr, buf2.data(), wrong),
+      cam_image() + ": image is 1600x900 (decoded at 1/2), the table says 1920x1080");
 }
 
 TEST(PipelineLidar, RealSweepReadsToTheListedFirstPoint) {
   DTCL_REQUIRE_FIXTURE(nusc_dir());
   const std::string p =
-      nusc_dir() + "/samples/LIDAR_TOP/n015-2018-08-02-17-16-37+0800__LIDAR_TOP__1533201470948018.pcd.bin";
+      nusc_dir() +
+      "/samples/LIDAR_TOP/n015-2018-08-02-17-16-37+0800__LIDAR_TOP__1533201470948018.pcd.bin";
   std::vector<LidarPoint> pts = read_pcd_bin(p);
   ASSERT_EQ(pts.size(), 100u);
   EXPECT_NEAR(pts[0][0], -3.088, 1e-3);
@@ -122,8 +125,9 @@ TEST(PipelineLidar, RealSweepReadsToTheListedFirstPoint) {
   EXPECT_FLOAT_EQ(pts[0][4], 0.0f);
   const std::string dir = test::make_temp_dir("pipe_pcd");
   io::write_file_atomic(dir + "/bad.pcd.bin", std::string(21, '\0'));
-  DTCL_EXPECT_THROW_WITH(read_pcd_bin(dir + "/bad.pcd.bin"),
-                         dir + "/bad.pcd.bin: size 21 bytes is not a multiple of 20 (5 float32 per point)");
+  DTCL_EXPECT_THROW_WITH(
+      read_pcd_bin(dir + "/bad.pcd.bin"),
+      dir + "/bad.pcd.bin: size 21 bytes is not a multiple of 20 (5 float32 per point)");
   DTCL_EXPECT_THROW_WITH(read_pcd_bin(dir + "/none.bin"), dir + "/none.bin: LiDAR sweep not found");
 }
 

@@ -105,8 +105,8 @@ TEST(ChamferAp, ThresholdsAreInclusive) {
   const std::vector<double> t = {0.5, 1.0, 1.5};
   for (size_t k = 0; k < t.size(); ++k) {
     for (double d : {t[k], std::nextafter(t[k], 2.0) + 1e-9}) {
-      EvalResult r = run({sample({{kDivider, hline(0, 10, 0)}},
-                                 {{kDivider, 0.9, hline(0, 10, d)}})});
+      EvalResult r =
+          run({sample({{kDivider, hline(0, 10, 0)}}, {{kDivider, 0.9, hline(0, 10, d)}})});
       for (size_t j = 0; j < t.size(); ++j) {
         const bool tp = d <= t[j];
         EXPECT_EQ(r.ap[kDivider][j], tp ? 1.0 : 0.0) << "offset " << d << " threshold " << t[j];
@@ -119,9 +119,9 @@ TEST(ChamferAp, SecondPredictionOnOneGtIsFalsePositive) {
   // GT A at y=0 and a far GT C nobody detects. The higher-scored prediction
   // (CD 0.3) takes A; the better but lower-scored one (CD 0) is an FP:
   // recall [1/2, 1/2], precision [1, 1/2] -> AP 0.5 (0.25 if matched by CD).
-  EvalResult r = run({sample({{kDivider, hline(0, 10, 0)}, {kDivider, hline(0, 10, 20)}},
-                             {{kDivider, 0.9, hline(0, 10, 0.3)},
-                              {kDivider, 0.8, hline(0, 10, 0.0)}})});
+  EvalResult r =
+      run({sample({{kDivider, hline(0, 10, 0)}, {kDivider, hline(0, 10, 20)}},
+                  {{kDivider, 0.9, hline(0, 10, 0.3)}, {kDivider, 0.8, hline(0, 10, 0.0)}})});
   for (double ap : r.ap[kDivider]) EXPECT_EQ(ap, 0.5);
 }
 
@@ -129,9 +129,9 @@ TEST(ChamferAp, NoFallbackToTheSecondNearestGt) {
   // GTs A (y=0) and B (y=1.2). p2 (y=0.5) is nearest to A (CD 0.5), which p1
   // took; B (CD 0.7) is free but p2 does not fall back: FP at every
   // threshold. recall [1/2, 1/2], precision [1, 1/2] -> AP 0.5 (1 with fallback).
-  EvalResult r = run({sample({{kDivider, hline(0, 10, 0)}, {kDivider, hline(0, 10, 1.2)}},
-                             {{kDivider, 0.9, hline(0, 10, 0)},
-                              {kDivider, 0.8, hline(0, 10, 0.5)}})});
+  EvalResult r =
+      run({sample({{kDivider, hline(0, 10, 0)}, {kDivider, hline(0, 10, 1.2)}},
+                  {{kDivider, 0.9, hline(0, 10, 0)}, {kDivider, 0.8, hline(0, 10, 0.5)}})});
   for (double ap : r.ap[kDivider]) EXPECT_EQ(ap, 0.5);
 }
 
@@ -140,8 +140,7 @@ TEST(ChamferAp, ZeroLengthLineNeverMatches) {
   PointSet g(resample_by_arc_length(hline(0, 10, 0), 100));
   PointSet p(resample_by_arc_length({{5, 0}, {5, 0}}, 100));
   ASSERT_LT(chamfer_distance(p, g), 1.5);
-  EvalResult r = run({sample({{kDivider, hline(0, 10, 0)}},
-                             {{kDivider, 0.9, {{5, 0}, {5, 0}}}})});
+  EvalResult r = run({sample({{kDivider, hline(0, 10, 0)}}, {{kDivider, 0.9, {{5, 0}, {5, 0}}}})});
   for (double ap : r.ap[kDivider]) EXPECT_EQ(ap, 0.0);
   // Not even an identical zero-length GT (CD 0).
   EvalResult same = run({sample({{kPed, {{3, 3}, {3, 3}}}}, {{kPed, 0.9, {{3, 3}, {3, 3}}}})});
@@ -150,12 +149,11 @@ TEST(ChamferAp, ZeroLengthLineNeverMatches) {
 
 TEST(ChamferAp, EndToEndShortPiecesNeverMatch) {
   // CD 0.7, but flat caps do not reach across the 0.2 m gap.
-  EvalResult r = run({sample({{kDivider, hline(0, 1, 0)}},
-                             {{kDivider, 0.9, hline(1.2, 2.2, 0)}})});
+  EvalResult r = run({sample({{kDivider, hline(0, 1, 0)}}, {{kDivider, 0.9, hline(1.2, 2.2, 0)}})});
   for (double ap : r.ap[kDivider]) EXPECT_EQ(ap, 0.0);
   // Side by side at the same CD they do: FP at 0.5, TP at 1.0 and 1.5.
-  EvalResult side = run({sample({{kDivider, hline(0, 1, 0)}},
-                                {{kDivider, 0.9, hline(0, 1, 0.7)}})});
+  EvalResult side =
+      run({sample({{kDivider, hline(0, 1, 0)}}, {{kDivider, 0.9, hline(0, 1, 0.7)}})});
   EXPECT_EQ(side.ap[kDivider], (std::vector<double>{0.0, 1.0, 1.0}));
 }
 

@@ -82,23 +82,28 @@ TEST(MapJsonSequence, OldFilesStillReadAndConsistencyNamesTheMissingKey) {
   EXPECT_EQ(pair_by_token(gt, res).size(), 1u);  // mAP still works
   DTCL_EXPECT_THROW_WITH(
       pair_for_cmap(gt, res, dir + "/gt.json", dir + "/res.json"),
-      dir + "/gt.json: C-mAP needs every sample's \"scene_token\" and \"model2global\" (scene "
-            "order and pose) in the GT or the results file; sample a has no \"scene_token\" (and "
-            "neither has " + dir + "/res.json); write them with this version's `dtcl gt` / `dtcl infer`");
+      dir +
+          "/gt.json: C-mAP needs every sample's \"scene_token\" and \"model2global\" (scene "
+          "order and pose) in the GT or the results file; sample a has no \"scene_token\" (and "
+          "neither has " +
+          dir + "/res.json); write them with this version's `dtcl gt` / `dtcl infer`");
 }
 
 TEST(MapJsonSequence, BadPoseIsNamed) {
   const std::string dir = test::make_temp_dir("cmap_bad");
-  io::write_file_atomic(dir + "/gt.json",
-                        R"({"GTs": [{"sample_token": "a", "scene_token": "s", "model2global": )"
-                        R"({"rotation": [[1, 0], [0, 1]], "translation": [0, 0, 0]}, "vectors": []}]})");
+  io::write_file_atomic(
+      dir + "/gt.json",
+      R"({"GTs": [{"sample_token": "a", "scene_token": "s", "model2global": )"
+      R"({"rotation": [[1, 0], [0, 1]], "translation": [0, 0, 0]}, "vectors": []}]})");
   DTCL_EXPECT_THROW_WITH(read_gt_file(dir + "/gt.json", kClasses),
-                         dir + "/gt.json: sample a \"model2global\".rotation must be 3 rows of 3 "
-                               "numbers");
-  io::write_file_atomic(dir + "/gt2.json",
-                        R"({"GTs": [{"sample_token": "a", "scene_token": "s", "model2global": )"
-                        R"({"rotation": [[1, 0, 0], [0, 1, 0], [0, 0, 1]], "translation": [0, 0, 0]}, )"
-                        R"("vectors": []}, {"sample_token": "b", "vectors": []}]})");
+                         dir +
+                             "/gt.json: sample a \"model2global\".rotation must be 3 rows of 3 "
+                             "numbers");
+  io::write_file_atomic(
+      dir + "/gt2.json",
+      R"({"GTs": [{"sample_token": "a", "scene_token": "s", "model2global": )"
+      R"({"rotation": [[1, 0, 0], [0, 1, 0], [0, 0, 1]], "translation": [0, 0, 0]}, )"
+      R"("vectors": []}, {"sample_token": "b", "vectors": []}]})");
   DTCL_EXPECT_THROW_WITH(read_gt_file(dir + "/gt2.json", kClasses),
                          dir + "/gt2.json: sample b has no string \"scene_token\"");
 }

@@ -31,7 +31,8 @@ TEST(CmapRasterParity, PolygonFillAgreesWithPil) {
     Polyline pts;
     for (const auto& p : c["pts"]) pts.push_back({p[0].get<double>(), p[1].get<double>()});
     cv::Mat pil = cv::Mat::zeros(g.height, g.width, CV_8U);
-    for (int64_t i : c["px"]) pil.at<uint8_t>(static_cast<int>(i / g.width), static_cast<int>(i % g.width)) = 1;
+    for (int64_t i : c["px"])
+      pil.at<uint8_t>(static_cast<int>(i / g.width), static_cast<int>(i % g.width)) = 1;
     if (cv::countNonZero(pil) < kSmallMaskPixels) {  // MapTracker dilates small masks
       cv::Mat d;
       cv::dilate(pil, d, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(7, 7)));

@@ -106,7 +106,8 @@ cv::Mat full_canvas_line(const Polyline& pts, const RasterGrid& g) {
 cv::Mat uncrop(const InstanceMask& m, const RasterGrid& g) {
   cv::Mat canvas = cv::Mat::zeros(g.height, g.width, CV_8U);
   for (int y = 0; y < m.h; ++y)
-    for (int x = 0; x < m.w; ++x) canvas.at<uint8_t>(m.y0 + y, m.x0 + x) = m.px[static_cast<size_t>(y * m.w + x)];
+    for (int x = 0; x < m.w; ++x)
+      canvas.at<uint8_t>(m.y0 + y, m.x0 + x) = m.px[static_cast<size_t>(y * m.w + x)];
   return canvas;
 }
 
@@ -153,7 +154,8 @@ TEST(InstanceRaster, IouOfMasks) {
 TEST(InstanceRaster, PolygonFillsItsInteriorAndTruncatesVertices) {
   RasterGrid g;
   // Vertices truncate to (10,10)-(19,10)-(19,19)-(10,19): 10 x 10 pixels.
-  const InstanceMask sq = draw_polygon_mask({{10.9, 10.9}, {19.5, 10.2}, {19.9, 19.9}, {10.1, 19.0}}, g);
+  const InstanceMask sq =
+      draw_polygon_mask({{10.9, 10.9}, {19.5, 10.2}, {19.9, 19.9}, {10.1, 19.0}}, g);
   EXPECT_EQ(sq.area, 100);
   EXPECT_EQ(sq.x0, 10);
   EXPECT_EQ(sq.y0, 10);

@@ -43,7 +43,7 @@ TEST(ResampleLinear, BitIdenticalToSharedResampler) {
   Lcg r{7};
   for (int t = 0; t < 300; ++t) {
     Polyline line = random_line(r, 2 + t % 40, t % 3 == 0 ? 0.01 : 3.0);
-    if (t % 10 == 0) line.push_back(line.front());          // closed ring
+    if (t % 10 == 0) line.push_back(line.front());            // closed ring
     if (t % 17 == 0) line.insert(line.begin() + 1, line[1]);  // repeated vertex
     for (int n : {2, 20, 100}) {
       const Polyline a = resample_linear(line, n);
@@ -228,10 +228,12 @@ TEST(MapJson, BadFilesAreNamed) {
   std::ofstream(dir + "/x.json") << R"({"results": []})";
   DTCL_EXPECT_THROW_WITH(read_gt_file(dir + "/x.json", {"divider"}),
                          dir + "/x.json: no \"GTs\" key (not a MapTR GT file)");
-  std::ofstream(dir + "/y.json") << R"({"GTs": [{"sample_token": "t", "vectors": [{"pts": [[1]]}]}]})";
+  std::ofstream(dir + "/y.json")
+      << R"({"GTs": [{"sample_token": "t", "vectors": [{"pts": [[1]]}]}]})";
   DTCL_EXPECT_THROW_WITH(read_gt_file(dir + "/y.json", {"divider"}),
-                         dir + "/y.json: sample t vector 0 has neither an integer \"type\" nor "
-                               "a \"cls_name\"");
+                         dir +
+                             "/y.json: sample t vector 0 has neither an integer \"type\" nor "
+                             "a \"cls_name\"");
   DTCL_EXPECT_THROW_WITH(read_gt_file(dir + "/missing.json", {"divider"}),
                          dir + "/missing.json: cannot read the file");
 }

@@ -26,8 +26,9 @@ ResultsFile sample_results(bool ids) {
   ResultsFile r;
   r.meta = {{"use_camera", true}};
   r.tokens = {"tokA", "tokB"};
-  r.vectors = {{{0, 0.75, {{1.5, -20.25}, {1.5, 10.0}}}, {1, 0.5, {{-3, 4}, {-1, 4}, {-1, 6}, {-3, 4}}}},
-               {{2, 0.125, {{14.0, 29.5}, {-14.0, -29.5}}}}};
+  r.vectors = {
+      {{0, 0.75, {{1.5, -20.25}, {1.5, 10.0}}}, {1, 0.5, {{-3, 4}, {-1, 4}, {-1, 6}, {-3, 4}}}},
+      {{2, 0.125, {{14.0, 29.5}, {-14.0, -29.5}}}}};
   if (ids) r.track_ids = {{3, 9}, {4}};
   return r;
 }
@@ -121,20 +122,23 @@ TEST(SubmissionVector, BadInputIsNamed) {
   io::write_file_atomic(dir + "/a.json", R"({"results": {"t": {"vectors": [[[0, 0], [1, 1]]], )"
                                          R"("scores": [0.5], "labels": [7]}}})");
   DTCL_EXPECT_THROW_WITH(read_submission_vector(dir + "/a.json", kClasses, kLidarRange),
-                         dir + "/a.json: sample t vector 0: label 7 is not one of their 3 classes "
-                               "(0 ped_crossing, 1 divider, 2 boundary)");
+                         dir +
+                             "/a.json: sample t vector 0: label 7 is not one of their 3 classes "
+                             "(0 ped_crossing, 1 divider, 2 boundary)");
   io::write_file_atomic(dir + "/b.json", R"({"results": {"t": {"vectors": [[[0, 0], [1, 1]]], )"
                                          R"("scores": [], "labels": [1]}}})");
   DTCL_EXPECT_THROW_WITH(read_submission_vector(dir + "/b.json", kClasses, kLidarRange),
-                         dir + "/b.json: sample t: \"vectors\", \"scores\", \"labels\" differ in "
-                               "length (1, 0, 1)");
+                         dir +
+                             "/b.json: sample t: \"vectors\", \"scores\", \"labels\" differ in "
+                             "length (1, 0, 1)");
   ResultsFile r = sample_results(false);
   r.vectors[0][0].label = 5;
-  DTCL_EXPECT_THROW_WITH(write_submission_vector(dir + "/c.json", r, {"divider", "ped_crossing",
-                                                                      "boundary", "a", "b", "lane"},
-                                                 kLidarRange),
-                         "tokA: vector 0: class lane has no StreamMapNet / MapTracker id (they "
-                         "have ped_crossing, divider, boundary)");
+  DTCL_EXPECT_THROW_WITH(
+      write_submission_vector(dir + "/c.json", r,
+                              {"divider", "ped_crossing", "boundary", "a", "b", "lane"},
+                              kLidarRange),
+      "tokA: vector 0: class lane has no StreamMapNet / MapTracker id (they "
+      "have ped_crossing, divider, boundary)");
 }
 
 }  // namespace

@@ -32,9 +32,7 @@ at::Tensor translation_se2(float tx, float ty) {
 struct Scene {
   at::Tensor v = at::tensor({1.0f, 0.0f}).reshape({1, 2}).requires_grad_();
   at::Tensor neg = at::tensor({0.0f, 1.0f}).reshape({1, 2});
-  AifclInputs cur() const {
-    return {make({0, 1}, {0.1f, 0.2f}, at::cat({v, neg}), {0, 0, 8, 8})};
-  }
+  AifclInputs cur() const { return {make({0, 1}, {0.1f, 0.2f}, at::cat({v, neg}), {0, 0, 8, 8})}; }
   AifclInputs hist(float x0 = 0) const {
     return {make({0, 1}, {0.f, 0.f}, at::tensor({2.f, 0.f, 0.f, 3.f}).reshape({2, 2}),
                  {x0, 0, -20, -20})};
@@ -54,8 +52,9 @@ TEST(Aifcl, PositiveNeedsEgoMotionCompensation) {
   AifclOptions opt;  // radius 2 m
   // The history positive sits at x = −5 m in its own frame; the ego moved so
   // that history → current adds +5 m: it lands on v.
-  EXPECT_NEAR(aifcl_loss(s.cur(), s.hist(-5), translation_se2(5, 0), 2, opt, nullptr).item<double>(),
-              std::log1p(std::exp(-2.0)), 1e-6);
+  EXPECT_NEAR(
+      aifcl_loss(s.cur(), s.hist(-5), translation_se2(5, 0), 2, opt, nullptr).item<double>(),
+      std::log1p(std::exp(-2.0)), 1e-6);
   // Without the compensation it is 5 m away: no history match, no loss.
   const auto none = aifcl_loss(s.cur(), s.hist(-5), identity_se2(), 2, opt, nullptr);
   EXPECT_DOUBLE_EQ(none.item<double>(), 0.0);
@@ -67,20 +66,23 @@ TEST(Aifcl, EmptySetsGiveZeroNotNan) {
   Scene s;
   AifclOptions opt;
   AifclInputs empty_hist = {make({}, {}, at::zeros({0, 2}), {})};
-  EXPECT_DOUBLE_EQ(aifcl_loss(s.cur(), empty_hist, identity_se2(), 2, opt, nullptr).item<double>(), 0.0);
+  EXPECT_DOUBLE_EQ(aifcl_loss(s.cur(), empty_hist, identity_se2(), 2, opt, nullptr).item<double>(),
+                   0.0);
   // No other label in the current frame → no negatives → nothing.
   AifclInputs only_v = {make({0}, {0.1f}, s.v, {0, 0})};
-  EXPECT_DOUBLE_EQ(aifcl_loss(only_v, s.hist(), identity_se2(), 2, opt, nullptr).item<double>(), 0.0);
+  EXPECT_DOUBLE_EQ(aifcl_loss(only_v, s.hist(), identity_se2(), 2, opt, nullptr).item<double>(),
+                   0.0);
   AifclInputs no_cur = {make({}, {}, at::zeros({0, 2}), {})};
-  EXPECT_DOUBLE_EQ(aifcl_loss(no_cur, s.hist(), identity_se2(), 2, opt, nullptr).item<double>(), 0.0);
+  EXPECT_DOUBLE_EQ(aifcl_loss(no_cur, s.hist(), identity_se2(), 2, opt, nullptr).item<double>(),
+                   0.0);
 }
 
 TEST(Aifcl, StableForHugeLogits) {
   Scene s;
   AifclOptions opt;
   // v·k⁻ − v·k⁺ = 1e4: log(1 + e^1e4) = 1e4 exactly in float, no overflow.
-  AifclInputs cur = {make({0, 1}, {0.1f, 0.2f}, at::tensor({100.f, 0.f, 100.f, 0.f}).reshape({2, 2}),
-                          {0, 0, 8, 8})};
+  AifclInputs cur = {make({0, 1}, {0.1f, 0.2f},
+                          at::tensor({100.f, 0.f, 100.f, 0.f}).reshape({2, 2}), {0, 0, 8, 8})};
   AifclInputs hist = {make({0}, {0.f}, at::tensor({0.f, 0.f}).reshape({1, 2}), {0, 0})};
   EXPECT_NEAR(aifcl_loss(cur, hist, identity_se2(), 2, opt, nullptr).item<double>(), 1e4, 1e-2);
 }

@@ -117,8 +117,8 @@ TEST(Criterion, AuxSegTermsAreWeightedMeansNamedAsMapTRv2) {
   models::MapPredictions p;
   p.cls_logits = at::zeros({1, 1, 2, 3}).requires_grad_();
   p.points = at::full({1, 1, 2, 2, 2}, 0.5).requires_grad_();
-  p.seg = logits_2x3().to(at::kFloat).requires_grad_();           // [1, 1, 2, 3]
-  p.pv_seg = at::zeros({1, 2, 1, 1, 2}).requires_grad_();          // 2 cameras, 1 × 2 grid
+  p.seg = logits_2x3().to(at::kFloat).requires_grad_();    // [1, 1, 2, 3]
+  p.pv_seg = at::zeros({1, 2, 1, 1, 2}).requires_grad_();  // 2 cameras, 1 × 2 grid
   data::Batch b;
   b.current.targets.labels = {at::zeros({0}, at::kLong)};
   b.current.targets.points = {at::zeros({0, 2, 2, 2})};

@@ -66,8 +66,8 @@ models::MapPredictions predictions(uint64_t seed) {
   p.cls_logits = at::randn({kL, 1, kQ, kC});
   p.cls_logits[kL - 1][0][1][1] = 3.0;
   auto pts = at::rand({kL, 1, kQ, kP, 2});
-  const auto gt = at::tensor({15.f, 30.f, 18.f, 36.f, 21.f, 42.f}).reshape({kP, 2}) /
-                  at::tensor({30.f, 60.f});
+  const auto gt =
+      at::tensor({15.f, 30.f, 18.f, 36.f, 21.f, 42.f}).reshape({kP, 2}) / at::tensor({30.f, 60.f});
   pts[kL - 1][0][1] = gt + 0.01;
   p.points = pts.requires_grad_();
   p.cls_logits.requires_grad_();
@@ -88,11 +88,12 @@ TEST(Criterion, AssemblesEveryTermAndTheirSum) {
   const auto pred = predictions(1);
   const auto hist = predictions(2);
   const auto t = crit(pred, {hist}, batch());
-  EXPECT_EQ(crit.sections(), (std::vector<std::string>{"loss", "loss.vppsm", "loss.aifcl", "loss.mcl"}));
-  EXPECT_EQ(names(t), (std::vector<std::string>{"d0.loss_cls", "d0.loss_pts", "d0.loss_dir",
-                                                "loss_cls", "loss_pts", "loss_dir", "loss_ins_var",
-                                                "loss_ins_dist", "loss_vppsm_seg", "loss_cst",
-                                                "loss_mo"}));
+  EXPECT_EQ(crit.sections(),
+            (std::vector<std::string>{"loss", "loss.vppsm", "loss.aifcl", "loss.mcl"}));
+  EXPECT_EQ(names(t),
+            (std::vector<std::string>{"d0.loss_cls", "d0.loss_pts", "d0.loss_dir", "loss_cls",
+                                      "loss_pts", "loss_dir", "loss_ins_var", "loss_ins_dist",
+                                      "loss_vppsm_seg", "loss_cst", "loss_mo"}));
   double sum = 0;
   for (const auto& [name, v] : t.losses.terms) sum += v.item<double>();
   EXPECT_NEAR(t.losses.total.item<double>(), sum, 1e-5);
@@ -196,8 +197,8 @@ TEST(Criterion, InstanceLossCoversWeightedAndOneToManyMaps) {
   const auto t = Criterion(o)(pred, kNoHistory, batch());
   const auto& tg = batch().current.targets.instance_masks;
   const auto dw = discriminative_loss(pred.weighted_instance_maps, tg, 0.5, 3.0);
-  EXPECT_NEAR(term(t, "loss_ins_var"),
-              0.5 * (term(base, "loss_ins_var") + dw.var.item<double>()), 1e-6);
+  EXPECT_NEAR(term(t, "loss_ins_var"), 0.5 * (term(base, "loss_ins_var") + dw.var.item<double>()),
+              1e-6);
   EXPECT_NEAR(term(t, "loss_ins_dist"),
               0.5 * (term(base, "loss_ins_dist") + 0.1 * dw.dist.item<double>()), 1e-6);
   t.losses.total.backward();
@@ -243,7 +244,6 @@ TEST(Criterion, TwoHistoryFramesFeedBothLosses) {
   const auto one1 = Criterion(only_mcl)(pred, {h1}, b1);
   EXPECT_NEAR(term(two, "loss_mo"), term(one0, "loss_mo") + term(one1, "loss_mo"), 1e-6);
   EXPECT_GT(term(one1, "loss_mo"), 0.0);
-
 }
 
 // Two GT instances of labels 1 and 2 ((0,0)→(6,12) and (-6,-12)→(0,0), box

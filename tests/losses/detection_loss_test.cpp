@@ -48,7 +48,8 @@ TEST(Matcher, PaddedOrderingsNeverWinAndMoreGtThanQueries) {
   for (int g = 0; g < 3; ++g) {
     pts_m[g][0] = at::tensor({0.0f, float(g), 1.0f, float(g)}).reshape({2, 2});
   }
-  const auto gt = normalize_targets(at::tensor({int64_t{0}, int64_t{1}, int64_t{2}}), pts_m, kRange);
+  const auto gt =
+      normalize_targets(at::tensor({int64_t{0}, int64_t{1}, int64_t{2}}), pts_m, kRange);
   EXPECT_EQ(gt.valid.sum().item<int64_t>(), 3);
   const auto q = normalize_points(at::tensor({0.0f, 2.0f, 1.0f, 2.0f}).reshape({1, 2, 2}), kRange);
   const auto m = match_instances(at::zeros({1, 3}), q, gt, MatcherOptions{});
@@ -74,7 +75,8 @@ TEST(DetectionLoss, OrderingInvarianceOfThePointLoss) {
   const auto logits = at::zeros({1, 1, 3});
   DetectionLossOptions opt;
   auto loss_for = [&](const at::Tensor& gt_pts, const at::Tensor& p) {
-    std::vector<NormalizedTargets> gts = {normalize_targets(at::tensor({int64_t{0}}), gt_pts, kRange)};
+    std::vector<NormalizedTargets> gts = {
+        normalize_targets(at::tensor({int64_t{0}}), gt_pts, kRange)};
     std::vector<Match> m = {match_instances(logits[0], p[0], gts[0], MatcherOptions{})};
     return detection_loss(logits, p, m, gts, 1.0, opt);
   };
@@ -86,11 +88,12 @@ TEST(DetectionLoss, OrderingInvarianceOfThePointLoss) {
   EXPECT_NEAR(fwd.pts.item<double>(), 5 * 3 * (0.3 / 30 + 0.3 / 60), 1e-5);
   EXPECT_NEAR(fwd.dir.item<double>(), 0.0, 1e-6);  // translated: same directions
 
-  const auto pred_sq = normalize_points(closed_orderings(sq)[1] + 0.1, kRange).unsqueeze(0).unsqueeze(0);
+  const auto pred_sq =
+      normalize_points(closed_orderings(sq)[1] + 0.1, kRange).unsqueeze(0).unsqueeze(0);
   const auto c0 = loss_for(closed_orderings(sq).unsqueeze(0), pred_sq);
-  const auto c1 = loss_for(closed_orderings(sq.slice(0, 0, 4).roll(-3, 0).repeat({2, 1}).slice(0, 0, 5))
-                               .unsqueeze(0),
-                           pred_sq);
+  const auto c1 = loss_for(
+      closed_orderings(sq.slice(0, 0, 4).roll(-3, 0).repeat({2, 1}).slice(0, 0, 5)).unsqueeze(0),
+      pred_sq);
   EXPECT_NEAR(c0.pts.item<double>(), c1.pts.item<double>(), 1e-6);
   EXPECT_NEAR(c0.pts.item<double>(), 5 * 5 * (0.1 / 30 + 0.1 / 60), 1e-5);
 }
@@ -128,7 +131,8 @@ TEST(DetectionLoss, EmptyGtIsAllBackground) {
 
 TEST(DetectionLoss, NormalisedByNumPos) {
   const auto a = at::tensor({0.0f, 0.0f, 3.0f, 1.0f}).reshape({2, 2});
-  std::vector<NormalizedTargets> gts = {normalize_targets(at::tensor({int64_t{2}}), open_gt(a), kRange)};
+  std::vector<NormalizedTargets> gts = {
+      normalize_targets(at::tensor({int64_t{2}}), open_gt(a), kRange)};
   const auto p = normalize_points(a + 0.6, kRange).unsqueeze(0).unsqueeze(0);
   const auto logits = at::zeros({1, 1, 3});
   std::vector<Match> m = {match_instances(logits[0], p[0], gts[0], MatcherOptions{})};

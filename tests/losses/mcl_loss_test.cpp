@@ -21,9 +21,9 @@ TEST(SoftRaster, HandComputedDistances) {
   const auto line = at::tensor({-2.f, 0.5f, 2.f, 0.5f}).reshape({1, 2, 2});
   const auto g = soft_polyline_raster(line, kGrid, 1.0);
   ASSERT_EQ(g.sizes(), (at::IntArrayRef{4, 4}));
-  EXPECT_NEAR(g[2][0].item<double>(), 1.0, 1e-6);              // row 2 ↔ y = 0.5
-  EXPECT_NEAR(g[1][3].item<double>(), std::exp(-0.5), 1e-6);   // d = 1
-  EXPECT_NEAR(g[0][1].item<double>(), std::exp(-2.0), 1e-6);   // d = 2
+  EXPECT_NEAR(g[2][0].item<double>(), 1.0, 1e-6);             // row 2 ↔ y = 0.5
+  EXPECT_NEAR(g[1][3].item<double>(), std::exp(-0.5), 1e-6);  // d = 1
+  EXPECT_NEAR(g[0][1].item<double>(), std::exp(-2.0), 1e-6);  // d = 2
   // Beyond the end point the distance is to the end point: segment x ≤ 0.
   const auto half = at::tensor({-2.f, 0.5f, 0.f, 0.5f}).reshape({1, 2, 2});
   EXPECT_NEAR(soft_polyline_raster(half, kGrid, 1.0)[2][3].item<double>(), std::exp(-1.5 * 1.5 / 2),
@@ -32,7 +32,8 @@ TEST(SoftRaster, HandComputedDistances) {
   const auto two = at::cat({line, line});
   EXPECT_NEAR(soft_polyline_raster(two, kGrid, 1.0)[1][3].item<double>(),
               1 - std::pow(1 - std::exp(-0.5), 2), 1e-6);
-  EXPECT_DOUBLE_EQ(soft_polyline_raster(at::zeros({0, 2, 2}), kGrid, 1.0).sum().item<double>(), 0.0);
+  EXPECT_DOUBLE_EQ(soft_polyline_raster(at::zeros({0, 2, 2}), kGrid, 1.0).sum().item<double>(),
+                   0.0);
 }
 
 TEST(Warp, IdentityTranslationAndRotation) {
@@ -63,14 +64,13 @@ TEST(Discrepancy, L1DiceIouByHand) {
   EXPECT_NEAR(occupancy_discrepancy(a, b, valid, MclVariant::kDice).item<double>(), 2.0 / 3, 1e-6);
   EXPECT_NEAR(occupancy_discrepancy(a, b, valid, MclVariant::kIou).item<double>(), 2.0 / 3, 1e-6);
   EXPECT_DOUBLE_EQ(occupancy_discrepancy(a, a, valid, MclVariant::kDice).item<double>(), 0.0);
-  EXPECT_DOUBLE_EQ(occupancy_discrepancy(a, b, at::zeros_like(valid), MclVariant::kL1).item<double>(),
-                   0.0);
+  EXPECT_DOUBLE_EQ(
+      occupancy_discrepancy(a, b, at::zeros_like(valid), MclVariant::kL1).item<double>(), 0.0);
 }
 
 TEST(ClassOccupancy, ThresholdSelectsInstancesPerClass) {
-  const auto pts = normalize_points(at::tensor({-2.f, 0.5f, 2.f, 0.5f, -2.f, -1.5f, 2.f, -1.5f})
-                                        .reshape({1, 2, 2, 2}),
-                                    kRange);
+  const auto pts = normalize_points(
+      at::tensor({-2.f, 0.5f, 2.f, 0.5f, -2.f, -1.5f, 2.f, -1.5f}).reshape({1, 2, 2, 2}), kRange);
   // Query 0: class 1 (p ≈ 0.88); query 1: class probabilities ≈ 0.27 (dropped).
   const auto logits = at::tensor({-5.f, 2.f, -1.f, -1.f}).reshape({1, 2, 2});
   const auto occ = class_occupancy(logits, pts, kRange, kGrid, OccupancyOptions{0.4, 0.5});
@@ -85,10 +85,11 @@ TEST(Mcl, GradientMovesAMisplacedLineTowardTheWarpedHistory) {
   // frame; the ego moved so history → current adds +1 m in y: y = 0.5 now.
   const OccupancyGrid grid{-2, -2, 0.5, 8, 8};
   const auto logits = at::full({1, 1, 1}, 5.0);
-  const auto h_pts = normalize_points(at::tensor({-2.f, -0.5f, 2.f, -0.5f}).reshape({1, 1, 2, 2}), kRange);
+  const auto h_pts =
+      normalize_points(at::tensor({-2.f, -0.5f, 2.f, -0.5f}).reshape({1, 1, 2, 2}), kRange);
   const OccupancyOptions oo{0.4, 0.5};
-  const auto warped = warp_to_current(class_occupancy(logits, h_pts, kRange, grid, oo),
-                                      se2(0, 0, 1.0), grid);
+  const auto warped =
+      warp_to_current(class_occupancy(logits, h_pts, kRange, grid, oo), se2(0, 0, 1.0), grid);
   // The current prediction starts 1 m too far forward, at y = 1.5.
   auto pts = normalize_points(at::tensor({-2.f, 1.5f, 2.f, 1.5f}).reshape({1, 1, 2, 2}), kRange)
                  .requires_grad_();

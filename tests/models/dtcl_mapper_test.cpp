@@ -110,8 +110,8 @@ TEST(DTCLMapper, ConfigErrorsNameTheKey) {
 TEST(DTCLMapper, DecodeTopScoresToMetres) {
   MapPredictions p;
   p.cls_logits = torch::full({1, 1, 3, 2}, -10.0);
-  p.cls_logits[0][0][2][1] = 2.0;   // best: query 2, class 1
-  p.cls_logits[0][0][0][0] = 1.0;   // second: query 0, class 0
+  p.cls_logits[0][0][2][1] = 2.0;  // best: query 2, class 1
+  p.cls_logits[0][0][0][0] = 1.0;  // second: query 0, class 0
   p.points = torch::zeros({1, 1, 3, 2, 2});
   p.points[0][0][2][1] = torch::tensor({1.0, 0.25});
   auto out = decode_predictions(p, {-15, -30, 15, 30}, 4);

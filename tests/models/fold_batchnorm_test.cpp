@@ -160,8 +160,12 @@ class FrozenBnTraining : public ::testing::TestWithParam<int> {};
 TEST_P(FrozenBnTraining, FoldedForwardAndGradientsMatchConvThenBn) {
   const int frozen_stages = GetParam();
   const auto opts = [&](bool fold) {
-    return ResNetOptions(18).base_width(8).out_indices({1, 3}).norm_eval(true)
-        .frozen_stages(frozen_stages).fold_frozen_batchnorm(fold);
+    return ResNetOptions(18)
+        .base_width(8)
+        .out_indices({1, 3})
+        .norm_eval(true)
+        .frozen_stages(frozen_stages)
+        .fold_frozen_batchnorm(fold);
   };
   torch::manual_seed(5);
   ResNet plain(opts(false));

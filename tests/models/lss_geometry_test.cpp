@@ -67,16 +67,16 @@ struct Rig {
 TEST(LssGeometry, MapTRv2GoesCameraEgoLidarWithStaticExtrinsics) {
   const Rig r;
   const auto d = torch::tensor({10.0f});
-  const auto v2 = lss_frustum_points_maptrv2(r.k_raw(), r.img_aug(), r.c2e(), r.l2e(), d, 3, 5,
-                                             48, 80);
+  const auto v2 =
+      lss_frustum_points_maptrv2(r.k_raw(), r.img_aug(), r.c2e(), r.l2e(), d, 3, 5, 48, 80);
   ASSERT_EQ(v2.sizes(), torch::IntArrayRef({1, 1, 1, 3, 5, 3}));
   EXPECT_TRUE(torch::allclose(v2[0][0][0][2][4], torch::tensor({9.75f, 10.5f, -6.425f}), 0, 1e-4))
       << v2[0][0][0][2][4];
   // The model-frame geometry through the moving camera's own ego pose:
   // 0.5 m further along lidar y (= ego x).
   const auto moving = lss_frustum_points(r.k_aug(), r.c2m(r.cam2model_moving), d, 3, 5, 48, 80);
-  EXPECT_TRUE(torch::allclose(moving[0][0][0][2][4], torch::tensor({9.75f, 11.0f, -6.425f}), 0,
-                              1e-4))
+  EXPECT_TRUE(
+      torch::allclose(moving[0][0][0][2][4], torch::tensor({9.75f, 11.0f, -6.425f}), 0, 1e-4))
       << moving[0][0][0][2][4];
   EXPECT_GT((moving - v2).abs().max().item<float>(), 0.45f);
   // Everywhere on the grid, MapTRv2's points are cam → ego → lidar with the

@@ -45,8 +45,8 @@ TEST(Blocks, InverseSigmoidAndSineEncoding) {
 // attention-weight shapes (rows of 4, 15), a long row, a vector and no rows.
 TEST(Blocks, SoftmaxLastEqualsTorchSoftmax) {
   torch::manual_seed(5);
-  for (const std::vector<int64_t>& shape :
-       std::vector<std::vector<int64_t>>{{3, 50, 8, 2, 4}, {2, 70, 4, 1, 15}, {5, 40}, {7}, {0, 4}}) {
+  for (const std::vector<int64_t>& shape : std::vector<std::vector<int64_t>>{
+           {3, 50, 8, 2, 4}, {2, 70, 4, 1, 15}, {5, 40}, {7}, {0, 4}}) {
     auto x = (torch::randn(shape) * 3).requires_grad_();
     auto y = softmax_last(x);
     auto r = torch::softmax(x, -1);
@@ -112,8 +112,8 @@ TEST(SpatialCrossAttention, ProjectionOfAKnownPoint) {
 
 void check_sca(SamplingKind kind) {
   auto f = test_util::make_frame(1, 2, 32, 48);
-  SpatialCrossAttention sca(SpatialCrossAttentionOptions(16, 2).kind(kind).num_heads(4)
-                                .num_points(4).dropout(0.0));
+  SpatialCrossAttention sca(
+      SpatialCrossAttentionOptions(16, 2).kind(kind).num_heads(4).num_points(4).dropout(0.0));
   auto anchors = pillar_anchors(4, 2, 2, {-15, -30, 15, 30}, {-2, 2}, torch::TensorOptions());
   auto proj = project_pillars(anchors, f.model2img, 32, 48);
   // Force one query to hit no camera: its output must equal its input.
@@ -140,8 +140,8 @@ void check_sca_matches_dense(SamplingKind kind) {
   torch::manual_seed(7);
   const int64_t B = 2, N = 3, C = 16, Z = 2, Q = 12, H = 4, P = 4;
   auto f = test_util::make_frame(B, N, 32, 48);
-  SpatialCrossAttention sca(SpatialCrossAttentionOptions(C, Z).kind(kind).num_heads(H)
-                                .num_points(P).dropout(0.0));
+  SpatialCrossAttention sca(
+      SpatialCrossAttentionOptions(C, Z).kind(kind).num_heads(H).num_points(P).dropout(0.0));
   auto anchors = pillar_anchors(4, 3, Z, {-15, -30, 15, 30}, {-2, 2}, torch::TensorOptions());
   auto proj = project_pillars(anchors, f.model2img, 32, 48);
   proj.uv = torch::rand({B, N, Q, Z, 2});
@@ -156,12 +156,14 @@ void check_sca_matches_dense(SamplingKind kind) {
   if (kind == SamplingKind::kGkt) {
     auto v = sca->value_proj(value).reshape({B * N, 24, Z, C / Z});
     auto w = torch::softmax(sca->attention_weights(q).reshape({B, 1, Q, Z, 1, 15}), -1)
-                 .expand({B, N, Q, Z, 1, 15}).reshape({B * N, Q, Z, 1, 15});
+                 .expand({B, N, Q, Z, 1, 15})
+                 .reshape({B * N, Q, Z, 1, 15});
     dense = ops::gkt_sample(v, shapes, starts, proj.uv.reshape({B * N, Q, Z, 2}), w, {3, 5});
   } else {
     auto off = sca->sampling_offsets(q).reshape({B, 1, Q, H, 1, Z, P / Z, 2});
     auto w = torch::softmax(sca->attention_weights(q).reshape({B, 1, Q, H, P}), -1)
-                 .expand({B, N, Q, H, P}).reshape({B * N, Q, H, 1, P});
+                 .expand({B, N, Q, H, P})
+                 .reshape({B * N, Q, H, 1, P});
     auto loc = proj.uv.reshape({B, N, Q, 1, 1, Z, 1, 2}) +
                off / torch::tensor({6.0f, 4.0f}).reshape({1, 1, 1, 1, 1, 1, 1, 2});
     auto v = sca->value_proj(value).reshape({B * N, 24, H, C / H});
@@ -174,7 +176,9 @@ void check_sca_matches_dense(SamplingKind kind) {
   EXPECT_TRUE(torch::equal(out[1], q[1]));
 }
 
-TEST(SpatialCrossAttention, GktRebatchedEqualsDense) { check_sca_matches_dense(SamplingKind::kGkt); }
+TEST(SpatialCrossAttention, GktRebatchedEqualsDense) {
+  check_sca_matches_dense(SamplingKind::kGkt);
+}
 TEST(SpatialCrossAttention, DeformableRebatchedEqualsDense) {
   check_sca_matches_dense(SamplingKind::kDeformable);
 }
@@ -182,7 +186,10 @@ TEST(SpatialCrossAttention, DeformableRebatchedEqualsDense) {
 TEST(BevFormerEncoder, TinyShapes) {
   auto f = test_util::make_frame(2, 2, 32, 48);
   BevFormerEncoder enc(BevFormerEncoderOptions(16, 6, 4, {-15, -30, 15, 30})
-                           .num_cams(2).tsa_heads(4).deform_heads(4).num_layers(2));
+                           .num_cams(2)
+                           .tsa_heads(4)
+                           .deform_heads(4)
+                           .num_layers(2));
   auto out = enc->forward({torch::randn({2, 2, 16, 4, 6})}, f.model2img, 32, 48, f.can_bus);
   ASSERT_EQ(out.sizes(), (Sizes{2, 24, 16}));
   EXPECT_TRUE(torch::isfinite(out).all().item<bool>());
@@ -230,8 +237,14 @@ TEST(Decoder, MultiHeadAttentionMatchesTorch) {
 void check_hybrid_independence(bool decoupled) {
   torch::manual_seed(3);
   const int64_t C = 16, P = 3, I = 5, Q = 2;
-  MapDecoder dec(MapDecoderOptions(C, 3).num_layers(2).points_per_instance(P).num_heads(4)
-                     .num_points(2).ffn_dims(32).decoupled(decoupled).contrastive_dims(8));
+  MapDecoder dec(MapDecoderOptions(C, 3)
+                     .num_layers(2)
+                     .points_per_instance(P)
+                     .num_heads(4)
+                     .num_points(2)
+                     .ffn_dims(32)
+                     .decoupled(decoupled)
+                     .contrastive_dims(8));
   dec->eval();
   auto query = torch::randn({1, I * P, C}), pos = torch::randn({1, I * P, C});
   auto ref = torch::rand({1, I * P, 2}) * 0.8 + 0.1;
@@ -244,8 +257,8 @@ void check_hybrid_independence(bool decoupled) {
   auto q2 = query.clone();
   q2.narrow(1, Q * P, P).add_(1.0);
   auto b = dec->forward(q2, pos, ref, bev, 6, 4, QueryGroups{Q, I});
-  EXPECT_TRUE(torch::allclose(a.cls_logits.narrow(2, 0, Q), b.cls_logits.narrow(2, 0, Q), 1e-5,
-                              1e-6));
+  EXPECT_TRUE(
+      torch::allclose(a.cls_logits.narrow(2, 0, Q), b.cls_logits.narrow(2, 0, Q), 1e-5, 1e-6));
   EXPECT_TRUE(torch::allclose(a.points.narrow(2, 0, Q), b.points.narrow(2, 0, Q), 1e-5, 1e-6));
   EXPECT_FALSE(torch::allclose(a.cls_logits.narrow(2, Q, I - Q), b.cls_logits.narrow(2, Q, I - Q)));
   // …but without the mask (one group) it does not.
@@ -254,8 +267,8 @@ void check_hybrid_independence(bool decoupled) {
   EXPECT_FALSE(torch::allclose(c.cls_logits.narrow(2, 0, Q), d.cls_logits.narrow(2, 0, Q)));
   // Points stay inside (0, 1) and the classification prior is 0.01.
   EXPECT_TRUE(((a.points > 0) & (a.points < 1)).all().item<bool>());
-  EXPECT_NEAR(dec->cls_branches[0]->as<MlpImpl>()->last->bias[0].item<float>(),
-              -std::log(99.0), 1e-5);
+  EXPECT_NEAR(dec->cls_branches[0]->as<MlpImpl>()->last->bias[0].item<float>(), -std::log(99.0),
+              1e-5);
 }
 
 TEST(Decoder, JointHybridGroupsAreIndependent) { check_hybrid_independence(false); }
@@ -280,7 +293,10 @@ TEST(Vppsm, TopCellsAndPrincipalAxisOrder) {
 
 TEST(Vppsm, TinyForwardGathersFpos) {
   torch::manual_seed(0);
-  Vppsm v(VppsmOptions(16, 3, 4, 3).num_o2m_instances(5).trunk_width(8).head_channels(8)
+  Vppsm v(VppsmOptions(16, 3, 4, 3)
+              .num_o2m_instances(5)
+              .trunk_width(8)
+              .head_channels(8)
               .position_encoding(false));
   v->eval();
   auto bev = torch::randn({2, 16, 16, 8});

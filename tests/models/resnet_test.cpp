@@ -89,8 +89,8 @@ void check_parity(const std::string& name, int depth) {
     GTEST_SKIP() << "/usr/bin/python3 has no torchvision; cannot write " << name << ".pth";
   }
   auto dir = test::make_temp_dir("resnet_parity");
-  const std::string cmd = "/usr/bin/python3 " + test::source_dir() +
-                          "/tools/make_resnet_pth.py " + dir + " " + name;
+  const std::string cmd =
+      "/usr/bin/python3 " + test::source_dir() + "/tools/make_resnet_pth.py " + dir + " " + name;
   ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
   ResNet net{ResNetOptions(depth)};
   auto report = load_state_dict_file(*net, dir + "/" + name + ".pth", {"fc."});

@@ -53,7 +53,8 @@ TEST(SegHead, EveryParameterGradientMatchesFiniteDifferences) {
       flat[i] = v - eps;
       const double down = loss().item<double>();
       flat[i] = v;
-      EXPECT_NEAR(g.view(-1)[i].item<double>(), (up - down) / (2 * eps), 1e-6) << p.key() << " " << i;
+      EXPECT_NEAR(g.view(-1)[i].item<double>(), (up - down) / (2 * eps), 1e-6)
+          << p.key() << " " << i;
     }
   }
 }

@@ -15,7 +15,8 @@ namespace {
 
 // A well-formed torch.save archive around `pkl` (its data.pkl), as the fuzz
 // target builds one, with an empty storage record data/0 when asked.
-std::string write_archive(const std::string& name, const std::string& pkl, bool empty_storage = false) {
+std::string write_archive(const std::string& name, const std::string& pkl,
+                          bool empty_storage = false) {
   const std::string path = test::make_temp_dir("fuzz_state_dict") + "/" + name;
   caffe2::serialize::PyTorchStreamWriter w(path);
   w.writeRecord("data.pkl", pkl.data(), pkl.size());

@@ -22,7 +22,8 @@ std::string write_pth(const std::string& path) {
   d.insert("conv.weight", torch::arange(48, torch::kFloat).reshape({4, 12}));
   d.insert("conv.bias", torch::full({4}, 2.5f));
   const std::vector<char> bytes = torch::pickle_save(c10::IValue(d));
-  std::ofstream(path, std::ios::binary).write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  std::ofstream(path, std::ios::binary)
+      .write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
   return path;
 }
 
@@ -59,13 +60,15 @@ TEST(StateDictIntegrity, FlippedTensorByteNamesTheKey) {
   const torch::Tensor w = torch::arange(48, torch::kFloat);
   io::ZipEntry hit;
   for (const auto& e : io::read_zip_directory(path)) {
-    if (e.size == 192 && std::memcmp(bytes.data() + data_offset(bytes, e), w.data_ptr(), 192) == 0) hit = e;
+    if (e.size == 192 && std::memcmp(bytes.data() + data_offset(bytes, e), w.data_ptr(), 192) == 0)
+      hit = e;
   }
   ASSERT_FALSE(hit.name.empty());
   flip(path, data_offset(bytes, hit) + 77);
   const std::string err = error_of(path);
-  EXPECT_NE(err.find(path + ": damaged file: entry '" + hit.name + "' (tensor 'conv.weight'): CRC-32 0x"),
-            std::string::npos)
+  EXPECT_NE(
+      err.find(path + ": damaged file: entry '" + hit.name + "' (tensor 'conv.weight'): CRC-32 0x"),
+      std::string::npos)
       << err;
 }
 

@@ -4,8 +4,8 @@
 // non-contiguous tensors and the error texts.
 #include "ops/adamw_update.h"
 
-#include <gtest/gtest.h>
 #include <ATen/ATen.h>
+#include <gtest/gtest.h>
 
 #include <cmath>
 #include <string>

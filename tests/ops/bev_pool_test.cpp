@@ -54,8 +54,8 @@ TEST_P(BevPoolTest, FastMatchesReferenceValuesAndGradients) {
     (outs[i] * r).sum().backward();
     grads[i] = f.grad();
   }
-  ASSERT_EQ(outs[0].sizes(), at::IntArrayRef({c.grid.batch, c.channels, c.grid.nz, c.grid.nx,
-                                              c.grid.ny}));
+  ASSERT_EQ(outs[0].sizes(),
+            at::IntArrayRef({c.grid.batch, c.channels, c.grid.nz, c.grid.nx, c.grid.ny}));
   EXPECT_LE(max_abs_diff(outs[0], outs[1]), kFloatTol);
   ASSERT_TRUE(grads[0].defined() && grads[1].defined());
   EXPECT_LE(max_abs_diff(grads[0], grads[1]), kFloatTol);
@@ -74,18 +74,19 @@ TEST_P(BevPoolTest, FiniteDifferenceGradientsBothImpls) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    Shapes, BevPoolTest,
-    ::testing::Values(BevPoolCase{"dense_duplicates", 40, 3, {1, 1, 2, 3}, 0},
-                      BevPoolCase{"batch_and_height", 30, 2, {2, 2, 3, 2}, 0},
-                      BevPoolCase{"points_outside", 30, 2, {1, 1, 3, 3}, 2},
-                      BevPoolCase{"empty", 0, 4, {1, 1, 2, 2}, 0}),
-    [](const ::testing::TestParamInfo<BevPoolCase>& info) { return std::string(info.param.name); });
+INSTANTIATE_TEST_SUITE_P(Shapes, BevPoolTest,
+                         ::testing::Values(BevPoolCase{"dense_duplicates", 40, 3, {1, 1, 2, 3}, 0},
+                                           BevPoolCase{"batch_and_height", 30, 2, {2, 2, 3, 2}, 0},
+                                           BevPoolCase{"points_outside", 30, 2, {1, 1, 3, 3}, 2},
+                                           BevPoolCase{"empty", 0, 4, {1, 1, 2, 2}, 0}),
+                         [](const ::testing::TestParamInfo<BevPoolCase>& info) {
+                           return std::string(info.param.name);
+                         });
 
 // Two points in voxel (x=1, y=2, z=0, b=1), one in (0, 0, 0, 0), one outside.
 TEST(BevPool, HandDerivedLayoutAndDroppedPoints) {
-  const at::Tensor feats = at::tensor({1.0f, 10.0f, 2.0f, 20.0f, 4.0f, 40.0f, 8.0f, 80.0f})
-                               .view({4, 2});
+  const at::Tensor feats =
+      at::tensor({1.0f, 10.0f, 2.0f, 20.0f, 4.0f, 40.0f, 8.0f, 80.0f}).view({4, 2});
   const at::Tensor coords =
       at::tensor({1, 2, 0, 1, 1, 2, 0, 1, 0, 0, 0, 0, 2, 0, 0, 0}, at::kLong).view({4, 4});
   for (KernelImpl impl : {KernelImpl::kFast, KernelImpl::kReference}) {
@@ -129,8 +130,8 @@ DepthInputs random_depth_inputs(const BevPoolDepthCase& c, at::ScalarType dtype)
   DepthInputs in;
   in.depth = at::rand({c.cams, c.bins, c.h, c.w}, dtype);
   in.context = at::randn({c.cams, c.channels, c.h, c.w}, dtype);
-  in.coords = random_coords(BevPoolCase{c.name, c.cams * c.bins * c.h * c.w, c.channels, c.grid,
-                                        c.outside_margin});
+  in.coords = random_coords(
+      BevPoolCase{c.name, c.cams * c.bins * c.h * c.w, c.channels, c.grid, c.outside_margin});
   return in;
 }
 
@@ -150,17 +151,16 @@ TEST_P(BevPoolDepthTest, FastMatchesReferenceValuesAndGradients) {
     grad_depth[i] = d.grad();
     grad_context[i] = x.grad();
   }
-  ASSERT_EQ(outs[0].sizes(), at::IntArrayRef({c.grid.batch, c.channels, c.grid.nz, c.grid.nx,
-                                              c.grid.ny}));
+  ASSERT_EQ(outs[0].sizes(),
+            at::IntArrayRef({c.grid.batch, c.channels, c.grid.nz, c.grid.nx, c.grid.ny}));
   EXPECT_LE(max_abs_diff(outs[0], outs[1]), kFloatTol);
   ASSERT_TRUE(grad_depth[0].defined() && grad_depth[1].defined());
   ASSERT_TRUE(grad_context[0].defined() && grad_context[1].defined());
   EXPECT_LE(max_abs_diff(grad_depth[0], grad_depth[1]), kFloatTol);
   EXPECT_LE(max_abs_diff(grad_context[0], grad_context[1]), kFloatTol);
   // The fused form equals bev_pool of the explicitly lifted features.
-  const at::Tensor lifted =
-      (in.depth.unsqueeze(-1) * in.context.permute({0, 2, 3, 1}).unsqueeze(1))
-          .reshape({-1, c.channels});
+  const at::Tensor lifted = (in.depth.unsqueeze(-1) * in.context.permute({0, 2, 3, 1}).unsqueeze(1))
+                                .reshape({-1, c.channels});
   EXPECT_LE(max_abs_diff(outs[0], bev_pool(lifted, in.coords, c.grid, KernelImpl::kFast)),
             kFloatTol);
 }

@@ -74,7 +74,8 @@ struct AttnRun {
   at::Tensor out, dq, dk, dv;
 };
 
-AttnRun run(const AttnInputs& in, KernelImpl impl, AttentionBlocks blocks, double p, bool training) {
+AttnRun run(const AttnInputs& in, KernelImpl impl, AttentionBlocks blocks, double p,
+            bool training) {
   const at::Tensor q = in.q.clone().set_requires_grad(true);
   const at::Tensor k = in.k.clone().set_requires_grad(true);
   const at::Tensor v = in.v.clone().set_requires_grad(true);
@@ -140,16 +141,15 @@ TEST_P(ChunkedAttentionTest, FiniteDifferenceGradientsBothImpls) {
 
 INSTANTIATE_TEST_SUITE_P(
     Shapes, ChunkedAttentionTest,
-    ::testing::Values(
-        AttnCase{"one_tile", 2, 5, 6, 3, 2, MaskKind::kNone, {0, 0}},
-        AttnCase{"query_blocks", 2, 7, 6, 3, 2, MaskKind::kNone, {3, 0}},
-        AttnCase{"key_blocks_online_softmax", 2, 7, 9, 3, 4, MaskKind::kNone, {3, 4}},
-        AttnCase{"one_by_one", 1, 4, 5, 2, 2, MaskKind::kNone, {1, 1}},
-        AttnCase{"shared_mask", 3, 8, 7, 3, 2, MaskKind::kShared, {3, 2}},
-        AttnCase{"per_row_mask", 3, 8, 7, 3, 2, MaskKind::kPerRow, {5, 3}},
-        AttnCase{"hybrid_groups", 2, 8, 8, 4, 4, MaskKind::kHybrid, {3, 3}},
-        AttnCase{"no_queries", 2, 0, 5, 3, 2, MaskKind::kNone, {0, 0}},
-        AttnCase{"no_keys", 2, 4, 0, 3, 2, MaskKind::kNone, {0, 0}}),
+    ::testing::Values(AttnCase{"one_tile", 2, 5, 6, 3, 2, MaskKind::kNone, {0, 0}},
+                      AttnCase{"query_blocks", 2, 7, 6, 3, 2, MaskKind::kNone, {3, 0}},
+                      AttnCase{"key_blocks_online_softmax", 2, 7, 9, 3, 4, MaskKind::kNone, {3, 4}},
+                      AttnCase{"one_by_one", 1, 4, 5, 2, 2, MaskKind::kNone, {1, 1}},
+                      AttnCase{"shared_mask", 3, 8, 7, 3, 2, MaskKind::kShared, {3, 2}},
+                      AttnCase{"per_row_mask", 3, 8, 7, 3, 2, MaskKind::kPerRow, {5, 3}},
+                      AttnCase{"hybrid_groups", 2, 8, 8, 4, 4, MaskKind::kHybrid, {3, 3}},
+                      AttnCase{"no_queries", 2, 0, 5, 3, 2, MaskKind::kNone, {0, 0}},
+                      AttnCase{"no_keys", 2, 4, 0, 3, 2, MaskKind::kNone, {0, 0}}),
     [](const ::testing::TestParamInfo<AttnCase>& info) { return std::string(info.param.name); });
 
 // A key block whose entries of a row are all blocked (the row's maximum
@@ -158,7 +158,7 @@ TEST(ChunkedAttention, KeyBlockBlockedForARowIsSkipped) {
   const AttnCase c{"masked_first_block", 2, 4, 6, 3, 2, MaskKind::kShared, {2, 2}};
   AttnInputs in = make_inputs(c, at::kFloat);
   in.blocked = at::zeros({4, 6}, at::kBool);
-  in.blocked.narrow(1, 0, 2).fill_(true);  // the first key block of every row
+  in.blocked.narrow(1, 0, 2).fill_(true);     // the first key block of every row
   in.blocked[1].narrow(0, 2, 2).fill_(true);  // row 1 sees only the last block
   const AttnRun fast = run(in, KernelImpl::kFast, c.blocks, 0.0, true);
   EXPECT_FALSE(fast.out.isnan().any().item<bool>());
@@ -171,8 +171,7 @@ TEST(ChunkedAttention, HandDerivedWeights) {
   const at::Tensor k = at::tensor({0.0f, std::log(3.0f)}).view({1, 2, 1});
   const at::Tensor v = at::tensor({4.0f, 8.0f}).view({1, 2, 1});
   for (KernelImpl impl : {KernelImpl::kFast, KernelImpl::kReference}) {
-    EXPECT_NEAR(chunked_attention(q, k, v, {}, 0.0, false, impl, {1, 1}).item<float>(), 7.0f,
-                1e-6)
+    EXPECT_NEAR(chunked_attention(q, k, v, {}, 0.0, false, impl, {1, 1}).item<float>(), 7.0f, 1e-6)
         << impl;
     // Blocking the second key leaves the first one's value.
     at::Tensor blocked = at::zeros({1, 2}, at::kBool);
@@ -202,7 +201,8 @@ TEST(ChunkedAttention, RejectsBadMaskAndDropout) {
   DTCL_EXPECT_THROW_TYPE_CONTAINS(chunked_attention(q, k, v, {}, 1.0, true), c10::Error,
                                   "chunked_attention: expected dropout_p in [0, 1), got 1");
   DTCL_EXPECT_THROW_TYPE_CONTAINS(chunked_attention(q, at::zeros({2, 5, 3}), v, {}, 0.0, false),
-                                  c10::Error, "chunked_attention: expected k [2, S_k, 4], got [2, 5, 3]");
+                                  c10::Error,
+                                  "chunked_attention: expected k [2, S_k, 4], got [2, 5, 3]");
 }
 
 }  // namespace

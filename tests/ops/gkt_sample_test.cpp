@@ -92,8 +92,7 @@ TEST_P(GktSampleTest, FiniteDifferenceGradientsBothImpls) {
 INSTANTIATE_TEST_SUITE_P(
     Shapes, GktSampleTest,
     ::testing::Values(GktCase{"one_level_3x5", 1, 2, 2, 2, {3, 5}, {{3, 4}}, 0.0, 1.0, false},
-                      GktCase{"many_levels", 2, 2, 1, 2, {3, 3}, {{3, 4}, {2, 3}}, 0.0, 1.0,
-                              false},
+                      GktCase{"many_levels", 2, 2, 1, 2, {3, 3}, {{3, 4}, {2, 3}}, 0.0, 1.0, false},
                       GktCase{"outside_clamped", 1, 3, 2, 2, {3, 5}, {{3, 4}}, -3.0, 4.0, false},
                       GktCase{"kernel_1x1", 1, 4, 1, 3, {1, 1}, {{3, 3}}, 0.0, 1.0, false},
                       GktCase{"zero_weights", 1, 2, 2, 2, {3, 5}, {{3, 3}}, 0.0, 1.0, true},

@@ -27,8 +27,9 @@ struct GradCheckResult {
 /// `inputs` (double tensors) against central differences, for a fixed random
 /// projection r. `f` must be deterministic. Inputs listed in `inputs` are the
 /// ones differentiated; f may capture other tensors.
-inline GradCheckResult grad_check(const std::function<at::Tensor(const std::vector<at::Tensor>&)>& f,
-                                  std::vector<at::Tensor> inputs) {
+inline GradCheckResult grad_check(
+    const std::function<at::Tensor(const std::vector<at::Tensor>&)>& f,
+    std::vector<at::Tensor> inputs) {
   for (auto& x : inputs) x = x.detach().clone().set_requires_grad(true);
   const at::Tensor out = f(inputs);
   const at::Tensor r = at::randn(out.sizes(), out.options().requires_grad(false));
@@ -41,9 +42,8 @@ inline GradCheckResult grad_check(const std::function<at::Tensor(const std::vect
     // Perturb through the raw pointer: x shares its storage with args[i].
     at::Tensor x = inputs[i].detach().clone().contiguous();
     double* px = x.data_ptr<double>();
-    const at::Tensor analytic = grads[i].defined()
-                                    ? grads[i].reshape({-1}).contiguous()
-                                    : at::zeros({x.numel()}, x.options());
+    const at::Tensor analytic = grads[i].defined() ? grads[i].reshape({-1}).contiguous()
+                                                   : at::zeros({x.numel()}, x.options());
     const double* pa = analytic.data_ptr<double>();
     std::vector<at::Tensor> args(inputs.begin(), inputs.end());
     for (auto& a : args) a = a.detach();

@@ -37,7 +37,8 @@ class ThreadCount {
 at::Tensor leaf(const at::Tensor& t) { return t.detach().clone().set_requires_grad(true); }
 
 /// The output, then the gradient of every leaf, of sum(out · r) for a fixed r.
-std::vector<at::Tensor> forward_backward(const at::Tensor& out, const std::vector<at::Tensor>& leaves) {
+std::vector<at::Tensor> forward_backward(const at::Tensor& out,
+                                         const std::vector<at::Tensor>& leaves) {
   at::manual_seed(11);
   (out * at::randn_like(out)).sum().backward();
   std::vector<at::Tensor> all{out.detach()};
@@ -78,10 +79,10 @@ std::vector<std::pair<std::string, Case>> cases() {
     at::manual_seed(3);
     const int64_t n = 5000;
     auto feats = leaf(at::randn({n, 24}));
-    const auto coords = at::stack({at::randint(-3, 43, {n}, at::kLong),
-                                   at::randint(-3, 83, {n}, at::kLong),
-                                   at::zeros({n}, at::kLong), at::randint(0, 2, {n}, at::kLong)},
-                                  1);
+    const auto coords =
+        at::stack({at::randint(-3, 43, {n}, at::kLong), at::randint(-3, 83, {n}, at::kLong),
+                   at::zeros({n}, at::kLong), at::randint(0, 2, {n}, at::kLong)},
+                  1);
     return forward_backward(bev_pool(feats, coords, BevPoolGrid{2, 1, 40, 80}, KernelImpl::kFast),
                             {feats});
   });
@@ -90,21 +91,21 @@ std::vector<std::pair<std::string, Case>> cases() {
     const int64_t m = 2, d = 10, h = 6, w = 8, n = m * d * h * w;
     auto depth = leaf(at::rand({m, d, h, w}));
     auto context = leaf(at::randn({m, 24, h, w}));
-    const auto coords = at::stack({at::randint(-3, 43, {n}, at::kLong),
-                                   at::randint(-3, 83, {n}, at::kLong),
-                                   at::zeros({n}, at::kLong), at::zeros({n}, at::kLong)},
-                                  1);
-    return forward_backward(bev_pool_depth(depth, context, coords, BevPoolGrid{1, 1, 40, 80},
-                                           KernelImpl::kFast),
-                            {depth, context});
+    const auto coords =
+        at::stack({at::randint(-3, 43, {n}, at::kLong), at::randint(-3, 83, {n}, at::kLong),
+                   at::zeros({n}, at::kLong), at::zeros({n}, at::kLong)},
+                  1);
+    return forward_backward(
+        bev_pool_depth(depth, context, coords, BevPoolGrid{1, 1, 40, 80}, KernelImpl::kFast),
+        {depth, context});
   });
   c.emplace_back("polyline_raster", [] {
     at::manual_seed(5);
     auto pts = leaf(at::rand({6, 7, 2}) * at::tensor({40.0f, 60.0f}));
     auto w = leaf(at::rand({6}));
-    return forward_backward(polyline_raster(pts, w, PolylineRasterOptions{60, 40, 1.0, 3.0},
-                                            KernelImpl::kFast),
-                            {pts, w});
+    return forward_backward(
+        polyline_raster(pts, w, PolylineRasterOptions{60, 40, 1.0, 3.0}, KernelImpl::kFast),
+        {pts, w});
   });
   c.emplace_back("soft_union", [] {
     at::manual_seed(6);
@@ -117,8 +118,7 @@ std::vector<std::pair<std::string, Case>> cases() {
   c.emplace_back("adamw_update", [] {
     at::manual_seed(7);
     const int64_t n = 70001;  // more than two of the kernel's 2^15-element tasks
-    auto p = at::randn({n}), g = at::randn({n}), m = at::randn({n}) * 0.1,
-         v = at::rand({n}) * 0.01;
+    auto p = at::randn({n}), g = at::randn({n}), m = at::randn({n}) * 0.1, v = at::rand({n}) * 0.01;
     AdamWStep s;
     s.weight_decay = 0.01;
     s.step = 3;
@@ -156,7 +156,8 @@ TEST(KernelThreads, EveryFastKernelIsBitwiseEqualOnOneAndTwoThreads) {
       EXPECT_TRUE(at::equal(one[i], two[i]))
           << name << " tensor " << i << ": max|1 thread − 2 threads| "
           << (one[i] - two[i]).abs().max().item<double>();
-      EXPECT_GT(one[i].abs().sum().item<double>(), 0.0) << name << " tensor " << i << " is all zero";
+      EXPECT_GT(one[i].abs().sum().item<double>(), 0.0)
+          << name << " tensor " << i << " is all zero";
     }
   }
 }

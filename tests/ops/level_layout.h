@@ -10,10 +10,10 @@
 namespace dtcl::test {
 
 struct LevelLayout {
-  at::Tensor shapes;  ///< int64 [L, 2] (H_l, W_l)
-  at::Tensor starts;  ///< int64 [L], first row of each level
-  int64_t total = 0;  ///< S
-  int64_t levels = 0; ///< L
+  at::Tensor shapes;   ///< int64 [L, 2] (H_l, W_l)
+  at::Tensor starts;   ///< int64 [L], first row of each level
+  int64_t total = 0;   ///< S
+  int64_t levels = 0;  ///< L
 };
 
 inline LevelLayout make_level_layout(const std::vector<std::pair<int64_t, int64_t>>& levels) {

@@ -3,8 +3,8 @@
 // input), the small-product fallback and the shape error.
 #include "ops/linear.h"
 
-#include <gtest/gtest.h>
 #include <ATen/ATen.h>
+#include <gtest/gtest.h>
 
 #include "test_paths.h"
 

@@ -95,13 +95,13 @@ TEST_P(MsDeformAttnTest, FiniteDifferenceGradientsBothImpls) {
 
 INSTANTIATE_TEST_SUITE_P(
     Shapes, MsDeformAttnTest,
-    ::testing::Values(
-        MsdaCase{"one_level", 1, 3, 2, 3, 2, {{4, 5}}, 0.0, 1.0, false},
-        MsdaCase{"many_levels", 2, 2, 2, 2, 2, {{4, 3}, {2, 2}, {1, 3}}, 0.0, 1.0, false},
-        MsdaCase{"outside_map", 1, 4, 1, 2, 3, {{3, 4}}, -0.6, 1.6, false},
-        MsdaCase{"zero_weights", 1, 2, 2, 2, 2, {{3, 3}}, 0.0, 1.0, true},
-        MsdaCase{"no_queries", 1, 0, 2, 2, 2, {{3, 3}}, 0.0, 1.0, false},
-        MsdaCase{"empty_batch", 0, 3, 2, 2, 2, {{3, 3}}, 0.0, 1.0, false}),
+    ::testing::Values(MsdaCase{"one_level", 1, 3, 2, 3, 2, {{4, 5}}, 0.0, 1.0, false},
+                      MsdaCase{
+                          "many_levels", 2, 2, 2, 2, 2, {{4, 3}, {2, 2}, {1, 3}}, 0.0, 1.0, false},
+                      MsdaCase{"outside_map", 1, 4, 1, 2, 3, {{3, 4}}, -0.6, 1.6, false},
+                      MsdaCase{"zero_weights", 1, 2, 2, 2, 2, {{3, 3}}, 0.0, 1.0, true},
+                      MsdaCase{"no_queries", 1, 0, 2, 2, 2, {{3, 3}}, 0.0, 1.0, false},
+                      MsdaCase{"empty_batch", 0, 3, 2, 2, 2, {{3, 3}}, 0.0, 1.0, false}),
     [](const ::testing::TestParamInfo<MsdaCase>& info) { return std::string(info.param.name); });
 
 // Hand-derived: a 2x2 level with values 0..3 (one head, one channel), a

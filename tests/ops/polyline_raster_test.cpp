@@ -21,8 +21,8 @@ struct RasterCase {
   const char* name;
   int64_t polylines, points;
   PolylineRasterOptions options;
-  double lo, hi;         ///< point coordinates ~ U(lo, hi) · canvas size
-  bool degenerate;       ///< repeat every point once (zero-length segments)
+  double lo, hi;    ///< point coordinates ~ U(lo, hi) · canvas size
+  bool degenerate;  ///< repeat every point once (zero-length segments)
   bool zero_weights;
 };
 
@@ -34,9 +34,8 @@ void PrintTo(const RasterCase& c, std::ostream* os) {
 
 std::pair<at::Tensor, at::Tensor> make_inputs(const RasterCase& c, at::ScalarType dtype) {
   const auto opt = at::TensorOptions().dtype(dtype);
-  const at::Tensor scale =
-      at::tensor({static_cast<double>(c.options.width), static_cast<double>(c.options.height)},
-                 opt);
+  const at::Tensor scale = at::tensor(
+      {static_cast<double>(c.options.width), static_cast<double>(c.options.height)}, opt);
   at::Tensor pts = (at::rand({c.polylines, c.points, 2}, opt) * (c.hi - c.lo) + c.lo) * scale;
   if (c.degenerate) pts = pts.repeat_interleave(2, 1);
   const at::Tensor w =
@@ -60,8 +59,7 @@ TEST_P(PolylineRasterTest, FastMatchesReferenceValuesAndGradients) {
     gp[i] = p.grad();
     gw[i] = ww.grad();
   }
-  ASSERT_EQ(outs[0].sizes(),
-            at::IntArrayRef({c.polylines, c.options.height, c.options.width}));
+  ASSERT_EQ(outs[0].sizes(), at::IntArrayRef({c.polylines, c.options.height, c.options.width}));
   EXPECT_LE(max_abs_diff(outs[0], outs[1]), kFloatTol);
   ASSERT_TRUE(gp[0].defined() && gp[1].defined() && gw[0].defined() && gw[1].defined());
   // Gradients sum over up to H·W pixels: compare relative to their scale.
@@ -134,7 +132,8 @@ TEST(PolylineRaster, InteriorGradientIsPerpendicular) {
   for (KernelImpl impl : {KernelImpl::kFast, KernelImpl::kReference}) {
     const at::Tensor pts =
         at::tensor({1.0, 5.2, 9.0, 5.2}, at::kDouble).view({1, 2, 2}).set_requires_grad(true);
-    const at::Tensor occ = polyline_raster(pts, at::ones({1}, at::kDouble), {10, 10, 1.0, 3.0}, impl);
+    const at::Tensor occ =
+        polyline_raster(pts, at::ones({1}, at::kDouble), {10, 10, 1.0, 3.0}, impl);
     occ[0][4][4].backward();
     const at::Tensor g = pts.grad()[0];
     EXPECT_NEAR(g[0][0].item<double>() + g[1][0].item<double>(), 0.0, 1e-12) << impl;

@@ -16,7 +16,8 @@ using dtcl::ops::soft_union;
 
 TEST(SoftUnion, HandDerivedValues) {
   // Cells: (0.5, 0.5) -> 0.75; (1, 0.3) -> 1; (0, 0) -> 0; (0.2, 0.4) -> 1 − 0.8·0.6 = 0.52.
-  const at::Tensor occ = at::tensor({0.5, 1.0, 0.0, 0.2, 0.5, 0.3, 0.0, 0.4}, at::kDouble).view({2, 4});
+  const at::Tensor occ =
+      at::tensor({0.5, 1.0, 0.0, 0.2, 0.5, 0.3, 0.0, 0.4}, at::kDouble).view({2, 4});
   for (const auto impl : {KernelImpl::kFast, KernelImpl::kReference}) {
     const at::Tensor u = soft_union(occ, impl);
     ASSERT_EQ(u.sizes(), at::IntArrayRef({4}));
@@ -67,7 +68,8 @@ TEST(SoftUnion, FiniteDifferenceGradient) {
   torch::manual_seed(4);
   const at::Tensor occ = at::rand({4, 3, 5}, at::kDouble) * 0.9;
   const auto r = dtcl::test::grad_check(
-      [](const std::vector<at::Tensor>& in) { return soft_union(in[0], KernelImpl::kFast); }, {occ});
+      [](const std::vector<at::Tensor>& in) { return soft_union(in[0], KernelImpl::kFast); },
+      {occ});
   EXPECT_TRUE(r.ok) << r.message;
 }
 

@@ -33,8 +33,8 @@ using namespace dtcl::data;  // the readers the synthetic world is checked with
 
 namespace fs = std::filesystem;
 
-constexpr int kScenes = 2;   // scene 1 is the validation log
-constexpr int kSweeps = 3;   // 10 Hz
+constexpr int kScenes = 2;  // scene 1 is the validation log
+constexpr int kSweeps = 3;  // 10 Hz
 constexpr uint64_t kSeed = 3;
 
 const std::string& dataset_root() {
@@ -100,15 +100,16 @@ TEST(SynthAv2, LayoutSplitsAndConfig) {
     ++logs;
     const std::string d = e.path().string(), id = e.path().filename().string();
     EXPECT_EQ(id.size(), 36u);
-    for (const char* f : {"/city_SE3_egovehicle.feather", "/calibration/egovehicle_SE3_sensor.feather",
-                          "/calibration/intrinsics.feather"}) {
+    for (const char* f :
+         {"/city_SE3_egovehicle.feather", "/calibration/egovehicle_SE3_sensor.feather",
+          "/calibration/intrinsics.feather"}) {
       EXPECT_TRUE(fs::exists(d + f)) << d + f;
     }
     EXPECT_TRUE(fs::exists(d + "/map/log_map_archive_" + id + "____SYN_city_0.json"));
     EXPECT_EQ(av2::list_timestamps(d + "/sensors/lidar", ".feather").size(), size_t{kSweeps});
     for (const std::string& cam : av2::ring_cameras()) {
-      EXPECT_EQ(av2::list_timestamps(d + "/sensors/cameras/" + cam, ".jpg").size(),
-                size_t{kSweeps}) << cam;
+      EXPECT_EQ(av2::list_timestamps(d + "/sensors/cameras/" + cam, ".jpg").size(), size_t{kSweeps})
+          << cam;
     }
   }
   EXPECT_EQ(logs, 1);
@@ -127,7 +128,7 @@ TEST(SynthAv2, SamplesHaveSevenDecodableCamerasAndTheGeneratorsPoses) {
   av2::Av2Dataset train(cfg, cfg.train_split), val(cfg, cfg.val_split);
   EXPECT_EQ(train.num_dropped(), 0);
   ASSERT_EQ(train.size(), size_t{kSweeps});  // every sweep (train_interval 1)
-  EXPECT_EQ(val.size(), 1u);                  // sweep 0 only (val_interval 4)
+  EXPECT_EQ(val.size(), 1u);                 // sweep 0 only (val_interval 4)
 
   const World world = build_world(kSeed, world_nodes_for(kScenes));
   const ScenePlan sc = plan_scene(world, kSeed, 0, 2);  // 0.2 s need 2 key frames
@@ -221,12 +222,11 @@ TEST(SynthAv2, VectorGtLiesOnTheGeneratorsRoadsAndCoversItsDividers) {
             if (g.label == 0) {
               // MapTRv2 simplifies dividers (0.2 m) before clipping, so a cut
               // point can sit on a chord of a bend; lanes are >= 3.2 m apart.
-              EXPECT_LT(distance_to_any(q, v2 ? linked_ego : div_ego), 0.21)
-                  << q.transpose();
+              EXPECT_LT(distance_to_any(q, v2 ? linked_ego : div_ego), 0.21) << q.transpose();
             } else if (g.label == 1) {
               // The patch border is enlarged (MapTR) or shrunk (MapTRv2) by 0.2 m.
-              EXPECT_TRUE(distance_to_any(q, cross_ego) < 0.01 || on_box_edge(p, 30.2, 15.2, 0.01) ||
-                          on_box_edge(p, 29.8, 14.8, 0.01))
+              EXPECT_TRUE(distance_to_any(q, cross_ego) < 0.01 ||
+                          on_box_edge(p, 30.2, 15.2, 0.01) || on_box_edge(p, 29.8, 14.8, 0.01))
                   << q.transpose();
             } else {
               EXPECT_TRUE(distance_to_any(q, curb_ego) < 0.01 || on_box_edge(p, 29.8, 14.8, 0.01))
@@ -266,11 +266,13 @@ TEST(SynthAv2, MapMarksOnlyThePaintedLaneBoundaries) {
     for (const auto* side : {&lane.left_mark_type, &lane.right_mark_type}) {
       if (*side == "NONE") continue;
       ++marked;
-      const av2::Polyline3& b = side == &lane.left_mark_type ? lane.left_boundary : lane.right_boundary;
+      const av2::Polyline3& b =
+          side == &lane.left_mark_type ? lane.left_boundary : lane.right_boundary;
       // A marked boundary is a painted divider of the world, vertex for vertex.
       for (const Eigen::Vector3d& p : b) {
         double best = 1e9;
-        for (const MapLine& d : world.dividers) best = std::min(best, distance_to(p.head<2>(), d.line));
+        for (const MapLine& d : world.dividers)
+          best = std::min(best, distance_to(p.head<2>(), d.line));
         EXPECT_LT(best, 1e-9);
       }
     }
@@ -376,7 +378,8 @@ TEST(SynthAv2, BadFormatAndPreviewAreUsageErrors) {
   o.out = test::make_temp_dir("synth_av2_bad");
   o.format = OutputFormat::kAv2;
   o.preview = true;
-  DTCL_EXPECT_THROW_WITH(generate_dataset(o), "--preview: is only available with --format nuscenes");
+  DTCL_EXPECT_THROW_WITH(generate_dataset(o),
+                         "--preview: is only available with --format nuscenes");
 }
 
 }  // namespace

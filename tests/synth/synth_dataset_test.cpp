@@ -55,9 +55,9 @@ DataConfig config_for(const std::string& root) {
 
 TEST(SynthDataset, AllThirteenTablesAndTheMapAreWritten) {
   const std::string root = dataset_root();
-  for (const char* t : {"attribute", "calibrated_sensor", "category", "ego_pose", "instance", "log",
-                        "map", "sample", "sample_annotation", "sample_data", "scene", "sensor",
-                        "visibility"}) {
+  for (const char* t :
+       {"attribute", "calibrated_sensor", "category", "ego_pose", "instance", "log", "map",
+        "sample", "sample_annotation", "sample_data", "scene", "sensor", "visibility"}) {
     EXPECT_TRUE(fs::exists(root + "/v1.0-mini/" + t + ".json")) << t;
   }
   EXPECT_TRUE(fs::exists(root + "/maps/expansion/synth-town.json"));
@@ -123,13 +123,19 @@ TEST(SynthDataset, SplitsAndConfigFile) {
   EXPECT_EQ(splits["mini_val"], splits["val"]);
   EXPECT_EQ(io::read_file(root + "/config.yaml"),
             "# Written by dtcl synth (seed 13, 5 scenes, size tiny).\n"
-            "_base_: " + test::tiny_synth_base_config() + "\n"
-            "data:\n"
-            "  root: " + root + "\n"
-            "  version: v1.0-mini\n"
-            "  splits_file: " + root + "/splits.json\n"
-            "  train_split: train\n"
-            "  val_split: val\n");
+            "_base_: " +
+                test::tiny_synth_base_config() +
+                "\n"
+                "data:\n"
+                "  root: " +
+                root +
+                "\n"
+                "  version: v1.0-mini\n"
+                "  splits_file: " +
+                root +
+                "/splits.json\n"
+                "  train_split: train\n"
+                "  val_split: val\n");
   EXPECT_EQ(val_scene_indices(1), std::vector<int>({0}));
   EXPECT_EQ(val_scene_indices(3), std::vector<int>({2}));
   EXPECT_EQ(val_scene_indices(11), std::vector<int>({4, 9}));
@@ -200,7 +206,7 @@ TEST(SynthDataset, SameFilesForAnyThreadCount) {
     EXPECT_EQ(io::read_file(e.path().string()), io::read_file(b + "/" + rel)) << rel;
     ++files;
   }
-  EXPECT_EQ(files, 13 + 1 + 1 + 14 + 1);  // tables, map, prior raster, blobs, splits
+  EXPECT_EQ(files, 13 + 1 + 1 + 14 + 1);         // tables, map, prior raster, blobs, splits
   EXPECT_FALSE(fs::exists(a + "/config.yaml"));  // no base config given
 }
 

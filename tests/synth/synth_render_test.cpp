@@ -14,7 +14,6 @@
 namespace dtcl::synth {
 namespace {
 
-
 TEST(SynthRender, CastRayHitsGroundAndBoxesByHand) {
   // From 1.5 m above the ground along (1, 0, -0.5): ground at t = 3, x = 3.
   RayHit h = cast_ray({0, 0, 1.5}, {1, 0, -0.5}, {});
@@ -48,7 +47,8 @@ TEST(SynthRender, LidarPointsLieOnTheGroundAndTheBoxes) {
   const GroundPaint paint(w, 0, 0, 10, 10, 0.5);
   Pose3 lidar2global;  // 1.84 m above the ground, axes as nuScenes LIDAR_TOP
   lidar2global.translation = Eigen::Vector3d(500, 500, 1.84);
-  lidar2global.rotation = Eigen::Quaterniond(Eigen::AngleAxisd(-1.5707963267948966, Eigen::Vector3d::UnitZ()));
+  lidar2global.rotation =
+      Eigen::Quaterniond(Eigen::AngleAxisd(-1.5707963267948966, Eigen::Vector3d::UnitZ()));
   Box b;
   // With the -90° yaw, lidar +y (forward) is global +x: the box is 10 m ahead.
   b.centre = Vec2(510, 500);
@@ -65,7 +65,8 @@ TEST(SynthRender, LidarPointsLieOnTheGroundAndTheBoxes) {
     EXPECT_LE(pts[i + 4], 31.0f);
     const bool ground = std::abs(z + 1.84) < 0.02;
     // Box in lidar coordinates: centre (0, 10), length along y.
-    const bool box = std::abs(x) <= 0.96 && std::abs(y - 10.0) <= 2.26 && z >= -1.86 && z <= -1.84 + 1.61;
+    const bool box =
+        std::abs(x) <= 0.96 && std::abs(y - 10.0) <= 2.26 && z >= -1.86 && z <= -1.84 + 1.61;
     EXPECT_TRUE(ground || box) << x << " " << y << " " << z;
     on_box += box && !ground;
   }
@@ -113,7 +114,8 @@ TEST(SynthRender, MarkingsAppearWherePaintProjects) {
     for (const Vec2& m : paint_sample_points(w, 1.0)) {
       if ((m - e).norm() > 16.0) continue;
       if (paint.material(m.x(), m.y()) != Material::kWhitePaint &&
-          paint.material(m.x(), m.y()) != Material::kYellowPaint) continue;
+          paint.material(m.x(), m.y()) != Material::kYellowPaint)
+        continue;
       // An asphalt control point 0.6 m beside the mark (either side).
       Vec2 off;
       bool found = false;

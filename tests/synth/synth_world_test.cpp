@@ -6,8 +6,8 @@
 #include <Eigen/Geometry>
 #include <cmath>
 #include <limits>
-#include <set>
 #include <nlohmann/json.hpp>
+#include <set>
 
 #include "core/error.h"
 #include "data/map/nusc_map.h"
@@ -32,7 +32,8 @@ double point_segment_distance(const Vec2& p, const Vec2& a, const Vec2& b) {
 double distance_to_lines(const Vec2& p, const std::vector<std::vector<Vec2>>& lines) {
   double best = std::numeric_limits<double>::infinity();
   for (const auto& l : lines) {
-    for (size_t i = 0; i + 1 < l.size(); ++i) best = std::min(best, point_segment_distance(p, l[i], l[i + 1]));
+    for (size_t i = 0; i + 1 < l.size(); ++i)
+      best = std::min(best, point_segment_distance(p, l[i], l[i + 1]));
   }
   return best;
 }
@@ -157,8 +158,8 @@ TEST(SynthWorld, PointAndTangentFollowTheBump) {
 TEST(SynthRig, NuScenesOrderAxesAndOverlap) {
   const Rig rig = make_rig(SizePreset::kTiny);
   ASSERT_EQ(rig.cameras.size(), 6u);
-  const char* order[] = {"CAM_FRONT", "CAM_FRONT_RIGHT", "CAM_FRONT_LEFT", "CAM_BACK",
-                         "CAM_BACK_LEFT", "CAM_BACK_RIGHT"};
+  const char* order[] = {"CAM_FRONT", "CAM_FRONT_RIGHT", "CAM_FRONT_LEFT",
+                         "CAM_BACK",  "CAM_BACK_LEFT",   "CAM_BACK_RIGHT"};
   for (int i = 0; i < 6; ++i) EXPECT_EQ(rig.cameras[i].channel, order[i]);
   const RigCamera& front = rig.cameras[0];
   EXPECT_EQ(front.width, 384);
@@ -182,7 +183,8 @@ TEST(SynthRig, NuScenesOrderAxesAndOverlap) {
     const Eigen::Vector3d za = a.cam2ego.rotation * Eigen::Vector3d::UnitZ();
     const Eigen::Vector3d zb = b.cam2ego.rotation * Eigen::Vector3d::UnitZ();
     const double gap = std::acos(std::clamp(za.dot(zb), -1.0, 1.0));
-    const double half_a = std::atan(0.5 * a.width / a.K(0, 0)), half_b = std::atan(0.5 * b.width / b.K(0, 0));
+    const double half_a = std::atan(0.5 * a.width / a.K(0, 0)),
+                 half_b = std::atan(0.5 * b.width / b.K(0, 0));
     EXPECT_LT(gap, half_a + half_b) << a.channel << " / " << b.channel;
   }
   DTCL_EXPECT_THROW_WITH(parse_size("huge"), "--size: expected tiny | small | full, got 'huge'");
@@ -193,7 +195,8 @@ TEST(SynthScene, PlausibleSpeedsAndOverlappingFrames) {
   for (int s = 0; s < 6; ++s) {
     const ScenePlan sc = plan_scene(w, 5, s, 10);
     for (int f = 1; f < 10; ++f) {
-      const Pose3 a = sc.ego.pose(w, (f - 1) * kKeyFramePeriod), b = sc.ego.pose(w, f * kKeyFramePeriod);
+      const Pose3 a = sc.ego.pose(w, (f - 1) * kKeyFramePeriod),
+                  b = sc.ego.pose(w, f * kKeyFramePeriod);
       const double v = (b.translation - a.translation).norm() / kKeyFramePeriod;
       EXPECT_GE(v, 4.9) << sc.name;
       EXPECT_LE(v, 12.1) << sc.name;
@@ -243,7 +246,8 @@ TEST(SynthWorld, MapReadBackGtMatchesTheGeneratorGeometry) {
           } else if (inst.label == 2) {
             EXPECT_LT(distance_to_lines(g, curb_lines), 0.01) << sc.name << " frame " << f;
           } else {
-            const bool on_border = std::abs(std::abs(p.x) - 15.0) < 1e-6 || std::abs(std::abs(p.y) - 30.0) < 1e-6;
+            const bool on_border =
+                std::abs(std::abs(p.x) - 15.0) < 1e-6 || std::abs(std::abs(p.y) - 30.0) < 1e-6;
             EXPECT_TRUE(on_border || distance_to_lines(g, crossing_edges) < 0.01)
                 << sc.name << " frame " << f << " (" << p.x << ", " << p.y << ")";
           }
@@ -256,7 +260,8 @@ TEST(SynthWorld, MapReadBackGtMatchesTheGeneratorGeometry) {
   EXPECT_GT(counts[0], 0);
   EXPECT_GT(counts[1], 0);
   EXPECT_GT(counts[2], 0);
-  EXPECT_GE(complete, frames * 7 / 10) << complete << " of " << frames << " frames have every class";
+  EXPECT_GE(complete, frames * 7 / 10)
+      << complete << " of " << frames << " frames have every class";
 }
 
 }  // namespace

@@ -35,9 +35,11 @@ TEST(AblationGrid, EveryShippedGridAppliesToTheNuScenesConfig) {
 TEST(AblationGrid, ModulesBaselineRowIsTheMaptrBaseline) {
   const AblationGrid g = load_ablation_grid(test::source_dir() + "/configs/ablation/modules.yaml");
   ASSERT_EQ(g.variants.front().name, "baseline");
-  const auto row = load_experiment(test::source_dir() + "/configs/dtcl_b_nusc.yaml",
-                                   g.variants.front().set).config;
-  const auto maptr = load_experiment(test::source_dir() + "/configs/maptr_baseline_nusc.yaml").config;
+  const auto row =
+      load_experiment(test::source_dir() + "/configs/dtcl_b_nusc.yaml", g.variants.front().set)
+          .config;
+  const auto maptr =
+      load_experiment(test::source_dir() + "/configs/maptr_baseline_nusc.yaml").config;
   EXPECT_EQ(config::to_yaml(row.model), config::to_yaml(maptr.model));
   EXPECT_EQ(config::to_yaml(row.loss), config::to_yaml(maptr.loss));
   EXPECT_EQ(config::to_yaml(row.data), config::to_yaml(maptr.data));
@@ -56,7 +58,8 @@ TEST(AblationGrid, MarkdownAndJsonTables) {
   g.name = "modules";
   g.description = "demo";
   std::vector<AblationRow> rows = {
-      {"baseline", {"loss.mcl.enabled=false"},
+      {"baseline",
+       {"loss.mcl.enabled=false"},
        {{"mAP", 0.4567}, {"AP", {{"divider", 0.5}, {"boundary", 0.25}}}, {"fps", 3.256}}},
       {"+MCL", {}, {{"error", "boom"}}}};
   const std::string md = ablation_markdown(g, {"divider", "boundary"}, rows);

@@ -37,7 +37,8 @@ struct Trained {
     torch::NoGradGuard ng;
     model->weight.fill_(0.5f);
     model->bias.fill_(-0.25f);
-    opt = std::make_unique<torch::optim::AdamW>(model->parameters(), torch::optim::AdamWOptions(1e-2));
+    opt = std::make_unique<torch::optim::AdamW>(model->parameters(),
+                                                torch::optim::AdamWOptions(1e-2));
   }
   void step() {
     opt->zero_grad();
@@ -136,8 +137,8 @@ TEST(CheckpointIntegrity, FlippedTensorByteNamesTheEntryAndTheTensor) {
   flip_byte(path, data_offset(path, e) + 100);
   Trained other;
   const std::string err = error_of([&] { load_checkpoint(path, *other.model, other.opt.get()); });
-  EXPECT_TRUE(has(err, path + ": damaged checkpoint: entry '" + e.name +
-                           "' (tensor 'weight'): CRC-32 0x"))
+  EXPECT_TRUE(
+      has(err, path + ": damaged checkpoint: entry '" + e.name + "' (tensor 'weight'): CRC-32 0x"))
       << err;
   EXPECT_TRUE(has(err, ", stored 0x")) << err;
   // Nothing was copied into the model.
@@ -169,10 +170,12 @@ TEST(CheckpointIntegrity, FlippedJsonRecordByteNamesThePickledRecord) {
 /// Offset of the central directory header of entry `name`.
 uint64_t central_header(const std::string& path, const std::string& name) {
   const std::string bytes = io::read_file(path);
-  for (size_t at = bytes.rfind(name); at != std::string::npos && at >= 46; at = bytes.rfind(name, at - 1)) {
+  for (size_t at = bytes.rfind(name); at != std::string::npos && at >= 46;
+       at = bytes.rfind(name, at - 1)) {
     const size_t h = at - 46;
     const auto* u = reinterpret_cast<const unsigned char*>(bytes.data() + h);
-    if (bytes.compare(h, 4, "PK\x01\x02") == 0 && static_cast<size_t>(u[28] | u[29] << 8) == name.size()) {
+    if (bytes.compare(h, 4, "PK\x01\x02") == 0 &&
+        static_cast<size_t>(u[28] | u[29] << 8) == name.size()) {
       return h;
     }
   }
@@ -188,7 +191,8 @@ TEST(CheckpointIntegrity, FlippedZipHeaderByteNamesTheEntry) {
   const io::ZipEntry n = entry_holding(name, t.model->bias);
   flip_byte(name, n.header_offset + 30 + 2);
   std::string err = error_of([&] { load_checkpoint(name, *t.model, t.opt.get()); });
-  EXPECT_TRUE(has(err, name + ": damaged checkpoint: entry '" + n.name + "': local header names it '"))
+  EXPECT_TRUE(
+      has(err, name + ": damaged checkpoint: entry '" + n.name + "': local header names it '"))
       << err;
 
   // The CRC-32 in the data descriptor libtorch writes after each entry.
@@ -196,7 +200,8 @@ TEST(CheckpointIntegrity, FlippedZipHeaderByteNamesTheEntry) {
   const io::ZipEntry d = entry_holding(desc, t.model->bias);
   flip_byte(desc, data_offset(desc, d) + d.size + 4);
   err = error_of([&] { load_checkpoint(desc, *t.model, t.opt.get()); });
-  EXPECT_TRUE(has(err, desc + ": damaged checkpoint: entry '" + d.name + "': data descriptor CRC-32 0x"))
+  EXPECT_TRUE(
+      has(err, desc + ": damaged checkpoint: entry '" + d.name + "': data descriptor CRC-32 0x"))
       << err;
 
   // The CRC-32 stored in the central directory: the data no longer matches
@@ -205,7 +210,8 @@ TEST(CheckpointIntegrity, FlippedZipHeaderByteNamesTheEntry) {
   const io::ZipEntry c = entry_holding(central, t.model->bias);
   flip_byte(central, central_header(central, c.name) + 16);
   err = error_of([&] { load_checkpoint(central, *t.model, t.opt.get()); });
-  EXPECT_TRUE(has(err, central + ": damaged checkpoint: entry '" + c.name + "' (tensor 'bias'): CRC-32 0x"))
+  EXPECT_TRUE(
+      has(err, central + ": damaged checkpoint: entry '" + c.name + "' (tensor 'bias'): CRC-32 0x"))
       << err;
 
   // The end-of-central-directory signature: the file is not readable at all.
@@ -213,8 +219,9 @@ TEST(CheckpointIntegrity, FlippedZipHeaderByteNamesTheEntry) {
   const auto size = fs::file_size(end);
   flip_byte(end, size - 22);
   err = error_of([&] { load_checkpoint(end, *t.model, t.opt.get()); });
-  EXPECT_EQ(err, end + ": not a readable checkpoint: damaged zip archive: no "
-                       "end-of-central-directory record (truncated or not a zip archive)");
+  EXPECT_EQ(err, end +
+                     ": not a readable checkpoint: damaged zip archive: no "
+                     "end-of-central-directory record (truncated or not a zip archive)");
 }
 
 TEST(CheckpointIntegrity, DamagedOptimiserStateIsNamed) {
@@ -230,8 +237,9 @@ TEST(CheckpointIntegrity, DamagedOptimiserStateIsNamed) {
   EXPECT_TRUE(has(error_of([&] { load_checkpoint(path, *other.model, other.opt.get()); }),
                   "entry '" + e.name + "' (tensor 'optimizer:weight.exp_avg_sq'): CRC-32 0x"));
   // Without an optimiser (eval, infer) it is still refused.
-  EXPECT_TRUE(has(error_of([&] { load_checkpoint(path, *other.model, nullptr, false); }),
-                  "entry '" + e.name + "' (not a model tensor: optimiser or RNG state): CRC-32 0x"));
+  EXPECT_TRUE(
+      has(error_of([&] { load_checkpoint(path, *other.model, nullptr, false); }),
+          "entry '" + e.name + "' (not a model tensor: optimiser or RNG state): CRC-32 0x"));
 }
 
 TEST(CheckpointIntegrity, PayloadRecordNamesADifferingTensor) {
@@ -254,8 +262,8 @@ TEST(CheckpointIntegrity, PayloadRecordNamesADifferingTensor) {
   nlohmann::json bad = rec;
   bad["crc32"] = "00000000";
   DTCL_EXPECT_THROW_WITH(verify_payload(bad, a, "x.ckpt"),
-                         std::string("x.ckpt: damaged checkpoint: the payload's CRC-32 is ") + whole +
-                             ", the record says 00000000");
+                         std::string("x.ckpt: damaged checkpoint: the payload's CRC-32 is ") +
+                             whole + ", the record says 00000000");
   // Older checkpoints have no record: nothing to compare.
   EXPECT_NO_THROW(verify_payload(nullptr, b, "x.ckpt"));
 }
@@ -276,7 +284,8 @@ TEST(CheckpointIntegrity, ResumeAutoSkipsDamagedNewestCheckpoints) {
   ASSERT_TRUE(mgr.latest_intact().has_value());
   EXPECT_EQ(*mgr.latest_intact(), p2);
   EXPECT_EQ(*mgr.latest(), p3);
-  EXPECT_TRUE(has(checkpoint_damage(p3), "entry '" + e.name + "': CRC-32 0x")) << checkpoint_damage(p3);
+  EXPECT_TRUE(has(checkpoint_damage(p3), "entry '" + e.name + "': CRC-32 0x"))
+      << checkpoint_damage(p3);
   // A torn newest one is skipped the same way.
   const std::string bytes = io::read_file(p2);
   io::write_file_atomic(dir + "/iter_000000004.ckpt", bytes.substr(0, bytes.size() / 3));
@@ -284,7 +293,8 @@ TEST(CheckpointIntegrity, ResumeAutoSkipsDamagedNewestCheckpoints) {
   // All damaged: an error naming the directory, not a silent fresh start.
   flip_byte(p2, data_offset(p2, entry_holding(p2, t.model->weight)) + 3);
   fs::remove(dir + "/iter_000000001.ckpt");
-  DTCL_EXPECT_THROW_CONTAINS(mgr.latest_intact(false), dir + ": resume auto: all 3 checkpoints are damaged");
+  DTCL_EXPECT_THROW_CONTAINS(mgr.latest_intact(false),
+                             dir + ": resume auto: all 3 checkpoints are damaged");
   CheckpointManager empty(test::make_temp_dir("ckpti_none"), 0);
   EXPECT_FALSE(empty.latest_intact().has_value());
 }
@@ -310,7 +320,9 @@ TEST(CheckpointIntegrity, WriteCutShortByAFileSizeLimitKeepsThePreviousCheckpoin
     ::close(fds[0]);
     std::signal(SIGXFSZ, SIG_IGN);
     const rlim_t limit = static_cast<rlim_t>(size / 2);
-    struct rlimit rl {limit, limit};
+    struct rlimit rl {
+      limit, limit
+    };
     ::setrlimit(RLIMIT_FSIZE, &rl);
     meta.iter = 2;
     std::string msg = "(no error)";
@@ -325,7 +337,8 @@ TEST(CheckpointIntegrity, WriteCutShortByAFileSizeLimitKeepsThePreviousCheckpoin
   ::close(fds[1]);
   std::string msg;
   char buf[512];
-  for (ssize_t n; (n = ::read(fds[0], buf, sizeof(buf))) > 0;) msg.append(buf, static_cast<size_t>(n));
+  for (ssize_t n; (n = ::read(fds[0], buf, sizeof(buf))) > 0;)
+    msg.append(buf, static_cast<size_t>(n));
   ::close(fds[0]);
   int status = 0;
   ::waitpid(pid, &status, 0);

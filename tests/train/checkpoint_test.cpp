@@ -130,23 +130,27 @@ TEST(Checkpoint, MismatchedModelIsADataError) {
   save_checkpoint(dir + "/a.ckpt", *m, nullptr, CheckpointMeta{});
   torch::nn::Linear other(4, 2);
   DTCL_EXPECT_THROW_WITH(load_checkpoint(dir + "/a.ckpt", *other, nullptr),
-                         dir + "/a.ckpt: does not match the model: 'weight' has shape [2, 3] in "
-                               "the checkpoint, [2, 4] in the model");
+                         dir +
+                             "/a.ckpt: does not match the model: 'weight' has shape [2, 3] in "
+                             "the checkpoint, [2, 4] in the model");
   torch::nn::Sequential two(torch::nn::Linear(3, 2), torch::nn::Linear(2, 2));
   DTCL_EXPECT_THROW_WITH(load_checkpoint(dir + "/a.ckpt", *two, nullptr),
-                         dir + "/a.ckpt: does not match the model: no tensor '0.weight' in the "
-                               "checkpoint");
+                         dir +
+                             "/a.ckpt: does not match the model: no tensor '0.weight' in the "
+                             "checkpoint");
 }
 
 // train.load_from (mmdet's load_checkpoint(strict=False)): what matches by
 // name and shape is copied, every other key is named.
 TEST(Checkpoint, PartialLoadCopiesMatchesAndNamesTheRest) {
   const std::string dir = test::make_temp_dir("ckpt_partial");
-  torch::nn::Sequential a(torch::nn::Linear(3, 4), torch::nn::Linear(4, 2), torch::nn::Linear(1, 1));
+  torch::nn::Sequential a(torch::nn::Linear(3, 4), torch::nn::Linear(4, 2),
+                          torch::nn::Linear(1, 1));
   save_checkpoint(dir + "/a.ckpt", *a, nullptr, CheckpointMeta{});
   // Layer 0 matches, layer 1 has another shape, layer 2 is new; a's layer 2
   // has another shape too.
-  torch::nn::Sequential b(torch::nn::Linear(3, 4), torch::nn::Linear(4, 5), torch::nn::Linear(2, 2));
+  torch::nn::Sequential b(torch::nn::Linear(3, 4), torch::nn::Linear(4, 5),
+                          torch::nn::Linear(2, 2));
   const PartialLoad r = load_weights_partial(dir + "/a.ckpt", *b);
   EXPECT_EQ(r.copied, 2);
   EXPECT_TRUE(torch::equal(b[0]->as<torch::nn::LinearImpl>()->weight,

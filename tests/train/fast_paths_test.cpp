@@ -26,7 +26,8 @@ constexpr int kSteps = 3;
 /// The total loss of kSteps SGD steps on samples 0, 1, 2 (each with its
 /// history frame), the model and dropout seeded alike for every call.
 std::vector<double> step_losses(std::vector<std::string> sets, bool fast) {
-  sets.push_back(std::string("model.decoder.memory_efficient_attention=") + (fast ? "true" : "false"));
+  sets.push_back(std::string("model.decoder.memory_efficient_attention=") +
+                 (fast ? "true" : "false"));
   sets.push_back(std::string("model.backbone.fold_frozen_batchnorm=") + (fast ? "true" : "false"));
   sets.push_back("data.batch_size=1");
   const ExperimentConfig cfg = load_experiment(world_root() + "/config.yaml", sets).config;
@@ -64,8 +65,8 @@ void expect_same_losses(const std::vector<std::string>& sets) {
 // loss still agrees to 3e-6 and the step-0 gradients differ by ~1e-3 where a
 // tie flipped).
 const std::vector<std::string> kMapTRBackbone{
-    "model.backbone.norm_eval=true", "model.backbone.frozen_stages=1",
-    "model.vppsm.enabled=false", "loss.vppsm.enabled=false"};
+    "model.backbone.norm_eval=true", "model.backbone.frozen_stages=1", "model.vppsm.enabled=false",
+    "loss.vppsm.enabled=false"};
 
 std::vector<std::string> with(std::vector<std::string> a, const std::vector<std::string>& b) {
   a.insert(a.end(), b.begin(), b.end());
@@ -79,9 +80,8 @@ TEST(FastPaths, AttentionDropoutDrawsTheSameMasks) {
 }
 
 TEST(FastPaths, JointHybridAttentionLossesMatchThePlainFormula) {
-  expect_same_losses({"model.decoder.decoupled_self_attention=false",
-                      "model.hybrid.num_queries=20", "loss.one2many.enabled=true",
-                      "loss.one2many.repeats=2"});
+  expect_same_losses({"model.decoder.decoupled_self_attention=false", "model.hybrid.num_queries=20",
+                      "loss.one2many.enabled=true", "loss.one2many.repeats=2"});
 }
 
 }  // namespace

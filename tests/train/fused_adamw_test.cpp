@@ -15,10 +15,10 @@
 namespace dtcl::train {
 namespace {
 
+using dtcl::test::bitwise_equal;
 using torch::optim::AdamW;
 using torch::optim::AdamWOptions;
 using torch::optim::OptimizerParamGroup;
-using dtcl::test::bitwise_equal;
 
 /// Four leaf parameters: a matrix, a long vector (parallel split), a
 /// transposed (non-contiguous) one and one that never gets a gradient.

@@ -8,12 +8,12 @@
 #include <filesystem>
 
 #include "data/dataset_factory.h"
-#include "synth/synth_dataset.h"
-#include "synth_test_options.h"
-#include "test_paths.h"
 #include "eval/map_json.h"
 #include "models/history_unroll.h"
 #include "predict/predict.h"
+#include "synth/synth_dataset.h"
+#include "synth_test_options.h"
+#include "test_paths.h"
 #include "train/map_task.h"
 
 namespace dtcl::train {
@@ -25,8 +25,8 @@ namespace fs = std::filesystem;
 const std::string& dataset_root() { return test::synth_world("map_task_ds", 2, 2, 0); }
 
 ExperimentConfig tiny_config(std::vector<std::string> extra = {}) {
-  std::vector<std::string> sets{"data.batch_size=1", "model.num_queries=8",
-                                "data.image_scale=0.25", "model.embed_dims=32"};
+  std::vector<std::string> sets{"data.batch_size=1", "model.num_queries=8", "data.image_scale=0.25",
+                                "model.embed_dims=32"};
   sets.insert(sets.end(), extra.begin(), extra.end());
   return load_experiment(dataset_root() + "/config.yaml", sets).config;
 }
@@ -64,7 +64,8 @@ TEST(MapTask, PrefetchedBatchEqualsTheSynchronousOne) {
   task.load({{1}, 0});
   EXPECT_EQ(task.batch().current.tokens, direct.current.tokens);
   EXPECT_TRUE(torch::equal(task.batch().current.images, direct.current.images));
-  EXPECT_TRUE(torch::equal(task.batch().current.targets.points.at(0), direct.current.targets.points.at(0)));
+  EXPECT_TRUE(
+      torch::equal(task.batch().current.targets.points.at(0), direct.current.targets.points.at(0)));
   // A prefetch of other indices is dropped: load() still returns what it was asked for.
   task.prefetch({{0}, 0});
   task.load({{1}, 0});
@@ -80,7 +81,8 @@ TEST(MapTask, HistoryPredictionsAreComputedWithoutGradient) {
   MapTask task(cfg, torch::kCPU);
   task.load({{1}, 0});
   std::vector<models::MapPredictions> hist;
-  const models::MapPredictions cur = models::forward_with_history(task.mapper(), task.batch(), &hist);
+  const models::MapPredictions cur =
+      models::forward_with_history(task.mapper(), task.batch(), &hist);
   ASSERT_EQ(hist.size(), 1u);
   ASSERT_TRUE(hist[0].cls_logits.defined());
   EXPECT_FALSE(hist[0].cls_logits.requires_grad());
@@ -228,7 +230,8 @@ TEST(MapTask, RealStepsChangeParametersAndLowerTheLoss) {
       << "losses: " << losses.front() << " ... " << losses.back();
   const auto after = snapshot(task.model());
   double changed = 0;
-  for (size_t i = 0; i < before.size(); ++i) changed += (after[i] - before[i]).abs().sum().item<double>();
+  for (size_t i = 0; i < before.size(); ++i)
+    changed += (after[i] - before[i]).abs().sum().item<double>();
   EXPECT_GT(changed, 0.0);
 }
 
@@ -249,7 +252,8 @@ TEST(MapTask, EvaluateScoresTheValSplitAndWritesResults) {
   EXPECT_GT(j["fps"].get<double>(), 0.0);
   auto val = data::make_dataset(cfg.data, cfg.data.val_split);
   EXPECT_EQ(j["num_samples"].get<int64_t>(), static_cast<int64_t>(val->size()));
-  const auto rf = eval::read_results_file(mo.results_dir + "/results_latest.json", cfg.data.classes);
+  const auto rf =
+      eval::read_results_file(mo.results_dir + "/results_latest.json", cfg.data.classes);
   EXPECT_EQ(rf.tokens.size(), val->size());
   EXPECT_EQ(rf.meta["config_hash"], "abc");
   EXPECT_EQ(rf.tokens.at(0), val->sample(0).current.token);

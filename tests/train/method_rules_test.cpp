@@ -62,7 +62,8 @@ TEST(MethodRules, MapTRv2ConfigsCarryItsAuxiliarySupervision) {
   for (const std::string n : {"maptrv2_nusc", "maptrv2_av2"}) {
     const auto c = load(n);
     EXPECT_TRUE(c.model.aux_seg.bev && c.model.aux_seg.pv && c.data.aux_seg.bev &&
-                c.data.aux_seg.pv) << n;
+                c.data.aux_seg.pv)
+        << n;
     EXPECT_EQ(c.model.aux_seg.classes, 1) << n;  // seg_classes
     EXPECT_DOUBLE_EQ(c.loss.seg.pos_weight, 4.0) << n;
     EXPECT_DOUBLE_EQ(c.loss.seg.weight, 1.0) << n;
@@ -109,8 +110,9 @@ TEST(MethodRules, VppsmLossNeedsTheModuleAndRasters) {
   DTCL_EXPECT_THROW_WITH(load(kB, {"data.rasters=false"}),
                          "loss.vppsm.enabled: the VPPSM losses need raster targets: set "
                          "data.rasters: true");
-  DTCL_EXPECT_THROW_WITH(load(kB, {"loss.vppsm.seg_class_weights=[1, 3]"}),
-                         "loss.vppsm.seg_class_weights: expected 4 weights (background first), got 2");
+  DTCL_EXPECT_THROW_WITH(
+      load(kB, {"loss.vppsm.seg_class_weights=[1, 3]"}),
+      "loss.vppsm.seg_class_weights: expected 4 weights (background first), got 2");
 }
 
 TEST(MethodRules, AifclNeedsItsHeadAndHistoryAndTheHeadNeedsAifcl) {

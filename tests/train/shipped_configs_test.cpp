@@ -5,14 +5,14 @@
 // it. After the step every trainable parameter is reached by the loss.
 #include <gtest/gtest.h>
 
-#include <filesystem>
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
-#include <sstream>
 #include <map>
 #include <regex>
 #include <set>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -97,8 +97,7 @@ TEST_P(ShippedConfig, OneStepTrainsTheDocumentedLossFamilies) {
   // The world of the config's format, read as the shipped config reads it.
   const auto shipped = load_experiment(file, {"model.backbone.pretrained=none"}).config;
   const bool av2 = shipped.data.dataset == data::DatasetKind::kArgoverse2;
-  const std::string root = world(av2 ? synth::OutputFormat::kAv2
-                                     : synth::OutputFormat::kNuscenes);
+  const std::string root = world(av2 ? synth::OutputFormat::kAv2 : synth::OutputFormat::kNuscenes);
   const auto synth_data = config::load_section<data::DataConfig>(root + "/config.yaml", "data");
   std::vector<std::string> sets{"data.root=" + root, "model.backbone.pretrained=none",
                                 "train.accumulate=1", "data.batch_size=1"};
@@ -120,7 +119,8 @@ TEST_P(ShippedConfig, OneStepTrainsTheDocumentedLossFamilies) {
   ASSERT_TRUE(std::isfinite(t.total.item<double>()));
   std::set<std::string> logged;
   for (const auto& [term, v] : t.terms) logged.insert(family(term));
-  EXPECT_EQ(logged, table.at(name)) << name << " logs other loss families than docs/training.md says";
+  EXPECT_EQ(logged, table.at(name))
+      << name << " logs other loss families than docs/training.md says";
 
   // Every trainable parameter is connected to the loss: its gradient is
   // defined after backward. (Its value may still be exactly zero in the first
@@ -132,8 +132,8 @@ TEST_P(ShippedConfig, OneStepTrainsTheDocumentedLossFamilies) {
   for (const auto& p : task.model().named_parameters()) {
     if (p.value().requires_grad() && !p.value().grad().defined()) unconnected += " " + p.key();
   }
-  EXPECT_TRUE(unconnected.empty()) << name << ": trainable parameters the loss never reaches:"
-                                   << unconnected;
+  EXPECT_TRUE(unconnected.empty())
+      << name << ": trainable parameters the loss never reaches:" << unconnected;
 }
 
 INSTANTIATE_TEST_SUITE_P(AllConfigs, ShippedConfig, ::testing::ValuesIn(shipped_configs()),

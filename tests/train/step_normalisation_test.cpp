@@ -8,10 +8,10 @@
 
 #include <vector>
 
+#include "models/history_unroll.h"
 #include "synth/synth_dataset.h"
 #include "synth_test_options.h"
 #include "test_paths.h"
-#include "models/history_unroll.h"
 #include "train/map_task.h"
 
 namespace dtcl::train {
@@ -25,17 +25,16 @@ const std::string& world() { return test::synth_world("step_norm_ds", 4, 3, 3); 
 // attention) pick kernels by batch size, which rounds batch 4 and batch 1
 // differently at ~1e-5; the normaliser is checked on the plain formulas.
 ExperimentConfig config(int batch) {
-  return load_experiment(world() + "/config.yaml",
-                         {"data.batch_size=" + std::to_string(batch), "model.num_queries=8",
-                          "data.image_scale=0.25", "model.embed_dims=32",
-                          "model.backbone.norm_eval=true", "model.vppsm.enabled=false",
-                          "loss.vppsm.enabled=false", "loss.aifcl.enabled=false",
-                          "loss.mcl.enabled=false", "model.contrastive_dims=0",
-                          "data.history_frames=0", "data.rasters=false",
-                          "model.hybrid.num_queries=6", "loss.one2many.enabled=true",
-                          "loss.one2many.repeats=2", "data.filter_empty_gt=false",
-                          "model.backbone.fold_frozen_batchnorm=false",
-                          "model.decoder.memory_efficient_attention=false"})
+  return load_experiment(
+             world() + "/config.yaml",
+             {"data.batch_size=" + std::to_string(batch), "model.num_queries=8",
+              "data.image_scale=0.25", "model.embed_dims=32", "model.backbone.norm_eval=true",
+              "model.vppsm.enabled=false", "loss.vppsm.enabled=false", "loss.aifcl.enabled=false",
+              "loss.mcl.enabled=false", "model.contrastive_dims=0", "data.history_frames=0",
+              "data.rasters=false", "model.hybrid.num_queries=6", "loss.one2many.enabled=true",
+              "loss.one2many.repeats=2", "data.filter_empty_gt=false",
+              "model.backbone.fold_frozen_batchnorm=false",
+              "model.decoder.memory_efficient_attention=false"})
       .config;
 }
 

@@ -25,14 +25,13 @@ namespace fs = std::filesystem;
 const std::string& world() { return test::synth_world("step_record_ds", 4, 3, 5); }
 
 ResolvedConfig config() {
-  return load_experiment(world() + "/config.yaml",
-                         {"data.batch_size=2", "train.accumulate=2", "model.num_queries=8",
-                          "data.image_scale=0.25", "model.embed_dims=32",
-                          "model.vppsm.enabled=false", "loss.vppsm.enabled=false",
-                          "loss.aifcl.enabled=false", "loss.mcl.enabled=false",
-                          "model.contrastive_dims=0", "data.history_frames=0",
-                          "data.rasters=false", "model.grid_mask.enabled=true",
-                          "model.grid_mask.prob=1.0"});
+  return load_experiment(
+      world() + "/config.yaml",
+      {"data.batch_size=2", "train.accumulate=2", "model.num_queries=8", "data.image_scale=0.25",
+       "model.embed_dims=32", "model.vppsm.enabled=false", "loss.vppsm.enabled=false",
+       "loss.aifcl.enabled=false", "loss.mcl.enabled=false", "model.contrastive_dims=0",
+       "data.history_frames=0", "data.rasters=false", "model.grid_mask.enabled=true",
+       "model.grid_mask.prob=1.0"});
 }
 
 nlohmann::json record(const std::string& dir) {
@@ -101,12 +100,11 @@ TEST(StepRecord, DtclTermsLeaveTheirInputs) {
   std::ifstream f(dir + "/index.json");
   const auto j = nlohmann::json::parse(f);
   const auto& files = j["files"];
-  for (const char* name : {"dtcl_vppsm_indices.npy", "dtcl_vppsm_reference_points.npy",
-                           "dtcl_vppsm_weights.npy", "dtcl_mcl_current.npy",
-                           "dtcl_mcl_history0.npy", "dtcl_mcl_valid0.npy",
-                           "dtcl_aifcl_current_s0_embeddings.npy",
-                           "dtcl_aifcl_history_s0_centres.npy", "dtcl_aifcl_negatives_from_s0.npy",
-                           "dtcl_history0_cls.npy", "dtcl_embeddings.npy"}) {
+  for (const char* name :
+       {"dtcl_vppsm_indices.npy", "dtcl_vppsm_reference_points.npy", "dtcl_vppsm_weights.npy",
+        "dtcl_mcl_current.npy", "dtcl_mcl_history0.npy", "dtcl_mcl_valid0.npy",
+        "dtcl_aifcl_current_s0_embeddings.npy", "dtcl_aifcl_history_s0_centres.npy",
+        "dtcl_aifcl_negatives_from_s0.npy", "dtcl_history0_cls.npy", "dtcl_embeddings.npy"}) {
     EXPECT_TRUE(files.contains(name)) << name;
   }
   const int64_t B = j["samples"].size();

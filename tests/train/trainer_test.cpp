@@ -11,9 +11,9 @@
 #include <set>
 
 #include "core/error.h"
+#include "core/io/atomic_file.h"
 #include "core/metrics_writer.h"
 #include "test_paths.h"
-#include "core/io/atomic_file.h"
 #include "train/ablation_runner.h"
 #include "train/checkpoint.h"
 #include "train/distributed.h"
@@ -311,12 +311,14 @@ TEST(Trainer, AccumulationMatchesTheLargerBatch) {
 
 TEST(Ablation, RunsEveryVariantAndWritesTables) {
   const std::string dir = test::make_temp_dir("ablate");
-  io::write_file_atomic(dir + "/base.yaml",
-                        "name: reg\ndata: {batch_size: 2}\ntrain:\n  epochs: 2\n  log_interval: 1\n"
-                        "  eval_interval: 1\n  optimizer: {lr: 0.01}\n  schedule: {warmup_iters: 0}\n");
+  io::write_file_atomic(
+      dir + "/base.yaml",
+      "name: reg\ndata: {batch_size: 2}\ntrain:\n  epochs: 2\n  log_interval: 1\n"
+      "  eval_interval: 1\n  optimizer: {lr: 0.01}\n  schedule: {warmup_iters: 0}\n");
   AblationGrid grid;
   grid.name = "lr";
-  grid.variants = {{"lr=1e-2", {}}, {"+tiny-lr", {"train.optimizer.lr=1e-6"}},
+  grid.variants = {{"lr=1e-2", {}},
+                   {"+tiny-lr", {"train.optimizer.lr=1e-6"}},
                    {"broken", {"train.optimizer.lrr=1"}}};
   int built = 0;
   TaskFactory factory = [&](const ExperimentConfig&, const c10::Device&, Distributed&) {
@@ -362,9 +364,9 @@ TEST(DdpWorker, Train) {
 
 TEST(Distributed, TwoGlooProcessesMatchOneProcess) {
   const std::string dir = test::make_temp_dir("ddp");
-  const int rc = launch_local_workers(
-      2, "/proc/self/exe", {"dtcl_train_tests", "--gtest_filter=DdpWorker.Train"},
-      {"DTCL_DDP_TEST_OUT=" + dir, "DTCL_THREADS=1"});
+  const int rc = launch_local_workers(2, "/proc/self/exe",
+                                      {"dtcl_train_tests", "--gtest_filter=DdpWorker.Train"},
+                                      {"DTCL_DDP_TEST_OUT=" + dir, "DTCL_THREADS=1"});
   ASSERT_EQ(rc, 0);
 
   Distributed single(DistEnv{}, std::chrono::seconds(10));

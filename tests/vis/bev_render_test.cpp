@@ -26,8 +26,8 @@ TEST(BevView, ForwardIsUpAndEgoAtCentre) {
 
 TEST(Rasterize, DrawsEachClassInItsOwnMask) {
   BevView v;
-  std::vector<ScoredInstance> vecs = {{0, 0.9, {{-5, 10}, {5, 10}}},   // row 200, cols 100..250
-                                      {2, 0.1, {{-5, -10}, {5, -10}}}}; // below the threshold
+  std::vector<ScoredInstance> vecs = {{0, 0.9, {{-5, 10}, {5, 10}}},     // row 200, cols 100..250
+                                      {2, 0.1, {{-5, -10}, {5, -10}}}};  // below the threshold
   auto masks = rasterize(vecs, 3, v, 0.3);
   ASSERT_EQ(masks.size(), 3u);
   EXPECT_EQ(masks[0].at<uchar>(200, 150), 255);
@@ -50,9 +50,9 @@ TEST(DrawBev, PredictionsBesideGtWithScoreThreshold) {
   cv::Mat img = draw_pred_beside_gt(preds, gts, v, 0.3);
   EXPECT_EQ(img.cols, 600);
   EXPECT_EQ(img.rows, 600);
-  EXPECT_FALSE(is_white(img, 100, 150));   // the kept prediction (y = 20 m)
-  EXPECT_TRUE(is_white(img, 500, 150));    // the hidden one (score 0.2)
-  EXPECT_FALSE(is_white(img, 500, 450));   // the GT in the right panel
+  EXPECT_FALSE(is_white(img, 100, 150));  // the kept prediction (y = 20 m)
+  EXPECT_TRUE(is_white(img, 500, 150));   // the hidden one (score 0.2)
+  EXPECT_FALSE(is_white(img, 500, 450));  // the GT in the right panel
   const auto c = class_color(2);
   EXPECT_EQ(img.at<cv::Vec3b>(500, 450), cv::Vec3b(c[0], c[1], c[2]));
 }

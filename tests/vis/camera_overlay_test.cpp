@@ -22,9 +22,9 @@ data::CameraInfo forward_camera() {
   K(0, 2) = 320;
   K(1, 2) = 240;
   Eigen::Matrix4d model2cam;
-  model2cam << 1, 0, 0, 0,   // x right
-      0, 0, -1, 0,           // y down (= -z); camera at z = 0
-      0, 1, 0, 0,            // z forward (= y)
+  model2cam << 1, 0, 0, 0,  // x right
+      0, 0, -1, 0,          // y down (= -z); camera at z = 0
+      0, 1, 0, 0,           // z forward (= y)
       0, 0, 0, 1;
   cam.model2img = K * model2cam;
   return cam;

@@ -21,8 +21,8 @@
 #include "models/state_dict_io.h"
 #include "test_paths.h"
 #include "train/checkpoint.h"
-#include "train/experiment_config.h"
 #include "train/converted_checkpoint.h"
+#include "train/experiment_config.h"
 #include "train/optimizer.h"
 
 namespace dtcl::weights {
@@ -148,8 +148,7 @@ TEST(WeightConvert, MapTRTinyLandsWhereTheTableSays) {
                   << key << " head " << h << " tap (" << ky << ", " << kx << ")";
         break;
       }
-      default:
-        ADD_FAILURE() << key << ": a MapTR rule with a MapTRv2-only transform";
+      default: ADD_FAILURE() << key << ": a MapTR rule with a MapTRv2-only transform";
     }
   }
   // Spot checks of the table itself against hand-written names.
@@ -249,10 +248,11 @@ TEST(WeightConvert, MapTRv2SegHeadsAndLossBuffers) {
     auto model = build(rc);
     const auto rep = convert_weights(sd, SourceFormat::kMapTRv2, rc.config.model, *model, {});
     EXPECT_TRUE(rep.problems.empty());
-    EXPECT_TRUE(torch::equal(model->seg_head->conv1->weight, sd.at("pts_bbox_head.seg_head.0.weight")));
-    EXPECT_TRUE(torch::equal(model->seg_head->conv2->bias, sd.at("pts_bbox_head.seg_head.2.bias")));
     EXPECT_TRUE(
-        torch::equal(model->pv_seg_head->conv2->weight, sd.at("pts_bbox_head.pv_seg_head.2.weight")));
+        torch::equal(model->seg_head->conv1->weight, sd.at("pts_bbox_head.seg_head.0.weight")));
+    EXPECT_TRUE(torch::equal(model->seg_head->conv2->bias, sd.at("pts_bbox_head.seg_head.2.bias")));
+    EXPECT_TRUE(torch::equal(model->pv_seg_head->conv2->weight,
+                             sd.at("pts_bbox_head.pv_seg_head.2.weight")));
     EXPECT_TRUE(has(rep, "pts_bbox_head.loss_seg.loss_fn.pos_weight"));
     EXPECT_TRUE(has(rep, "pts_bbox_head.loss_pv_seg.loss_fn.pos_weight"));
     EXPECT_FALSE(has(rep, "pts_bbox_head.seg_head.0.weight"));

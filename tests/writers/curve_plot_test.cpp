@@ -17,7 +17,8 @@ TEST(CurvePlot, MetricsToPngs) {
   {
     MetricsWriter mw(dir + "/metrics.jsonl", false);
     for (int i = 1; i <= 5; ++i) {
-      mw.write({{"kind", "train"}, {"iter", i * 10}, {"epoch", 0}, {"loss", 5.0 / i}, {"lr", 1e-3}});
+      mw.write(
+          {{"kind", "train"}, {"iter", i * 10}, {"epoch", 0}, {"loss", 5.0 / i}, {"lr", 1e-3}});
     }
     mw.write({{"kind", "eval"}, {"iter", 50}, {"mAP", 0.3}});
   }

@@ -20,8 +20,9 @@ TEST(TfEvents, Crc32cKnownVector) {
 TEST(TfEvents, ScalarEventBytes) {
   const std::string ev = encode_scalar_event(0.0, 1, "a", 1.0f);
   // Event{1: double 0, 2: varint 1, 5: Summary{1: Value{1: "a", 2: float 1}}}
-  const unsigned char expected[] = {0x09, 0, 0, 0, 0, 0, 0, 0, 0, 0x10, 0x01, 0x2a, 0x0a,
-                                    0x0a, 0x08, 0x0a, 0x01, 'a', 0x15, 0x00, 0x00, 0x80, 0x3f};
+  const unsigned char expected[] = {0x09, 0,    0,    0,    0,    0,    0,    0,
+                                    0,    0x10, 0x01, 0x2a, 0x0a, 0x0a, 0x08, 0x0a,
+                                    0x01, 'a',  0x15, 0x00, 0x00, 0x80, 0x3f};
   ASSERT_EQ(ev.size(), sizeof(expected));
   for (size_t i = 0; i < ev.size(); ++i) {
     EXPECT_EQ(static_cast<unsigned char>(ev[i]), expected[i]) << "byte " << i;

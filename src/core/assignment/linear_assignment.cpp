@@ -75,7 +75,8 @@ std::vector<int64_t> augment_all(int64_t n, int64_t m, const At& at) {
   }
   // Row (0-based) of every column, -1 for free columns.
   std::vector<int64_t> out(static_cast<size_t>(m), -1);
-  for (int64_t j = 1; j <= m; ++j) out[static_cast<size_t>(j - 1)] = col_row[static_cast<size_t>(j)] - 1;
+  for (int64_t j = 1; j <= m; ++j)
+    out[static_cast<size_t>(j - 1)] = col_row[static_cast<size_t>(j)] - 1;
   return out;
 }
 
@@ -91,13 +92,11 @@ Assignment solve(const double* cost, int64_t rows, int64_t cols) {
   for (int64_t k = 0; k < rows * cols; ++k) {
     const double c = cost[k];
     DTCL_CHECK(!std::isnan(c) && c != -kInf, ErrorKind::kRuntime, kWhere,
-               "expected finite or +inf costs, got ", c, " at (", k / cols, ", ",
-               k % cols, ")");
+               "expected finite or +inf costs, got ", c, " at (", k / cols, ", ", k % cols, ")");
   }
   if (rows <= cols) {
-    const auto col_row = augment_all(rows, cols, [&](int64_t i, int64_t j) {
-      return cost[i * cols + j];
-    });
+    const auto col_row =
+        augment_all(rows, cols, [&](int64_t i, int64_t j) { return cost[i * cols + j]; });
     for (int64_t j = 0; j < cols; ++j) {
       const int64_t r = col_row[static_cast<size_t>(j)];
       if (r < 0) continue;
@@ -107,9 +106,8 @@ Assignment solve(const double* cost, int64_t rows, int64_t cols) {
   } else {
     // More rows than columns: solve the transpose so the inner loop runs
     // over the longer side.
-    const auto row_col = augment_all(cols, rows, [&](int64_t i, int64_t j) {
-      return cost[j * cols + i];
-    });
+    const auto row_col =
+        augment_all(cols, rows, [&](int64_t i, int64_t j) { return cost[j * cols + i]; });
     for (int64_t r = 0; r < rows; ++r) {
       const int64_t c = row_col[static_cast<size_t>(r)];
       if (c < 0) continue;
@@ -125,8 +123,8 @@ Assignment solve(const double* cost, int64_t rows, int64_t cols) {
 }
 
 Assignment solve(const std::vector<double>& cost, int64_t rows, int64_t cols) {
-  DTCL_CHECK(static_cast<int64_t>(cost.size()) == rows * cols, ErrorKind::kRuntime,
-             kWhere, "expected ", rows * cols, " costs, got ", cost.size());
+  DTCL_CHECK(static_cast<int64_t>(cost.size()) == rows * cols, ErrorKind::kRuntime, kWhere,
+             "expected ", rows * cols, " costs, got ", cost.size());
   return solve(cost.data(), rows, cols);
 }
 

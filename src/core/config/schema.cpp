@@ -108,9 +108,9 @@ void Reader::finish() const {
     const std::string best = detail::closest(key, names_);
     throw Error(ErrorKind::kConfig, full,
                 "unknown key" +
-                    (best.empty() ? std::string()
-                                  : " (did you mean " +
-                                        (path_.empty() ? best : path_ + "." + best) + "?)"));
+                    (best.empty()
+                         ? std::string()
+                         : " (did you mean " + (path_.empty() ? best : path_ + "." + best) + "?)"));
   }
 }
 

@@ -44,12 +44,10 @@
 /// Declares the YAML names of an enum's values for config fields:
 ///   DTCL_CONFIG_ENUM(Kind, {Kind::kA, "a"}, {Kind::kB, "b"})
 /// Place it in the enum's namespace (found by argument-dependent lookup).
-#define DTCL_CONFIG_ENUM(Type, ...)                                           \
-  inline const std::vector<std::pair<Type, const char*>>& config_enum_values( \
-      Type) {                                                                 \
-    static const std::vector<std::pair<Type, const char*>> values = {         \
-        __VA_ARGS__};                                                         \
-    return values;                                                            \
+#define DTCL_CONFIG_ENUM(Type, ...)                                                  \
+  inline const std::vector<std::pair<Type, const char*>>& config_enum_values(Type) { \
+    static const std::vector<std::pair<Type, const char*>> values = {__VA_ARGS__};   \
+    return values;                                                                   \
   }
 
 namespace dtcl::config {
@@ -72,8 +70,7 @@ class Key {
 template <typename... Args>
 void require(bool cond, const Key& key, Args&&... args) {
   if (!cond) {
-    throw Error(ErrorKind::kConfig, key.str(),
-                detail::str_cat(std::forward<Args>(args)...));
+    throw Error(ErrorKind::kConfig, key.str(), detail::str_cat(std::forward<Args>(args)...));
   }
 }
 
@@ -87,14 +84,15 @@ struct ProbeVisitor {
 template <typename T, typename = void>
 struct is_section : std::false_type {};
 template <typename T>
-struct is_section<T, std::void_t<decltype(std::declval<T&>().visit(
-                         std::declval<ProbeVisitor&>()))>> : std::true_type {};
+struct is_section<T, std::void_t<decltype(std::declval<T&>().visit(std::declval<ProbeVisitor&>()))>>
+    : std::true_type {};
 
 template <typename T, typename = void>
 struct has_validate : std::false_type {};
 template <typename T>
-struct has_validate<T, std::void_t<decltype(std::declval<const T&>().validate(
-                           std::declval<const Key&>()))>> : std::true_type {};
+struct has_validate<
+    T, std::void_t<decltype(std::declval<const T&>().validate(std::declval<const Key&>()))>>
+    : std::true_type {};
 
 template <typename T>
 struct is_vector : std::false_type {};
@@ -122,8 +120,7 @@ std::string closest(const std::string& key, const std::vector<std::string>& name
 
 std::string node_text(const YAML::Node& n);
 
-[[noreturn]] void type_error(const std::string& path, const char* expected,
-                             const YAML::Node& n);
+[[noreturn]] void type_error(const std::string& path, const char* expected, const YAML::Node& n);
 
 int64_t parse_int(const YAML::Node& n, const std::string& path);
 double parse_double(const YAML::Node& n, const std::string& path);
@@ -136,13 +133,20 @@ bool parse_bool(const YAML::Node& n, const std::string& path);
 
 template <typename T>
 std::string type_name() {
-  if constexpr (std::is_same_v<T, bool>) return "bool";
-  else if constexpr (std::is_integral_v<T>) return "int";
-  else if constexpr (std::is_floating_point_v<T>) return "float";
-  else if constexpr (std::is_same_v<T, std::string>) return "string";
-  else if constexpr (std::is_enum_v<T>) return "one of {" + detail::enum_choices<T>() + "}";
-  else if constexpr (detail::is_vector<T>::value) return "list of " + type_name<typename T::value_type>();
-  else return "section";
+  if constexpr (std::is_same_v<T, bool>)
+    return "bool";
+  else if constexpr (std::is_integral_v<T>)
+    return "int";
+  else if constexpr (std::is_floating_point_v<T>)
+    return "float";
+  else if constexpr (std::is_same_v<T, std::string>)
+    return "string";
+  else if constexpr (std::is_enum_v<T>)
+    return "one of {" + detail::enum_choices<T>() + "}";
+  else if constexpr (detail::is_vector<T>::value)
+    return "list of " + type_name<typename T::value_type>();
+  else
+    return "section";
 }
 
 template <typename T>
@@ -219,8 +223,7 @@ void read_value(const YAML::Node& n, T& out, const std::string& path) {
       }
     }
     throw Error(ErrorKind::kConfig, path,
-                "expected one of {" + detail::enum_choices<T>() + "}, got " +
-                    detail::node_text(n));
+                "expected one of {" + detail::enum_choices<T>() + "}, got " + detail::node_text(n));
   } else {
     static_assert(sizeof(T) == 0, "unsupported config field type");
   }
@@ -285,18 +288,18 @@ class KeyLister {
       KeyLister sub(out_, path);
       field.visit(sub);
     } else {
-      out_.push_back(KeyInfo{path, type_name<T>(), doc,
-                             [](const YAML::Node& n, const std::string& p) {
-                               T tmp{};
-                               read_value(n, tmp, p);
-                             }});
+      out_.push_back(
+          KeyInfo{path, type_name<T>(), doc, [](const YAML::Node& n, const std::string& p) {
+                    T tmp{};
+                    read_value(n, tmp, p);
+                  }});
     }
   }
   /// A moved key: listed with type "moved" and its new place as the doc.
   void moved(const char* name, const char* to) {
     const std::string path = prefix_.empty() ? std::string(name) : prefix_ + "." + name;
-    out_.push_back(KeyInfo{path, "moved", prefix_.empty() ? std::string(to) : prefix_ + "." + to,
-                           nullptr});
+    out_.push_back(
+        KeyInfo{path, "moved", prefix_.empty() ? std::string(to) : prefix_ + "." + to, nullptr});
   }
 
  private:
@@ -366,8 +369,7 @@ void apply_overrides(YAML::Node& tree, const std::vector<std::string>& assignmen
         if (k.type != "moved") paths.push_back(k.path);
       const std::string best = detail::closest(key, paths);
       throw Error(ErrorKind::kConfig, "--set " + key,
-                  "unknown key" +
-                      (best.empty() ? std::string() : " (did you mean " + best + "?)"));
+                  "unknown key" + (best.empty() ? std::string() : " (did you mean " + best + "?)"));
     }
     info->check(value, key);
     set_path(tree, key, value);

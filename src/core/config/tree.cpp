@@ -16,20 +16,19 @@ YAML::Node parse_file(const std::string& file) {
   try {
     YAML::Node n = YAML::LoadFile(file);
     if (!n || n.IsNull()) return YAML::Node(YAML::NodeType::Map);
-    DTCL_CHECK(n.IsMap(), ErrorKind::kConfig, file,
-               "expected a mapping of keys at the top level");
+    DTCL_CHECK(n.IsMap(), ErrorKind::kConfig, file, "expected a mapping of keys at the top level");
     return n;
   } catch (const YAML::Exception& e) {
-    DTCL_FAIL(ErrorKind::kConfig, file, "YAML syntax error at line ", e.mark.line + 1,
-              ", column ", e.mark.column + 1, ": ", e.msg);
+    DTCL_FAIL(ErrorKind::kConfig, file, "YAML syntax error at line ", e.mark.line + 1, ", column ",
+              e.mark.column + 1, ": ", e.msg);
   }
 }
 
 YAML::Node load_rec(const fs::path& file, std::vector<std::string>& stack) {
   const std::string canon = fs::weakly_canonical(file).string();
   for (const auto& s : stack) {
-    DTCL_CHECK(s != canon, ErrorKind::kConfig, file.string(),
-               "_base_ inheritance cycle through ", canon);
+    DTCL_CHECK(s != canon, ErrorKind::kConfig, file.string(), "_base_ inheritance cycle through ",
+               canon);
   }
   stack.push_back(canon);
   YAML::Node own = parse_file(file.string());

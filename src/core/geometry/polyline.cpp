@@ -16,9 +16,7 @@ double polyline_length(const Polyline& line) {
   return total;
 }
 
-bool is_closed(const Polyline& line) {
-  return line.size() >= 3 && line.front() == line.back();
-}
+bool is_closed(const Polyline& line) { return line.size() >= 3 && line.front() == line.back(); }
 
 Point2 interpolate(const Polyline& line, double distance) {
   if (line.empty()) return {};

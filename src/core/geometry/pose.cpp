@@ -10,10 +10,10 @@ Pose3 Pose3::from_wxyz(const std::array<double, 4>& q, const std::array<double, 
                        const std::string& where) {
   const double n2 = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3];
   DTCL_CHECK(std::isfinite(n2) && n2 > 1e-12, ErrorKind::kData, where,
-             "invalid rotation quaternion (w, x, y, z) = (", q[0], ", ", q[1], ", ", q[2],
-             ", ", q[3], "): expected a finite non-zero quaternion");
-  DTCL_CHECK(std::isfinite(t[0]) && std::isfinite(t[1]) && std::isfinite(t[2]),
-             ErrorKind::kData, where, "non-finite translation");
+             "invalid rotation quaternion (w, x, y, z) = (", q[0], ", ", q[1], ", ", q[2], ", ",
+             q[3], "): expected a finite non-zero quaternion");
+  DTCL_CHECK(std::isfinite(t[0]) && std::isfinite(t[1]) && std::isfinite(t[2]), ErrorKind::kData,
+             where, "non-finite translation");
   Pose3 p;
   p.rotation = Eigen::Quaterniond(q[0], q[1], q[2], q[3]).normalized();
   p.translation = Eigen::Vector3d(t[0], t[1], t[2]);
@@ -67,8 +67,12 @@ Pose2 Pose2::from_pose3(const Pose3& p) {
 Eigen::Matrix3d Pose2::matrix() const {
   Eigen::Matrix3d m = Eigen::Matrix3d::Identity();
   const double c = std::cos(theta), s = std::sin(theta);
-  m(0, 0) = c; m(0, 1) = -s; m(1, 0) = s; m(1, 1) = c;
-  m(0, 2) = translation.x(); m(1, 2) = translation.y();
+  m(0, 0) = c;
+  m(0, 1) = -s;
+  m(1, 0) = s;
+  m(1, 1) = c;
+  m(0, 2) = translation.x();
+  m(1, 2) = translation.y();
   return m;
 }
 

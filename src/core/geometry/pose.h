@@ -27,8 +27,7 @@ struct Pose3 {
   /// From a (w, x, y, z) quaternion and a translation. The quaternion is
   /// normalised; a zero or non-finite quaternion throws dtcl::Error(kData)
   /// naming `where` (a file or token).
-  static Pose3 from_wxyz(const std::array<double, 4>& wxyz,
-                         const std::array<double, 3>& t,
+  static Pose3 from_wxyz(const std::array<double, 4>& wxyz, const std::array<double, 3>& t,
                          const std::string& where = "");
   static Pose3 from_matrix(const Eigen::Matrix4d& m);
 

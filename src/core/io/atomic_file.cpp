@@ -33,8 +33,7 @@ void make_dirs(const std::string& path) {
   DTCL_CHECK(!ec, ErrorKind::kIo, path, "cannot create directory: ", ec.message());
 }
 
-void write_atomic(const std::string& path,
-                  const std::function<void(const std::string&)>& writer) {
+void write_atomic(const std::string& path, const std::function<void(const std::string&)>& writer) {
   const fs::path target(path);
   const fs::path parent = target.has_parent_path() ? target.parent_path() : fs::path(".");
   DTCL_CHECK(fs::is_directory(parent), ErrorKind::kIo, path,
@@ -65,8 +64,7 @@ void write_atomic(const std::string& path,
 void write_file_atomic(const std::string& path, const std::string& contents) {
   write_atomic(path, [&](const std::string& tmp) {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    DTCL_CHECK(out.good(), ErrorKind::kIo, path, "cannot open for writing: ",
-               std::strerror(errno));
+    DTCL_CHECK(out.good(), ErrorKind::kIo, path, "cannot open for writing: ", std::strerror(errno));
     out.write(contents.data(), static_cast<std::streamsize>(contents.size()));
     out.flush();
     DTCL_CHECK(out.good(), ErrorKind::kIo, path,

@@ -16,8 +16,7 @@ namespace {
 
 constexpr uint32_t kLocalSig = 0x04034b50, kCentralSig = 0x02014b50, kEndSig = 0x06054b50,
                    kEnd64Sig = 0x06064b50, kLocator64Sig = 0x07064b50;
-constexpr size_t kLocalLen = 30, kCentralLen = 46, kEndLen = 22, kLocator64Len = 20,
-                 kEnd64Len = 56;
+constexpr size_t kLocalLen = 30, kCentralLen = 46, kEndLen = 22, kLocator64Len = 20, kEnd64Len = 56;
 constexpr uint32_t kMax32 = 0xFFFFFFFFu;
 
 uint64_t le(const unsigned char* p, int n) {
@@ -162,7 +161,8 @@ Directory parse_directory(File& f) {
 /// description, or "" if the data matches the directory.
 std::string check_data(File& f, const ZipEntry& z, uint64_t data_offset, uint32_t* computed) {
   constexpr size_t kChunk = 4 << 20;
-  std::vector<unsigned char> buf(std::min<uint64_t>(kChunk, std::max<uint64_t>(z.compressed_size, 1)));
+  std::vector<unsigned char> buf(
+      std::min<uint64_t>(kChunk, std::max<uint64_t>(z.compressed_size, 1)));
   uint32_t crc = 0;
   uint64_t produced = 0;
   std::unique_ptr<z_stream, void (*)(z_stream*)> inflater(nullptr, [](z_stream* s) {
@@ -199,7 +199,8 @@ std::string check_data(File& f, const ZipEntry& z, uint64_t data_offset, uint32_
       const size_t got = out.size() - s->avail_out;
       crc = crc32(out.data(), got, crc);
       produced += got;
-      if (produced > z.size) return "inflates to more than the " + std::to_string(z.size) + " bytes the directory says";
+      if (produced > z.size)
+        return "inflates to more than the " + std::to_string(z.size) + " bytes the directory says";
       if (rc == Z_STREAM_END) break;
     } while (s->avail_out == 0);
   }
@@ -214,16 +215,19 @@ std::string check_data(File& f, const ZipEntry& z, uint64_t data_offset, uint32_
 
 /// Checks one entry's local header against its central record, then its data.
 std::string check_entry(File& f, const ZipEntry& z, uint64_t data_limit, uint32_t* computed) {
-  if (z.method != 0 && z.method != 8) return "unsupported compression method " + std::to_string(z.method);
+  if (z.method != 0 && z.method != 8)
+    return "unsupported compression method " + std::to_string(z.method);
   if (z.method == 0 && z.compressed_size != z.size) return "stored entry with differing sizes";
   unsigned char h[kLocalLen];
   if (!f.read(z.header_offset, h, sizeof(h)) || le(h, 4) != kLocalSig) {
-    return "local header is damaged (no signature at offset " + std::to_string(z.header_offset) + ")";
+    return "local header is damaged (no signature at offset " + std::to_string(z.header_offset) +
+           ")";
   }
   const auto name_len = static_cast<size_t>(le(h + 26, 2));
   const auto extra_len = static_cast<size_t>(le(h + 28, 2));
   std::vector<unsigned char> var(name_len + extra_len);
-  if (!f.read(z.header_offset + kLocalLen, var.data(), var.size())) return "local header runs past the end of the file";
+  if (!f.read(z.header_offset + kLocalLen, var.data(), var.size()))
+    return "local header runs past the end of the file";
   const std::string local_name(reinterpret_cast<const char*>(var.data()), name_len);
   if (local_name != z.name) return "local header names it '" + local_name + "'";
   if (le(h + 8, 2) != z.method) return "local header gives another compression method";
@@ -269,7 +273,8 @@ std::string check_entry(File& f, const ZipEntry& z, uint64_t data_limit, uint32_
   if (dd_crc != z.crc) {
     return "data descriptor CRC-32 " + hex32(dd_crc) + ", central directory " + hex32(z.crc);
   }
-  if (dd_csize != z.compressed_size || dd_size != z.size) return "data descriptor gives other sizes";
+  if (dd_csize != z.compressed_size || dd_size != z.size)
+    return "data descriptor gives other sizes";
   return "";
 }
 
@@ -317,8 +322,8 @@ std::string describe_zip_damage(const std::vector<ZipDamage>& damaged,
   for (size_t i = 0; i < damaged.size() && i < kShown; ++i) {
     const ZipDamage& d = damaged[i];
     const std::string h = holds ? holds(d) : std::string();
-    out += (i ? "; entry '" : "entry '") + d.entry + "'" + (h.empty() ? "" : " (" + h + ")") + ": " +
-           d.what;
+    out += (i ? "; entry '" : "entry '") + d.entry + "'" + (h.empty() ? "" : " (" + h + ")") +
+           ": " + d.what;
   }
   if (damaged.size() > kShown) {
     out += "; and " + std::to_string(damaged.size() - kShown) + " more damaged entries";

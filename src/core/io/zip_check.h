@@ -21,11 +21,11 @@ namespace dtcl::io {
 
 struct ZipEntry {
   std::string name;
-  uint32_t crc = 0;             ///< CRC-32 stored in the central directory
+  uint32_t crc = 0;  ///< CRC-32 stored in the central directory
   uint64_t compressed_size = 0;
-  uint64_t size = 0;            ///< uncompressed
-  uint64_t header_offset = 0;   ///< of the local header
-  uint16_t method = 0;          ///< 0 stored, 8 deflate
+  uint64_t size = 0;           ///< uncompressed
+  uint64_t header_offset = 0;  ///< of the local header
+  uint16_t method = 0;         ///< 0 stored, 8 deflate
 };
 
 struct ZipDamage {

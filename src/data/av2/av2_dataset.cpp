@@ -21,8 +21,7 @@ std::string split_dir(const std::string& root, const std::string& split) {
             "/sensor/", split, "/<log_id>/)");
 }
 
-Av2Dataset::Av2Dataset(const DataConfig& cfg, const std::string& split)
-    : cfg_(cfg), split_(split) {
+Av2Dataset::Av2Dataset(const DataConfig& cfg, const std::string& split) : cfg_(cfg), split_(split) {
   const std::string dir = split_dir(cfg.root, split);
   std::vector<std::string> log_dirs;
   for (const auto& e : fs::directory_iterator(dir)) {
@@ -35,8 +34,8 @@ Av2Dataset::Av2Dataset(const DataConfig& cfg, const std::string& split)
   Av2LogOptions opt;
   if (!cfg.cameras.empty()) opt.cameras = cfg.cameras;
   opt.sync_tolerance_ns = static_cast<int64_t>(std::llround(cfg.av2.sync_tolerance_ms * 1e6));
-  const size_t interval = static_cast<size_t>(
-      split == cfg.train_split ? cfg.av2.train_interval : cfg.av2.val_interval);
+  const size_t interval =
+      static_cast<size_t>(split == cfg.train_split ? cfg.av2.train_interval : cfg.av2.val_interval);
   for (const std::string& d : log_dirs) {
     logs_.emplace_back(d, opt);
     const Av2Log& log = logs_.back();

@@ -135,7 +135,6 @@ std::vector<Geom> polygon_to_ego(GeosContext& g, const Polyline3& ring3, const G
   return out;
 }
 
-
 // ---- MapTRv2 rules ------------------------------------------------------------
 
 bool intersects(GeosContext& g, const Geom& a, const Geom& b) {
@@ -250,8 +249,8 @@ Eigen::Vector2d main_direction(GeosContext& g, const Geom& poly) {
 }
 
 std::vector<Polyline> crossings_v2(GeosContext& g, const Av2Map& m, const Geom& patch,
-                                   const EgoTransform& tf, double xmin, double ymin,
-                                   double xmax, double ymax) {
+                                   const EgoTransform& tf, double xmin, double ymin, double xmax,
+                                   double ymax) {
   std::vector<Geom> polys;
   for (const auto& [id, pc] : m.crossings) {
     for (Geom& p : polygon_to_ego(g, pc.polygon(), patch, tf)) polys.push_back(std::move(p));
@@ -302,10 +301,9 @@ Av2GtRules parse_av2_gt_rules(const std::string& name, const std::string& key) {
 
 std::vector<MapInstance> extract_av2_gt(const Av2Map& map, const Pose3& ego2city,
                                         const Av2GtOptions& opt) {
-  DTCL_CHECK(opt.range.size() == 4, ErrorKind::kConfig, "data.pc_range",
-             "expected 4 values, got ", opt.range.size());
-  const double xmin = opt.range[0], ymin = opt.range[1], xmax = opt.range[2],
-               ymax = opt.range[3];
+  DTCL_CHECK(opt.range.size() == 4, ErrorKind::kConfig, "data.pc_range", "expected 4 values, got ",
+             opt.range.size());
+  const double xmin = opt.range[0], ymin = opt.range[1], xmax = opt.range[2], ymax = opt.range[3];
   GeosContext& g = GeosContext::local();
   const double yaw_deg = ego2city.yaw() * 180.0 / M_PI;
   // The patch is centred on the ego; an off-centre range shifts it.
@@ -334,8 +332,8 @@ std::vector<MapInstance> extract_av2_gt(const Av2Map& map, const Pose3& ego2city
       // Each crossing on its own (no union), ring ∩ box enlarged by 0.2 m.
       for (const auto& [id, pc] : map.crossings) {
         for (Geom& poly : polygon_to_ego(g, pc.polygon(), patch, tf)) {
-          emit(label, map::polygon_contours(g, poly, xmin - 0.2, ymin - 0.2, xmax + 0.2,
-                                            ymax + 0.2));
+          emit(label,
+               map::polygon_contours(g, poly, xmin - 0.2, ymin - 0.2, xmax + 0.2, ymax + 0.2));
         }
       }
     } else if (name == "boundary") {

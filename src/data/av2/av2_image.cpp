@@ -6,8 +6,8 @@
 
 namespace dtcl::data::av2 {
 
-pipeline::ImageGeometry av2_image_geometry(int width, int height,
-                                           const pipeline::ImageOptions& opt, int pad_size) {
+pipeline::ImageGeometry av2_image_geometry(int width, int height, const pipeline::ImageOptions& opt,
+                                           int pad_size) {
   DTCL_CHECK(width <= pad_size && height <= pad_size, ErrorKind::kData, "data.av2.image_pad_size",
              "a ", width, "x", height, " image does not fit the ", pad_size, "-pixel square");
   pipeline::ImageGeometry g = pipeline::image_geometry(width, height, opt);

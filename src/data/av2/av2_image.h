@@ -16,7 +16,7 @@ namespace dtcl::data::av2 {
 /// pipeline::image_geometry of a width × height image whose canvas is the
 /// `pad_size` square scaled by opt.scale and padded to opt.pad_divisor.
 /// img_aug stays diag(scale, scale, 1, 1).
-pipeline::ImageGeometry av2_image_geometry(int width, int height,
-                                           const pipeline::ImageOptions& opt, int pad_size);
+pipeline::ImageGeometry av2_image_geometry(int width, int height, const pipeline::ImageOptions& opt,
+                                           int pad_size);
 
 }  // namespace dtcl::data::av2

@@ -37,8 +37,8 @@ struct CameraIntrinsics {
 
 /// calibration/egovehicle_SE3_sensor.feather + intrinsics.feather.
 struct Calibration {
-  std::map<std::string, Pose3> sensor2ego;            ///< every sensor row
-  std::map<std::string, CameraIntrinsics> intrinsics; ///< every camera row
+  std::map<std::string, Pose3> sensor2ego;             ///< every sensor row
+  std::map<std::string, CameraIntrinsics> intrinsics;  ///< every camera row
 };
 
 /// Reads `<log_dir>/calibration/*.feather`. Throws dtcl::Error naming the
@@ -83,8 +83,8 @@ struct Av2LogOptions {
 
 /// A LiDAR sweep in the ego frame (float16 xyz widened to float).
 struct LidarSweep {
-  std::vector<float> xyz;         ///< [N * 3], metres
-  std::vector<uint8_t> intensity; ///< [N]
+  std::vector<float> xyz;          ///< [N * 3], metres
+  std::vector<uint8_t> intensity;  ///< [N]
 };
 
 /// Reads `sensors/lidar/<ts>.feather` (columns x, y, z, intensity).

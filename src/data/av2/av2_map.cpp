@@ -130,8 +130,8 @@ Av2Map parse_av2_map(const std::string& contents, const std::string& where) {
              "not a JSON object (expected an Argoverse 2 map)");
   Av2Map m;
   m.path = where;
-  DTCL_CHECK(root.contains("lane_segments") && root["lane_segments"].is_object(),
-             ErrorKind::kData, where, "missing 'lane_segments'");
+  DTCL_CHECK(root.contains("lane_segments") && root["lane_segments"].is_object(), ErrorKind::kData,
+             where, "missing 'lane_segments'");
   for (const auto& [key, v] : root["lane_segments"].items()) {
     const std::string elem = "lane segment " + key;
     LaneSegment l;

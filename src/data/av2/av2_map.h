@@ -22,7 +22,7 @@ using Polyline3 = std::vector<Eigen::Vector3d>;  ///< city frame, metres
 struct LaneSegment {
   int64_t id = 0;
   bool is_intersection = false;
-  std::string lane_type;         ///< VEHICLE, BIKE, BUS
+  std::string lane_type;  ///< VEHICLE, BIKE, BUS
   Polyline3 left_boundary, right_boundary;
   std::string left_mark_type, right_mark_type;  ///< e.g. SOLID_WHITE, NONE
   std::vector<int64_t> predecessors, successors;

@@ -20,8 +20,8 @@ const char* compression_name(Compression c) {
 void print_feather_summary(const FeatherTable& t, const std::string& path, int rows,
                            std::ostream& os) {
   os << path << "\n"
-     << "  rows " << t.num_rows() << ", record batches " << t.num_batches()
-     << ", compression " << compression_name(t.compression()) << "\n"
+     << "  rows " << t.num_rows() << ", record batches " << t.num_batches() << ", compression "
+     << compression_name(t.compression()) << "\n"
      << "  schema (" << t.columns().size() << " columns):\n";
   size_t name_w = 4;
   for (const Column& c : t.columns()) name_w = std::max(name_w, c.name.size());
@@ -67,17 +67,18 @@ void print_feather_json(const FeatherTable& t, const std::string& path, std::ost
   j["schema"] = nlohmann::ordered_json::array();
   nlohmann::ordered_json cols = nlohmann::ordered_json::object();
   for (const Column& c : t.columns()) {
-    j["schema"].push_back({{"name", c.name},
-                           {"type", column_type_name(c.type)},
-                           {"null_count", c.null_count}});
+    j["schema"].push_back(
+        {{"name", c.name}, {"type", column_type_name(c.type)}, {"null_count", c.null_count}});
     nlohmann::ordered_json values = nlohmann::ordered_json::array();
     auto fill = [&](auto vec) {
       for (size_t i = 0; i < vec.size(); ++i) {
         if (!c.is_valid(static_cast<int64_t>(i))) {
           values.push_back(nullptr);
         } else if constexpr (std::is_floating_point_v<typename decltype(vec)::value_type>) {
-          if (std::isfinite(vec[i])) values.push_back(vec[i]);
-          else values.push_back(nullptr);
+          if (std::isfinite(vec[i]))
+            values.push_back(vec[i]);
+          else
+            values.push_back(nullptr);
         } else {
           values.push_back(static_cast<typename decltype(vec)::value_type>(vec[i]));
         }
@@ -86,14 +87,13 @@ void print_feather_json(const FeatherTable& t, const std::string& path, std::ost
     switch (c.type) {
       case ColumnType::kUtf8: fill(t.column<std::string>(c.name)); break;
       case ColumnType::kBool: fill(t.column<bool>(c.name)); break;
-      case ColumnType::kFloat16: case ColumnType::kFloat32:
-        fill(t.column<float>(c.name));
-        break;
+      case ColumnType::kFloat16:
+      case ColumnType::kFloat32: fill(t.column<float>(c.name)); break;
       case ColumnType::kFloat64: fill(t.column<double>(c.name)); break;
-      case ColumnType::kUInt8: case ColumnType::kUInt16: case ColumnType::kUInt32:
-      case ColumnType::kUInt64:
-        fill(t.column<uint64_t>(c.name));
-        break;
+      case ColumnType::kUInt8:
+      case ColumnType::kUInt16:
+      case ColumnType::kUInt32:
+      case ColumnType::kUInt64: fill(t.column<uint64_t>(c.name)); break;
       default: fill(t.column<int64_t>(c.name)); break;
     }
     cols[c.name] = std::move(values);

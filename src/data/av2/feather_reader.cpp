@@ -79,8 +79,8 @@ struct BodyReader {
       b.n = static_cast<size_t>(length);
       return b;
     }
-    DTCL_CHECK(length >= 8, ErrorKind::kData, where,
-               "compressed buffer of ", length, " bytes has no length prefix");
+    DTCL_CHECK(length >= 8, ErrorKind::kData, where, "compressed buffer of ", length,
+               " bytes has no length prefix");
     int64_t raw_len;
     std::memcpy(&raw_len, src, 8);
     const uint8_t* payload = src + 8;
@@ -141,16 +141,17 @@ ColumnType parse_type(const FbTable& field, const std::string& name, const std::
     case 10: return ColumnType::kTimestamp;
     default: break;
   }
-  static const char* kNames[] = {"NONE", "Null", "Int", "FloatingPoint", "Binary", "Utf8",
-                                 "Bool", "Decimal", "Date", "Time", "Timestamp", "Interval",
-                                 "List", "Struct", "Union", "FixedSizeBinary",
-                                 "FixedSizeList", "Map", "Duration", "LargeBinary",
-                                 "LargeUtf8", "LargeList"};
+  static const char* kNames[] = {"NONE",          "Null",     "Int",       "FloatingPoint",
+                                 "Binary",        "Utf8",     "Bool",      "Decimal",
+                                 "Date",          "Time",     "Timestamp", "Interval",
+                                 "List",          "Struct",   "Union",     "FixedSizeBinary",
+                                 "FixedSizeList", "Map",      "Duration",  "LargeBinary",
+                                 "LargeUtf8",     "LargeList"};
   std::string type_name = tag < sizeof(kNames) / sizeof(kNames[0])
                               ? kNames[tag]
                               : "#" + std::to_string(static_cast<int>(tag));
-  DTCL_FAIL(ErrorKind::kData, where, "column '", name, "': unsupported Arrow type ",
-            type_name, " (supported: int, uint, float16/32/64, utf8, bool, timestamp)");
+  DTCL_FAIL(ErrorKind::kData, where, "column '", name, "': unsupported Arrow type ", type_name,
+            " (supported: int, uint, float16/32/64, utf8, bool, timestamp)");
 }
 
 std::vector<Column> parse_schema(const FbTable& schema, const std::string& where) {
@@ -176,7 +177,8 @@ std::vector<Column> parse_schema(const FbTable& schema, const std::string& where
 void unpack_bits(const uint8_t* bits, int64_t n, std::vector<uint8_t>& out) {
   size_t base = out.size();
   out.resize(base + static_cast<size_t>(n));
-  for (int64_t i = 0; i < n; ++i) out[base + static_cast<size_t>(i)] = (bits[i >> 3] >> (i & 7)) & 1;
+  for (int64_t i = 0; i < n; ++i)
+    out[base + static_cast<size_t>(i)] = (bits[i >> 3] >> (i & 7)) & 1;
 }
 
 // Appends one batch's buffers of column `c` (`length` rows).
@@ -185,8 +187,7 @@ void append_batch(Column& c, const BodyReader& body, const FbVector& buffers, si
                   const std::string& where) {
   auto buffer = [&](int64_t expected_max) {
     size_t p = buffers.elem(next_buf++);
-    return body.get(buffers.buf->read<int64_t>(p), buffers.buf->read<int64_t>(p + 8),
-                    expected_max);
+    return body.get(buffers.buf->read<int64_t>(p), buffers.buf->read<int64_t>(p + 8), expected_max);
   };
   int64_t bitmap_bytes = (length + 7) / 8;
   Bytes validity = buffer(bitmap_bytes + 64);
@@ -204,13 +205,11 @@ void append_batch(Column& c, const BodyReader& body, const FbVector& buffers, si
   if (c.type == ColumnType::kUtf8) {
     int64_t need = (length + 1) * 4;
     Bytes offs = buffer(need + 64);
-    DTCL_CHECK(static_cast<int64_t>(offs.n) >= need, ErrorKind::kData, where, "column '",
-               c.name, "': offsets buffer has ", offs.n, " bytes, ", length, " rows need ",
-               need);
+    DTCL_CHECK(static_cast<int64_t>(offs.n) >= need, ErrorKind::kData, where, "column '", c.name,
+               "': offsets buffer has ", offs.n, " bytes, ", length, " rows need ", need);
     std::vector<int32_t> o(static_cast<size_t>(length + 1));
     std::memcpy(o.data(), offs.p, static_cast<size_t>(need));
-    DTCL_CHECK(o[0] >= 0, ErrorKind::kData, where, "column '", c.name,
-               "': negative string offset");
+    DTCL_CHECK(o[0] >= 0, ErrorKind::kData, where, "column '", c.name, "': negative string offset");
     for (int64_t i = 0; i < length; ++i) {
       DTCL_CHECK(o[i + 1] >= o[i], ErrorKind::kData, where, "column '", c.name,
                  "': string offsets decrease at row ", rows_before + i);
@@ -226,9 +225,9 @@ void append_batch(Column& c, const BodyReader& body, const FbVector& buffers, si
   }
   if (c.type == ColumnType::kBool) {
     Bytes bits = buffer(bitmap_bytes + 64);
-    DTCL_CHECK(static_cast<int64_t>(bits.n) >= bitmap_bytes, ErrorKind::kData, where,
-               "column '", c.name, "': bool buffer has ", bits.n, " bytes, ", length,
-               " rows need ", bitmap_bytes);
+    DTCL_CHECK(static_cast<int64_t>(bits.n) >= bitmap_bytes, ErrorKind::kData, where, "column '",
+               c.name, "': bool buffer has ", bits.n, " bytes, ", length, " rows need ",
+               bitmap_bytes);
     unpack_bits(bits.p, length, c.values);
     return;
   }
@@ -279,9 +278,10 @@ FeatherTable parse_feather(const uint8_t* data, size_t size, const std::string& 
     size_t prefix = first == 0xFFFFFFFFu ? 8 : 4;  // pre-0.15 files lack the marker
     int32_t fb_len;
     std::memcpy(&fb_len, msg + prefix - 4, 4);
-    DTCL_CHECK(fb_len > 0 && static_cast<int64_t>(fb_len) <= meta_len - static_cast<int64_t>(prefix),
-               ErrorKind::kData, where, "record batch ", b, ": message length ", fb_len,
-               " exceeds its ", meta_len, "-byte metadata block");
+    DTCL_CHECK(
+        fb_len > 0 && static_cast<int64_t>(fb_len) <= meta_len - static_cast<int64_t>(prefix),
+        ErrorKind::kData, where, "record batch ", b, ": message length ", fb_len, " exceeds its ",
+        meta_len, "-byte metadata block");
     FbBuffer msg_buf(msg + prefix, static_cast<size_t>(fb_len), where);
     FbTable message = msg_buf.root();
     DTCL_CHECK(message.scalar<uint8_t>(1, 0) == 3, ErrorKind::kData, where, "block ", b,
@@ -295,8 +295,8 @@ FeatherTable parse_feather(const uint8_t* data, size_t size, const std::string& 
     if (batch.has(3)) {
       FbTable comp = batch.table(3, "compression");
       int8_t codec = comp.scalar<int8_t>(0, 0);
-      DTCL_CHECK(codec == 0 || codec == 1, ErrorKind::kData, where,
-                 "unknown compression codec ", static_cast<int>(codec));
+      DTCL_CHECK(codec == 0 || codec == 1, ErrorKind::kData, where, "unknown compression codec ",
+                 static_cast<int>(codec));
       DTCL_CHECK(comp.scalar<int8_t>(1, 0) == 0, ErrorKind::kData, where,
                  "only per-buffer compression is supported");
       compression = codec == 0 ? Compression::kLz4Frame : Compression::kZstd;
@@ -308,8 +308,8 @@ FeatherTable parse_feather(const uint8_t* data, size_t size, const std::string& 
                nodes.count, " field nodes for ", cols.size(), " columns");
     size_t need_buffers = 0;
     for (const Column& c : cols) need_buffers += c.type == ColumnType::kUtf8 ? 3 : 2;
-    DTCL_CHECK(buffers.count == need_buffers, ErrorKind::kData, where, "record batch ", b,
-               " has ", buffers.count, " buffers, its columns need ", need_buffers);
+    DTCL_CHECK(buffers.count == need_buffers, ErrorKind::kData, where, "record batch ", b, " has ",
+               buffers.count, " buffers, its columns need ", need_buffers);
     BodyReader body{data + offset + meta_len, body_len, compression, where};
     size_t next_buf = 0;
     for (size_t i = 0; i < cols.size(); ++i) {

@@ -31,10 +31,18 @@ const char* column_type_name(ColumnType t) {
 
 int column_type_width(ColumnType t) {
   switch (t) {
-    case ColumnType::kInt8: case ColumnType::kUInt8: case ColumnType::kBool: return 1;
-    case ColumnType::kInt16: case ColumnType::kUInt16: case ColumnType::kFloat16: return 2;
-    case ColumnType::kInt32: case ColumnType::kUInt32: case ColumnType::kFloat32: return 4;
-    case ColumnType::kInt64: case ColumnType::kUInt64: case ColumnType::kFloat64:
+    case ColumnType::kInt8:
+    case ColumnType::kUInt8:
+    case ColumnType::kBool: return 1;
+    case ColumnType::kInt16:
+    case ColumnType::kUInt16:
+    case ColumnType::kFloat16: return 2;
+    case ColumnType::kInt32:
+    case ColumnType::kUInt32:
+    case ColumnType::kFloat32: return 4;
+    case ColumnType::kInt64:
+    case ColumnType::kUInt64:
+    case ColumnType::kFloat64:
     case ColumnType::kTimestamp: return 8;
     case ColumnType::kUtf8: return 0;
   }
@@ -149,18 +157,30 @@ bool convertible(ColumnType t) {
 
 template <class T>
 const char* target_name() {
-  if constexpr (std::is_same_v<T, bool>) return "bool";
-  else if constexpr (std::is_same_v<T, std::string>) return "string";
-  else if constexpr (std::is_same_v<T, float>) return "float";
-  else if constexpr (std::is_same_v<T, double>) return "double";
-  else if constexpr (std::is_same_v<T, int8_t>) return "int8";
-  else if constexpr (std::is_same_v<T, int16_t>) return "int16";
-  else if constexpr (std::is_same_v<T, int32_t>) return "int32";
-  else if constexpr (std::is_same_v<T, int64_t>) return "int64";
-  else if constexpr (std::is_same_v<T, uint8_t>) return "uint8";
-  else if constexpr (std::is_same_v<T, uint16_t>) return "uint16";
-  else if constexpr (std::is_same_v<T, uint32_t>) return "uint32";
-  else return "uint64";
+  if constexpr (std::is_same_v<T, bool>)
+    return "bool";
+  else if constexpr (std::is_same_v<T, std::string>)
+    return "string";
+  else if constexpr (std::is_same_v<T, float>)
+    return "float";
+  else if constexpr (std::is_same_v<T, double>)
+    return "double";
+  else if constexpr (std::is_same_v<T, int8_t>)
+    return "int8";
+  else if constexpr (std::is_same_v<T, int16_t>)
+    return "int16";
+  else if constexpr (std::is_same_v<T, int32_t>)
+    return "int32";
+  else if constexpr (std::is_same_v<T, int64_t>)
+    return "int64";
+  else if constexpr (std::is_same_v<T, uint8_t>)
+    return "uint8";
+  else if constexpr (std::is_same_v<T, uint16_t>)
+    return "uint16";
+  else if constexpr (std::is_same_v<T, uint32_t>)
+    return "uint32";
+  else
+    return "uint64";
 }
 
 template <class T>
@@ -169,8 +189,8 @@ T numeric_at(const Column& c, size_t i) {
     case ColumnType::kInt8: return static_cast<T>(load<int8_t>(c, i));
     case ColumnType::kInt16: return static_cast<T>(load<int16_t>(c, i));
     case ColumnType::kInt32: return static_cast<T>(load<int32_t>(c, i));
-    case ColumnType::kInt64: case ColumnType::kTimestamp:
-      return static_cast<T>(load<int64_t>(c, i));
+    case ColumnType::kInt64:
+    case ColumnType::kTimestamp: return static_cast<T>(load<int64_t>(c, i));
     case ColumnType::kUInt8: return static_cast<T>(load<uint8_t>(c, i));
     case ColumnType::kUInt16: return static_cast<T>(load<uint16_t>(c, i));
     case ColumnType::kUInt32: return static_cast<T>(load<uint32_t>(c, i));
@@ -211,8 +231,8 @@ std::vector<T> FeatherTable::column(const std::string& name) const {
         S v;
         std::memcpy(&v, src + i * sizeof(S), sizeof(S));
         if constexpr (std::is_same_v<S, uint16_t>) {
-          out[i] = c.type == ColumnType::kFloat16 ? static_cast<T>(half_to_float(v))
-                                                   : static_cast<T>(v);
+          out[i] =
+              c.type == ColumnType::kFloat16 ? static_cast<T>(half_to_float(v)) : static_cast<T>(v);
         } else {
           out[i] = static_cast<T>(v);
         }
@@ -222,9 +242,11 @@ std::vector<T> FeatherTable::column(const std::string& name) const {
       case ColumnType::kInt8: convert(int8_t{}); break;
       case ColumnType::kInt16: convert(int16_t{}); break;
       case ColumnType::kInt32: convert(int32_t{}); break;
-      case ColumnType::kInt64: case ColumnType::kTimestamp: convert(int64_t{}); break;
+      case ColumnType::kInt64:
+      case ColumnType::kTimestamp: convert(int64_t{}); break;
       case ColumnType::kUInt8: convert(uint8_t{}); break;
-      case ColumnType::kUInt16: case ColumnType::kFloat16: convert(uint16_t{}); break;
+      case ColumnType::kUInt16:
+      case ColumnType::kFloat16: convert(uint16_t{}); break;
       case ColumnType::kUInt32: convert(uint32_t{}); break;
       case ColumnType::kUInt64: convert(uint64_t{}); break;
       case ColumnType::kFloat32: convert(float{}); break;
@@ -264,7 +286,8 @@ std::string FeatherTable::format_value(const Column& c, int64_t row) const {
       return std::string(reinterpret_cast<const char*>(c.values.data()) + c.offsets[i],
                          static_cast<size_t>(c.offsets[i + 1] - c.offsets[i]));
     case ColumnType::kBool: return c.values[i] ? "true" : "false";
-    case ColumnType::kFloat16: case ColumnType::kFloat32:
+    case ColumnType::kFloat16:
+    case ColumnType::kFloat32:
       os.precision(9);
       os << numeric_at<double>(c, i);
       break;

@@ -23,10 +23,20 @@
 namespace dtcl::data::feather {
 
 enum class ColumnType {
-  kInt8, kInt16, kInt32, kInt64,
-  kUInt8, kUInt16, kUInt32, kUInt64,
-  kFloat16, kFloat32, kFloat64,
-  kUtf8, kBool, kTimestamp,
+  kInt8,
+  kInt16,
+  kInt32,
+  kInt64,
+  kUInt8,
+  kUInt16,
+  kUInt32,
+  kUInt64,
+  kFloat16,
+  kFloat32,
+  kFloat64,
+  kUtf8,
+  kBool,
+  kTimestamp,
 };
 
 /// "int8", ..., "float16", "utf8", "bool", "timestamp".
@@ -59,10 +69,13 @@ enum class Compression { kNone, kLz4Frame, kZstd };
 class FeatherTable {
  public:
   FeatherTable() = default;
-  FeatherTable(std::string where, int64_t num_rows, std::vector<Column> columns,
-               int num_batches, Compression compression)
-      : where_(std::move(where)), num_rows_(num_rows), columns_(std::move(columns)),
-        num_batches_(num_batches), compression_(compression) {}
+  FeatherTable(std::string where, int64_t num_rows, std::vector<Column> columns, int num_batches,
+               Compression compression)
+      : where_(std::move(where)),
+        num_rows_(num_rows),
+        columns_(std::move(columns)),
+        num_batches_(num_batches),
+        compression_(compression) {}
 
   int64_t num_rows() const { return num_rows_; }
   int num_batches() const { return num_batches_; }

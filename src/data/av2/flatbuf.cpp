@@ -43,8 +43,7 @@ size_t FbTable::deref(size_t field_pos) const {
 
 FbTable FbTable::table(int id, const char* what) const {
   size_t off = field_offset(id);
-  DTCL_CHECK(off != 0, ErrorKind::kData, buf_->where(),
-             "corrupt Arrow metadata: missing ", what);
+  DTCL_CHECK(off != 0, ErrorKind::kData, buf_->where(), "corrupt Arrow metadata: missing ", what);
   return buf_->table_at(deref(pos_ + off));
 }
 

@@ -68,9 +68,9 @@ class Reader {
 
   template <int R, int C>
   Eigen::Matrix<double, R, C> matrix(const json& v, const std::string& key) const {
-    const std::string form =
-        "expected a " + std::to_string(R) + "x" + std::to_string(C) + " array of numbers (" +
-        std::to_string(R) + " rows of " + std::to_string(C) + ")";
+    const std::string form = "expected a " + std::to_string(R) + "x" + std::to_string(C) +
+                             " array of numbers (" + std::to_string(R) + " rows of " +
+                             std::to_string(C) + ")";
     if (!v.is_array() || v.size() != static_cast<size_t>(R)) fail(key, form + ", got " + kind(v));
     Eigen::Matrix<double, R, C> m;
     for (int r = 0; r < R; ++r) {
@@ -90,8 +90,8 @@ class Reader {
     const auto t = vec<3>(member(v, key, "translation"), key + ".translation");
     const double n2 = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3];
     if (!(std::abs(n2 - 1.0) < 1e-3))
-      fail(key + ".rotation", "expected a unit quaternion [w, x, y, z], got norm² " +
-                                  std::to_string(n2));
+      fail(key + ".rotation",
+           "expected a unit quaternion [w, x, y, z], got norm² " + std::to_string(n2));
     return Pose3::from_wxyz(q, t, where_);
   }
 
@@ -134,7 +134,8 @@ FrameInfo frame_from_calib_json(const json& j, const std::string& where,
   FrameInfo f;
   f.token = std::filesystem::path(where).stem().string();
   if (j.contains("token")) {
-    if (!j.at("token").is_string()) rd.fail("token", "expected a string, got " + Reader::kind(j.at("token")));
+    if (!j.at("token").is_string())
+      rd.fail("token", "expected a string, got " + Reader::kind(j.at("token")));
     f.token = j.at("token").get<std::string>();
   }
   f.scene = f.token;
@@ -152,9 +153,11 @@ FrameInfo frame_from_calib_json(const json& j, const std::string& where,
   if (j.contains("can_bus")) {
     const json& cb = j.at("can_bus");
     if (!cb.is_array() || cb.size() != 18)
-      rd.fail("can_bus", "expected an array of 18 numbers (MapTR's img_metas can_bus: "
-                         "translation[3], quaternion w x y z[4], CAN signals[9], patch angle "
-                         "rad, deg), got " + Reader::kind(cb));
+      rd.fail("can_bus",
+              "expected an array of 18 numbers (MapTR's img_metas can_bus: "
+              "translation[3], quaternion w x y z[4], CAN signals[9], patch angle "
+              "rad, deg), got " +
+                  Reader::kind(cb));
     CanBusVector v{};
     for (size_t i = 0; i < v.size(); ++i)
       v[i] = rd.number(cb[i], "can_bus[" + std::to_string(i) + "]");
@@ -177,14 +180,15 @@ FrameInfo frame_from_calib_json(const json& j, const std::string& where,
     c.intrinsics = rd.matrix<3, 3>(rd.member(cj, key, "intrinsics"), key + ".intrinsics");
     const bool s2e = cj.contains("sensor2ego"), s2l = cj.contains("sensor2lidar");
     if (s2e == s2l)
-      rd.fail(key, std::string("expected exactly one of \"sensor2ego\" and \"sensor2lidar\", got ") +
-                       (s2e ? "both" : "neither"));
+      rd.fail(key,
+              std::string("expected exactly one of \"sensor2ego\" and \"sensor2lidar\", got ") +
+                  (s2e ? "both" : "neither"));
     c.ego2global = f.ego2global;
     if (s2e) {
-      if (!have_lidar2ego)
-        rd.fail("lidar2ego", "missing key (needed by " + key + ".sensor2ego)");
+      if (!have_lidar2ego) rd.fail("lidar2ego", "missing key (needed by " + key + ".sensor2ego)");
       c.cam2ego = rd.pose(cj.at("sensor2ego"), key + ".sensor2ego");
-      if (cj.contains("ego2global")) c.ego2global = rd.pose(cj.at("ego2global"), key + ".ego2global");
+      if (cj.contains("ego2global"))
+        c.ego2global = rd.pose(cj.at("ego2global"), key + ".ego2global");
       c.cam2model = global2model * c.ego2global * c.cam2ego;
     } else {
       if (cj.contains("ego2global"))
@@ -192,9 +196,8 @@ FrameInfo frame_from_calib_json(const json& j, const std::string& where,
       c.cam2model = rd.pose(cj.at("sensor2lidar"), key + ".sensor2lidar");
       c.cam2ego = f.model2ego * c.cam2model;
     }
-    c.model2img = cj.contains("lidar2img")
-                      ? rd.matrix<4, 4>(cj.at("lidar2img"), key + ".lidar2img")
-                      : model2img(c.intrinsics, c.cam2model);
+    c.model2img = cj.contains("lidar2img") ? rd.matrix<4, 4>(cj.at("lidar2img"), key + ".lidar2img")
+                                           : model2img(c.intrinsics, c.cam2model);
     f.cameras.push_back(std::move(c));
   }
   return f;

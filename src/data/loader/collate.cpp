@@ -20,7 +20,6 @@
 namespace dtcl::data {
 namespace {
 
-
 void put4(float* dst, const Eigen::Matrix4d& m) {
   for (int r = 0; r < 4; ++r)
     for (int c = 0; c < 4; ++c) dst[r * 4 + c] = static_cast<float>(m(r, c));
@@ -68,7 +67,8 @@ void vector_targets(const std::vector<const std::vector<MapInstance>*>& gts,
     std::mt19937_64 rng(seeds[b]);
     for (int64_t g = 0; g < G; ++g) {
       lp[g] = gt[static_cast<size_t>(g)].label;
-      const auto perms = map::equivalent_orderings(gt[static_cast<size_t>(g)].points, P, S, box, rng);
+      const auto perms =
+          map::equivalent_orderings(gt[static_cast<size_t>(g)].points, P, S, box, rng);
       for (int s = 0; s < S; ++s)
         for (int p = 0; p < P; ++p) {
           const size_t o = ((static_cast<size_t>(g) * S + s) * P + p) * 2;
@@ -269,8 +269,7 @@ FrameBatch frame_batch(const FrameRequest& req, const DataConfig& cfg, bool trai
   // depend on the thread count.
   const int threads = std::max(1, cfg.num_workers);
   std::vector<std::vector<pipeline::LidarPoint>> sweeps(with_depth ? static_cast<size_t>(B) : 0);
-  parallel_for(sweeps.size(), threads,
-               [&](size_t b) { sweeps[b] = read_lidar_sweep(*frames[b]); });
+  parallel_for(sweeps.size(), threads, [&](size_t b) { sweeps[b] = read_lidar_sweep(*frames[b]); });
   parallel_for_with_state(
       static_cast<size_t>(B * N), threads, [] { return std::vector<float>(); },
       [&](std::vector<float>& tmp, size_t job) {

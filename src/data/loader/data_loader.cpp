@@ -22,7 +22,9 @@ LoaderOptions LoaderOptions::from_config(const DataConfig& cfg, bool training) {
 
 DataLoader::DataLoader(std::shared_ptr<const Dataset> dataset, const DataConfig& cfg,
                        LoaderOptions opt)
-    : ds_(std::move(dataset)), cfg_(cfg), opt_(opt),
+    : ds_(std::move(dataset)),
+      cfg_(cfg),
+      opt_(opt),
       ahead_([this](const Key& key) { return build(key); }) {
   DTCL_CHECK(opt_.batch_size >= 1, ErrorKind::kConfig, "data.batch_size", "must be >= 1, got ",
              opt_.batch_size);
@@ -67,10 +69,10 @@ Batch DataLoader::build(const Key& key) {
   lo.epoch_seed = epoch_seed_;
   lo.skip_action = SkipAction::kDrop;
   lo.skip_empty_gt = opt_.skip_empty_gt;
-  LoadedBatch lb = load_batch(
-      *ds_, std::vector<size_t>(order_.begin() + static_cast<std::ptrdiff_t>(b0),
-                                order_.begin() + static_cast<std::ptrdiff_t>(b1)),
-      cfg_, lo);
+  LoadedBatch lb = load_batch(*ds_,
+                              std::vector<size_t>(order_.begin() + static_cast<std::ptrdiff_t>(b0),
+                                                  order_.begin() + static_cast<std::ptrdiff_t>(b1)),
+                              cfg_, lo);
   skipped_ += lb.skipped;
   return std::move(lb.batch);
 }

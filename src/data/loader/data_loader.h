@@ -46,7 +46,7 @@ struct LoaderOptions {
   uint64_t seed = 0;
   int rank = 0;
   int world_size = 1;
-  bool training = true;      ///< photometric augmentation (if data.photometric_aug)
+  bool training = true;        ///< photometric augmentation (if data.photometric_aug)
   bool skip_empty_gt = false;  ///< MapTR's filter_empty_gt (training)
 
   /// batch_size from the config; shuffle and skip_empty_gt follow

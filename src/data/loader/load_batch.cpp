@@ -12,8 +12,8 @@ namespace {
 /// Sample `i` into *out if it loads, collates on its own and (with
 /// skip_empty_gt) has ground truth; else false and the reason in *why
 /// ("" for a sample without ground truth).
-bool usable(const Dataset& ds, size_t i, const DataConfig& cfg, const LoadOptions& opt,
-            Sample* out, std::string* why) {
+bool usable(const Dataset& ds, size_t i, const DataConfig& cfg, const LoadOptions& opt, Sample* out,
+            std::string* why) {
   try {
     Sample s = ds.sample(i);
     if (opt.skip_empty_gt && s.gt.empty()) {
@@ -32,8 +32,8 @@ bool usable(const Dataset& ds, size_t i, const DataConfig& cfg, const LoadOption
 
 }  // namespace
 
-LoadedBatch load_batch(const Dataset& ds, const std::vector<size_t>& indices,
-                       const DataConfig& cfg, const LoadOptions& opt) {
+LoadedBatch load_batch(const Dataset& ds, const std::vector<size_t>& indices, const DataConfig& cfg,
+                       const LoadOptions& opt) {
   LoadedBatch out;
   std::vector<Sample> samples;
   std::vector<size_t> ids;

@@ -43,7 +43,7 @@ struct LoadedBatch {
 /// Loads samples `indices` of `ds` and collates them (see the banner).
 /// Throws dtcl::Error(kData, cfg.root) when a replacement is needed and no
 /// sample of `ds` loads.
-LoadedBatch load_batch(const Dataset& ds, const std::vector<size_t>& indices,
-                       const DataConfig& cfg, const LoadOptions& opt);
+LoadedBatch load_batch(const Dataset& ds, const std::vector<size_t>& indices, const DataConfig& cfg,
+                       const LoadOptions& opt);
 
 }  // namespace dtcl::data

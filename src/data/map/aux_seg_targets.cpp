@@ -76,8 +76,8 @@ std::vector<uint8_t> pv_seg_mask(const std::vector<MapInstance>& gt,
       const double d = q[2] + 1e-7;
       pts.emplace_back(numpy_int32(q[0] / d), numpy_int32(q[1] / d));
     }
-    draw_open_polyline(out.data() + static_cast<size_t>(inst.label) * hw, spec.feat_h,
-                       spec.feat_w, pts, spec.thickness);
+    draw_open_polyline(out.data() + static_cast<size_t>(inst.label) * hw, spec.feat_h, spec.feat_w,
+                       pts, spec.thickness);
   }
   return out;
 }

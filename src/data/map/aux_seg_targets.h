@@ -33,21 +33,21 @@
 namespace dtcl::data::map {
 
 struct BevSegSpec {
-  int height = 200;      ///< rows (↔ y, row 0 = ymin), data.bev_h
-  int width = 100;       ///< columns (↔ x, col 0 = xmin), data.bev_w
-  int thickness = 3;     ///< cv2.polylines thickness (MapTRv2 VectorizedLocalMap default 3)
-  Range2d range;         ///< the canvas covers data.pc_range
-  int num_classes = 3;   ///< channels (labels index them)
+  int height = 200;     ///< rows (↔ y, row 0 = ymin), data.bev_h
+  int width = 100;      ///< columns (↔ x, col 0 = xmin), data.bev_w
+  int thickness = 3;    ///< cv2.polylines thickness (MapTRv2 VectorizedLocalMap default 3)
+  Range2d range;        ///< the canvas covers data.pc_range
+  int num_classes = 3;  ///< channels (labels index them)
 };
 
 struct PvSegSpec {
-  int feat_h = 15;         ///< feature rows = padded image height / down_sample
-  int feat_w = 25;         ///< feature columns = padded image width / down_sample
-  int down_sample = 32;    ///< pixels per feature cell (MapTRv2 feat_down_sample)
-  int thickness = 1;       ///< cv2.polylines thickness (MapTRv2 pv_thickness)
-  double z = -1.6;         ///< model-frame height of the lines (MapTRv2 line_ego_to_pvmask)
-  int num_samples = 200;   ///< points per line (MapTRv2 line_ego_to_pvmask)
-  int num_classes = 3;     ///< channels (labels index them)
+  int feat_h = 15;        ///< feature rows = padded image height / down_sample
+  int feat_w = 25;        ///< feature columns = padded image width / down_sample
+  int down_sample = 32;   ///< pixels per feature cell (MapTRv2 feat_down_sample)
+  int thickness = 1;      ///< cv2.polylines thickness (MapTRv2 pv_thickness)
+  double z = -1.6;        ///< model-frame height of the lines (MapTRv2 line_ego_to_pvmask)
+  int num_samples = 200;  ///< points per line (MapTRv2 line_ego_to_pvmask)
+  int num_classes = 3;    ///< channels (labels index them)
 };
 
 /// The pixel MapTRv2's line_ego_to_mask gives a model-frame point: (col,

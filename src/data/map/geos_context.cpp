@@ -108,7 +108,9 @@ namespace {
 // shapely.affinity.rotate(angle in degrees, origin) coefficients.
 struct Affine {
   double a, b, d, e, xoff, yoff;
-  Point2 apply(const Point2& p) const { return {a * p.x + b * p.y + xoff, d * p.x + e * p.y + yoff}; }
+  Point2 apply(const Point2& p) const {
+    return {a * p.x + b * p.y + xoff, d * p.x + e * p.y + yoff};
+  }
 };
 Affine rotation_about(double angle_deg, double x0, double y0) {
   const double ang = angle_deg * M_PI / 180.0;
@@ -151,7 +153,9 @@ Geom GeosContext::union2(const Geom& a, const Geom& b) {
   return wrap(GEOSUnion_r(h_, a.get(), b.get()), "union");
 }
 
-Geom GeosContext::line_merge(const Geom& g) { return wrap(GEOSLineMerge_r(h_, g.get()), "linemerge"); }
+Geom GeosContext::line_merge(const Geom& g) {
+  return wrap(GEOSLineMerge_r(h_, g.get()), "linemerge");
+}
 
 bool GeosContext::is_valid(const Geom& g) { return g && GEOSisValid_r(h_, g.get()) == 1; }
 

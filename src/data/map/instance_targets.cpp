@@ -80,7 +80,8 @@ std::vector<Polyline> equivalent_orderings(const Polyline& line, int n, int max_
     perms.push_back(std::move(fwd));
     perms.push_back(std::move(rev));
   }
-  if (static_cast<int>(perms.size()) > max_orderings) perms.resize(static_cast<size_t>(max_orderings));
+  if (static_cast<int>(perms.size()) > max_orderings)
+    perms.resize(static_cast<size_t>(max_orderings));
   while (static_cast<int>(perms.size()) < max_orderings)
     perms.emplace_back(static_cast<size_t>(n), Point2{kOrderingPadding, kOrderingPadding});
   return perms;

@@ -68,9 +68,12 @@ void read_nodes(json::value& v, const std::string& where, std::string_view key, 
     Point2 p;
     for (auto f : json::take(el.get_object(), where, key)) {
       std::string_view k = json::take(f.unescaped_key(), where, key);
-      if (k == "token") tok = json::str(json::take(f.value(), where, k), where, k);
-      else if (k == "x") p.x = json::number(json::take(f.value(), where, k), where, k);
-      else if (k == "y") p.y = json::number(json::take(f.value(), where, k), where, k);
+      if (k == "token")
+        tok = json::str(json::take(f.value(), where, k), where, k);
+      else if (k == "x")
+        p.x = json::number(json::take(f.value(), where, k), where, k);
+      else if (k == "y")
+        p.y = json::number(json::take(f.value(), where, k), where, k);
     }
     raw.nodes[tok] = p;
   }
@@ -81,8 +84,10 @@ void read_lines(json::value& v, const std::string& where, std::string_view key, 
     RawLine l;
     for (auto f : json::take(el.get_object(), where, key)) {
       std::string_view k = json::take(f.unescaped_key(), where, key);
-      if (k == "token") l.token = json::str(json::take(f.value(), where, k), where, k);
-      else if (k == "node_tokens") l.nodes = json::strings(json::take(f.value(), where, k), where, k);
+      if (k == "token")
+        l.token = json::str(json::take(f.value(), where, k), where, k);
+      else if (k == "node_tokens")
+        l.nodes = json::strings(json::take(f.value(), where, k), where, k);
     }
     raw.lines.push_back(std::move(l));
   }
@@ -114,16 +119,17 @@ void read_polygons(json::value& v, const std::string& where, std::string_view ke
 }
 
 // The records of layer l (token and line_token / polygon_token).
-void read_refs(json::value& v, const std::string& where, std::string_view key, int l,
-               RawMap& raw) {
+void read_refs(json::value& v, const std::string& where, std::string_view key, int l, RawMap& raw) {
   raw.seen[static_cast<size_t>(l)] = true;
   const char* ref_key = is_line_layer(l) ? "line_token" : "polygon_token";
   for (auto el : json::take(v.get_array(), where, key)) {
     RawRef r;
     for (auto f : json::take(el.get_object(), where, key)) {
       std::string_view k = json::take(f.unescaped_key(), where, key);
-      if (k == "token") r.token = json::str(json::take(f.value(), where, k), where, k);
-      else if (k == ref_key) r.ref = json::str(json::take(f.value(), where, k), where, k);
+      if (k == "token")
+        r.token = json::str(json::take(f.value(), where, k), where, k);
+      else if (k == ref_key)
+        r.ref = json::str(json::take(f.value(), where, k), where, k);
     }
     raw.refs[static_cast<size_t>(l)].push_back(std::move(r));
   }
@@ -165,8 +171,8 @@ RawMap read_raw(const std::string& text, const std::string& where) {
 
 void check_raw(const RawMap& raw, const std::string& where) {
   DTCL_CHECK(raw.has_version, ErrorKind::kData, where, "map expansion has no 'version'");
-  DTCL_CHECK(map_version_supported(raw.version), ErrorKind::kData, where,
-             "map expansion version ", raw.version, " is not supported (expected >= 1.3)");
+  DTCL_CHECK(map_version_supported(raw.version), ErrorKind::kData, where, "map expansion version ",
+             raw.version, " is not supported (expected >= 1.3)");
   DTCL_CHECK(raw.has_node, ErrorKind::kData, where, "map expansion has no layer 'node'");
   DTCL_CHECK(raw.has_line, ErrorKind::kData, where, "map expansion has no layer 'line'");
   DTCL_CHECK(raw.has_polygon, ErrorKind::kData, where, "map expansion has no layer 'polygon'");
@@ -211,8 +217,8 @@ Layers resolve_records(const RawMap& raw, const std::string& where) {
         // lane_connector-like records without a polygon carry nothing.
         if (r.ref.empty()) continue;
         auto it = poly_index.find(r.ref);
-        DTCL_CHECK(it != poly_index.end(), ErrorKind::kData, where, "unknown polygon token ",
-                   r.ref, " in ", layer_name(l), " ", r.token);
+        DTCL_CHECK(it != poly_index.end(), ErrorKind::kData, where, "unknown polygon token ", r.ref,
+                   " in ", layer_name(l), " ", r.token);
         const RawPolygon& rp = raw.polys[it->second];
         rec.polygon.exterior = node_list(rp.exterior, "polygon " + rp.token);
         for (const auto& h : rp.holes)
@@ -284,16 +290,18 @@ void NuscMap::build_index() {
     const auto& recs = layers_[static_cast<size_t>(l)];
     for (uint32_t id = 0; id < recs.size(); ++id) {
       const auto& b = recs[id].bbox;
-      const int i0 = static_cast<int>((b[0] - gx0_) / cell_), i1 = static_cast<int>((b[2] - gx0_) / cell_);
-      const int j0 = static_cast<int>((b[1] - gy0_) / cell_), j1 = static_cast<int>((b[3] - gy0_) / cell_);
+      const int i0 = static_cast<int>((b[0] - gx0_) / cell_),
+                i1 = static_cast<int>((b[2] - gx0_) / cell_);
+      const int j0 = static_cast<int>((b[1] - gy0_) / cell_),
+                j1 = static_cast<int>((b[3] - gy0_) / cell_);
       for (int j = j0; j <= j1; ++j)
         for (int i = i0; i <= i1; ++i) grid[static_cast<size_t>(j * gnx_ + i)].push_back(id);
     }
   }
 }
 
-std::vector<const NuscMap::Record*> NuscMap::query(int layer, double xmin, double ymin,
-                                                   double xmax, double ymax) const {
+std::vector<const NuscMap::Record*> NuscMap::query(int layer, double xmin, double ymin, double xmax,
+                                                   double ymax) const {
   std::vector<const Record*> out;
   if (gnx_ == 0) return out;
   // Clamped before the conversion: a patch far outside the map (or NaN) is
@@ -327,8 +335,8 @@ std::vector<MapInstance> NuscMap::extract_gt(const Pose3& lidar2global,
   // MapTR's quaternion_yaw: the rotated x axis' heading.
   const Eigen::Vector3d v = lidar2global.rotation.toRotationMatrix() * Eigen::Vector3d::UnitX();
   const double yaw = std::atan2(v.y(), v.x());
-  return extract_gt(lidar2global.translation.x(), lidar2global.translation.y(),
-                    yaw / M_PI * 180.0, opt);
+  return extract_gt(lidar2global.translation.x(), lidar2global.translation.y(), yaw / M_PI * 180.0,
+                    opt);
 }
 
 std::vector<MapInstance> NuscMap::extract_gt(double cx, double cy, double angle_deg,

@@ -61,9 +61,9 @@ class NuscMap {
   struct Record {
     std::string token;
     bool is_line = false;
-    bool valid = true;       ///< polygon records: shapely is_valid at load
-    Polyline line;           ///< line records (global frame)
-    PolygonRings polygon;    ///< polygon records (global frame)
+    bool valid = true;                       ///< polygon records: shapely is_valid at load
+    Polyline line;                           ///< line records (global frame)
+    PolygonRings polygon;                    ///< polygon records (global frame)
     std::array<double, 4> bbox{0, 0, 0, 0};  ///< xmin, ymin, xmax, ymax
   };
 

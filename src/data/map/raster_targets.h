@@ -18,11 +18,11 @@
 namespace dtcl::data::map {
 
 struct RasterSpec {
-  int height = 200;    ///< rows, along y (row 0 ↔ y = ymin)
-  int width = 100;     ///< columns, along x (col 0 ↔ x = xmin)
-  int thickness = 3;   ///< polyline thickness in pixels (cv2.polylines)
-  int num_points = 20; ///< dividers / boundaries are resampled to this many
-  Range2d range;      ///< model-frame range the canvas covers
+  int height = 200;     ///< rows, along y (row 0 ↔ y = ymin)
+  int width = 100;      ///< columns, along x (col 0 ↔ x = xmin)
+  int thickness = 3;    ///< polyline thickness in pixels (cv2.polylines)
+  int num_points = 20;  ///< dividers / boundaries are resampled to this many
+  Range2d range;        ///< model-frame range the canvas covers
   /// Label of the pedestrian-crossing class (its instances contribute their
   /// two longest edges as open lines, HDMapNet style); -1 = none.
   int ped_crossing_label = 1;

@@ -43,13 +43,12 @@ class MessageReader {
     DTCL_FAIL(ErrorKind::kData, where_, "message ", index_, ", key \"", key, "\": ", what);
   }
 
-  json_type type(value& v, std::string_view key) const {
-    return json::take(v.type(), where_, key);
-  }
+  json_type type(value& v, std::string_view key) const { return json::take(v.type(), where_, key); }
 
   int64_t utime(value v) const {
     const json_type t = type(v, "utime");
-    if (t != json_type::number) fail("utime", std::string("expected an integer (µs), got ") + kind(t));
+    if (t != json_type::number)
+      fail("utime", std::string("expected an integer (µs), got ") + kind(t));
     simdjson::ondemand::number_type nt = json::take(v.get_number_type(), where_, "utime");
     if (nt == simdjson::ondemand::number_type::floating_point_number)
       fail("utime", "expected an integer (µs), got a floating-point number");
@@ -124,8 +123,9 @@ std::vector<CanPoseMessage> parse_padded(const simdjson::padded_string& padded,
       for (int s = 0; s < 3; ++s)
         if (key == kSignals[s]) slot = 3 + s;
       if (slot < 0)
-        rd.fail(key, "unexpected key (a pose message has exactly utime, pos, orientation, "
-                     "accel, rotation_rate, vel)");
+        rd.fail(key,
+                "unexpected key (a pose message has exactly utime, pos, orientation, "
+                "accel, rotation_rate, vel)");
       if (seen[static_cast<size_t>(slot)]) rd.fail(key, "duplicate key");
       seen[static_cast<size_t>(slot)] = true;
       if (slot == 0) {
@@ -139,7 +139,7 @@ std::vector<CanPoseMessage> parse_padded(const simdjson::padded_string& padded,
         msg.order[static_cast<size_t>(next_signal++)] = slot - 3;
       }
     }
-    static constexpr std::string_view kNames[6] = {"utime", "pos", "orientation",
+    static constexpr std::string_view kNames[6] = {"utime", "pos",           "orientation",
                                                    "accel", "rotation_rate", "vel"};
     for (size_t s = 0; s < seen.size(); ++s)
       if (!seen[s]) rd.fail(kNames[s], "missing key");

@@ -110,8 +110,10 @@ bool for_each_row_streamed(const std::string& path, size_t block, OnField&& on_f
       char* const begin = d + from - 1;  // the '[' slot: buf[0] or a byte already consumed
       *begin = '[';
       const size_t n = static_cast<size_t>(d + cut + (eof ? 0 : 1) - begin);
-      for_each_row(parser, simdjson::padded_string_view(begin, n, cap - static_cast<size_t>(begin - buf.get())),
-                   path, on_field, on_row_end);
+      for_each_row(
+          parser,
+          simdjson::padded_string_view(begin, n, cap - static_cast<size_t>(begin - buf.get())),
+          path, on_field, on_row_end);
       std::memmove(d, d + rest, len - rest);
       len -= rest;
     }

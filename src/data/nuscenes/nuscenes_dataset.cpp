@@ -19,8 +19,8 @@
 namespace dtcl::data::nusc {
 
 const std::vector<std::string>& default_cameras() {
-  static const std::vector<std::string> cams{"CAM_FRONT",     "CAM_FRONT_RIGHT", "CAM_FRONT_LEFT",
-                                             "CAM_BACK",      "CAM_BACK_LEFT",   "CAM_BACK_RIGHT"};
+  static const std::vector<std::string> cams{"CAM_FRONT", "CAM_FRONT_RIGHT", "CAM_FRONT_LEFT",
+                                             "CAM_BACK",  "CAM_BACK_LEFT",   "CAM_BACK_RIGHT"};
   return cams;
 }
 
@@ -46,8 +46,8 @@ std::vector<std::string> split_scenes(const std::string& splits_file, const std:
     if (version == "v1.0-mini" && (split == "train" || split == "val")) name = "mini_" + split;
     const auto& all = official_split_numbers();
     auto it = all.find(name);
-    DTCL_CHECK(it != all.end(), ErrorKind::kConfig, "data.val_split",
-               "unknown split '", split, "' (expected train, val, test, mini_train or mini_val)");
+    DTCL_CHECK(it != all.end(), ErrorKind::kConfig, "data.val_split", "unknown split '", split,
+               "' (expected train, val, test, mini_train or mini_val)");
     for (int n : it->second) {
       char buf[16];
       std::snprintf(buf, sizeof buf, "scene-%04d", n);
@@ -74,7 +74,8 @@ std::vector<std::string> split_scenes(const std::string& splits_file, const std:
 
 NuScenesDataset::NuScenesDataset(const DataConfig& cfg, const std::string& split)
     : NuScenesDataset(cfg, split,
-                      std::make_shared<const NuScenesDb>(NuScenesDb::load(cfg.root, cfg.version))) {}
+                      std::make_shared<const NuScenesDb>(NuScenesDb::load(cfg.root, cfg.version))) {
+}
 
 NuScenesDataset::NuScenesDataset(const DataConfig& cfg, const std::string& split,
                                  std::shared_ptr<const NuScenesDb> db)
@@ -110,8 +111,7 @@ void NuScenesDataset::build(const std::string& split) {
         bool ok = db_->sample_data_of(s, "LIDAR_TOP") != kNone;
         for (const std::string& cam : cfg_.cameras) {
           const uint32_t sd = db_->sample_data_of(s, cam);
-          ok = ok && sd != kNone &&
-               std::filesystem::exists(db_->path_of(sd));
+          ok = ok && sd != kNone && std::filesystem::exists(db_->path_of(sd));
         }
         if (!ok) {
           ++skipped_;
@@ -159,8 +159,8 @@ void NuScenesDataset::load_can_bus(const std::vector<uint32_t>& scenes) {
       msgs = read_can_pose_messages(path);
     ++(msgs.empty() ? without : with);
     for (uint32_t s : db_->scene_samples(sc))
-      can_signals_[s] = msgs.empty() ? CanSignals{}
-                                     : maptr_can_signals(msgs, db_->samples()[s].timestamp);
+      can_signals_[s] =
+          msgs.empty() ? CanSignals{} : maptr_can_signals(msgs, db_->samples()[s].timestamp);
   }
   log::info("nuScenes ", split_, ": can_bus[7:16] from the CAN-bus expansion ", dir, " (", with,
             " scenes with pose messages, ", without, " without: zeros, as MapTR)");
@@ -190,8 +190,8 @@ FrameInfo NuScenesDataset::frame(uint32_t s, int frame_index) const {
     DTCL_CHECK(sd != kNone, ErrorKind::kData, row.token, "sample has no ", cam, " key frame");
     const SampleDataRow& csd = db.sample_data()[sd];
     const CalibratedSensorRow& cs = db.calibrated_sensors()[csd.calibrated_sensor];
-    DTCL_CHECK(cs.has_intrinsic, ErrorKind::kData, cs.token,
-               "calibrated_sensor of ", cam, " has no camera_intrinsic");
+    DTCL_CHECK(cs.has_intrinsic, ErrorKind::kData, cs.token, "calibrated_sensor of ", cam,
+               " has no camera_intrinsic");
     CameraInfo c;
     c.name = cam;
     c.image_path = db.path_of(sd);
@@ -233,8 +233,8 @@ std::vector<MapInstance> NuScenesDataset::frame_gt(const FrameInfo& f) const {
 
 Sample NuScenesDataset::sample(size_t i) const {
   if (i >= keys_.size())
-    throw std::out_of_range("NuScenesDataset::sample: index " + std::to_string(i) + " >= " +
-                            std::to_string(keys_.size()));
+    throw std::out_of_range("NuScenesDataset::sample: index " + std::to_string(i) +
+                            " >= " + std::to_string(keys_.size()));
   const Key& k = keys_[i];
   Sample s;
   s.current = frame(k.sample, k.frame_index);

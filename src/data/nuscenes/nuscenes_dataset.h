@@ -40,10 +40,9 @@ std::vector<std::string> split_scenes(const std::string& splits_file, const std:
 class NuScenesDataset : public Dataset {
  public:
   /// Loads the tables and the split; each location's map expansion is
-  /// loaded on the first sample that needs it. With cfg.skip_bad_samples, samples lacking a camera or the
-  /// lidar are dropped and counted (warning); otherwise they throw. The GT
-  /// is computed on the fly unless a prepare cache is attached
-  /// (data::make_dataset does that).
+  /// loaded on the first sample that needs it. With cfg.skip_bad_samples, samples lacking a camera
+  /// or the lidar are dropped and counted (warning); otherwise they throw. The GT is computed on
+  /// the fly unless a prepare cache is attached (data::make_dataset does that).
   NuScenesDataset(const DataConfig& cfg, const std::string& split);
   /// Same over an already loaded database (shared, e.g. by benchmarks).
   NuScenesDataset(const DataConfig& cfg, const std::string& split,

@@ -44,7 +44,8 @@ constexpr size_t kBlockBytes = size_t{32} << 20;
 // Rows of a big table streamed in blocks; when the file does not split
 // into blocks, `reset()` discards what was read and the whole file is parsed.
 template <class OnField, class OnRowEnd, class Reset>
-void read_big_table(const std::string& path, OnField&& on_field, OnRowEnd&& on_row_end, Reset&& reset) {
+void read_big_table(const std::string& path, OnField&& on_field, OnRowEnd&& on_row_end,
+                    Reset&& reset) {
   if (for_each_row_streamed(path, kBlockBytes, on_field, on_row_end)) return;
   reset();
   const auto text = load_text(path);
@@ -54,11 +55,14 @@ void read_big_table(const std::string& path, OnField&& on_field, OnRowEnd&& on_r
 
 // A string field without a copy: a view into the table text when it has no
 // escapes (tokens, file names), otherwise `spill`'s unescaped copy; null → "".
-std::string_view text_of(value v, StringArena& spill, const std::string& path, std::string_view key) {
+std::string_view text_of(value v, StringArena& spill, const std::string& path,
+                         std::string_view key) {
   std::string_view raw = v.raw_json_token();
-  while (!raw.empty() && (raw.back() == ' ' || raw.back() == '\n' || raw.back() == '\r' || raw.back() == '\t'))
+  while (!raw.empty() &&
+         (raw.back() == ' ' || raw.back() == '\n' || raw.back() == '\r' || raw.back() == '\t'))
     raw.remove_suffix(1);
-  if (raw.size() >= 2 && raw.front() == '"' && raw.back() == '"' && raw.find('\\') == std::string_view::npos)
+  if (raw.size() >= 2 && raw.front() == '"' && raw.back() == '"' &&
+      raw.find('\\') == std::string_view::npos)
     return raw.substr(1, raw.size() - 2);
   if (json::is_null(v)) return {};
   return spill.add(json::take(v.get_string(), path, key));
@@ -66,10 +70,10 @@ std::string_view text_of(value v, StringArena& spill, const std::string& path, s
 
 Pose3 pose(const std::vector<double>& q, const std::vector<double>& t, const std::string& path,
            std::string_view token) {
-  DTCL_CHECK(q.size() == 4, ErrorKind::kData, path, "row ", token, ": rotation needs 4 values, got ",
-             q.size());
-  DTCL_CHECK(t.size() == 3, ErrorKind::kData, path, "row ", token, ": translation needs 3 values, got ",
-             t.size());
+  DTCL_CHECK(q.size() == 4, ErrorKind::kData, path, "row ", token,
+             ": rotation needs 4 values, got ", q.size());
+  DTCL_CHECK(t.size() == 3, ErrorKind::kData, path, "row ", token,
+             ": translation needs 3 values, got ", t.size());
   const std::array<double, 4> wxyz{q[0], q[1], q[2], q[3]};
   const std::array<double, 3> xyz{t[0], t[1], t[2]};
   try {
@@ -86,8 +90,8 @@ uint32_t resolve(const TokenIndex& idx, std::string_view tok) {
 uint32_t require_ref(const TokenIndex& idx, std::string_view tok, const std::string& path,
                      const char* table, std::string_view row) {
   const uint32_t r = idx.find(tok);
-  DTCL_CHECK(r != kNone, ErrorKind::kData, path, "row ", row, " refers to unknown ", table, " token '",
-             tok, "'");
+  DTCL_CHECK(r != kNone, ErrorKind::kData, path, "row ", row, " refers to unknown ", table,
+             " token '", tok, "'");
   return r;
 }
 
@@ -120,9 +124,12 @@ struct DbLoader {
     for_each_row(
         parser, text, p,
         [&](std::string_view k, value v) {
-          if (k == "token") r.token = json::str(v, p, k);
-          else if (k == "channel") r.channel = json::str(v, p, k);
-          else if (k == "modality") r.modality = json::str(v, p, k);
+          if (k == "token")
+            r.token = json::str(v, p, k);
+          else if (k == "channel")
+            r.channel = json::str(v, p, k);
+          else if (k == "modality")
+            r.modality = json::str(v, p, k);
         },
         [&] {
           db.sensors_.push_back(std::move(r));
@@ -140,11 +147,16 @@ struct DbLoader {
     for_each_row(
         parser, text, p,
         [&](std::string_view k, value v) {
-          if (k == "token") r.token = json::str(v, p, k);
-          else if (k == "sensor_token") sensor = json::str(v, p, k);
-          else if (k == "rotation") json::numbers(v, q, p, k);
-          else if (k == "translation") json::numbers(v, t, p, k);
-          else if (k == "camera_intrinsic") json::numbers(v, k3, p, k);
+          if (k == "token")
+            r.token = json::str(v, p, k);
+          else if (k == "sensor_token")
+            sensor = json::str(v, p, k);
+          else if (k == "rotation")
+            json::numbers(v, q, p, k);
+          else if (k == "translation")
+            json::numbers(v, t, p, k);
+          else if (k == "camera_intrinsic")
+            json::numbers(v, k3, p, k);
         },
         [&] {
           r.sensor = require_ref(db.index_[kSensor], sensor, p, "sensor", r.token);
@@ -179,10 +191,14 @@ struct DbLoader {
     read_big_table(
         p,
         [&](std::string_view k, value v) {
-          if (k == "token") token = text_of(v, db.ego_tokens_, p, k);
-          else if (k == "rotation") json::numbers(v, q, p, k);
-          else if (k == "translation") json::numbers(v, t, p, k);
-          else if (k == "timestamp") r.timestamp = json::integer(v, p, k);
+          if (k == "token")
+            token = text_of(v, db.ego_tokens_, p, k);
+          else if (k == "rotation")
+            json::numbers(v, q, p, k);
+          else if (k == "translation")
+            json::numbers(v, t, p, k);
+          else if (k == "timestamp")
+            r.timestamp = json::integer(v, p, k);
         },
         [&] {
           r.ego2global = pose(q, t, p, token);
@@ -210,11 +226,16 @@ struct DbLoader {
     for_each_row(
         parser, text, p,
         [&](std::string_view k, value v) {
-          if (k == "token") r.token = json::str(v, p, k);
-          else if (k == "logfile") r.logfile = json::str(v, p, k);
-          else if (k == "vehicle") r.vehicle = json::str(v, p, k);
-          else if (k == "date_captured") r.date_captured = json::str(v, p, k);
-          else if (k == "location") r.location = json::str(v, p, k);
+          if (k == "token")
+            r.token = json::str(v, p, k);
+          else if (k == "logfile")
+            r.logfile = json::str(v, p, k);
+          else if (k == "vehicle")
+            r.vehicle = json::str(v, p, k);
+          else if (k == "date_captured")
+            r.date_captured = json::str(v, p, k);
+          else if (k == "location")
+            r.location = json::str(v, p, k);
         },
         [&] {
           db.logs_.push_back(std::move(r));
@@ -236,13 +257,20 @@ struct DbLoader {
       for_each_row(
           parser, text, p,
           [&](std::string_view k, value v) {
-            if (k == "token") r.token = json::str(v, p, k);
-            else if (k == "name") r.name = json::str(v, p, k);
-            else if (k == "description") r.description = json::str(v, p, k);
-            else if (k == "log_token") log = json::str(v, p, k);
-            else if (k == "nbr_samples") r.nbr_samples = static_cast<int>(json::integer(v, p, k));
-            else if (k == "first_sample_token") first = json::str(v, p, k);
-            else if (k == "last_sample_token") last = json::str(v, p, k);
+            if (k == "token")
+              r.token = json::str(v, p, k);
+            else if (k == "name")
+              r.name = json::str(v, p, k);
+            else if (k == "description")
+              r.description = json::str(v, p, k);
+            else if (k == "log_token")
+              log = json::str(v, p, k);
+            else if (k == "nbr_samples")
+              r.nbr_samples = static_cast<int>(json::integer(v, p, k));
+            else if (k == "first_sample_token")
+              first = json::str(v, p, k);
+            else if (k == "last_sample_token")
+              last = json::str(v, p, k);
           },
           [&] {
             r.log = require_ref(db.index_[kLog], log, p, "log", r.token);
@@ -265,11 +293,16 @@ struct DbLoader {
     for_each_row(
         parser, text, p,
         [&](std::string_view k, value v) {
-          if (k == "token") r.token = json::str(v, p, k);
-          else if (k == "timestamp") r.timestamp = json::integer(v, p, k);
-          else if (k == "scene_token") scene = json::str(v, p, k);
-          else if (k == "prev") prev = json::str(v, p, k);
-          else if (k == "next") next = json::str(v, p, k);
+          if (k == "token")
+            r.token = json::str(v, p, k);
+          else if (k == "timestamp")
+            r.timestamp = json::integer(v, p, k);
+          else if (k == "scene_token")
+            scene = json::str(v, p, k);
+          else if (k == "prev")
+            prev = json::str(v, p, k);
+          else if (k == "next")
+            next = json::str(v, p, k);
         },
         [&] {
           r.scene = require_ref(db.index_[kScene], scene, p, "scene", r.token);
@@ -310,15 +343,24 @@ struct DbLoader {
     read_big_table(
         p,
         [&](std::string_view k, value v) {
-          if (k == "token") token = text_of(v, spill, p, k);
-          else if (k == "sample_token") sample = text_of(v, spill, p, k);
-          else if (k == "ego_pose_token") ego = text_of(v, spill, p, k);
-          else if (k == "calibrated_sensor_token") calib = text_of(v, spill, p, k);
-          else if (k == "filename") filename = text_of(v, spill, p, k);
-          else if (k == "width") r.width = json::is_null(v) ? 0 : static_cast<int>(json::integer(v, p, k));
-          else if (k == "height") r.height = json::is_null(v) ? 0 : static_cast<int>(json::integer(v, p, k));
-          else if (k == "timestamp") r.timestamp = json::integer(v, p, k);
-          else if (k == "is_key_frame") r.is_key_frame = json::boolean(v, p, k);
+          if (k == "token")
+            token = text_of(v, spill, p, k);
+          else if (k == "sample_token")
+            sample = text_of(v, spill, p, k);
+          else if (k == "ego_pose_token")
+            ego = text_of(v, spill, p, k);
+          else if (k == "calibrated_sensor_token")
+            calib = text_of(v, spill, p, k);
+          else if (k == "filename")
+            filename = text_of(v, spill, p, k);
+          else if (k == "width")
+            r.width = json::is_null(v) ? 0 : static_cast<int>(json::integer(v, p, k));
+          else if (k == "height")
+            r.height = json::is_null(v) ? 0 : static_cast<int>(json::integer(v, p, k));
+          else if (k == "timestamp")
+            r.timestamp = json::integer(v, p, k);
+          else if (k == "is_key_frame")
+            r.is_key_frame = json::boolean(v, p, k);
         },
         [&] {
           r.token = db.strings_.add(token);
@@ -356,7 +398,8 @@ NuScenesDb NuScenesDb::load(const std::string& root, const std::string& version)
   db.root_ = root;
   db.version_ = version;
   const std::string dir = root + "/" + version;
-  DTCL_CHECK(std::filesystem::is_directory(dir), ErrorKind::kData, dir, "table directory not found");
+  DTCL_CHECK(std::filesystem::is_directory(dir), ErrorKind::kData, dir,
+             "table directory not found");
   DbLoader loader{db, dir, {}};
 
   // Thread A: ego_pose. Thread B (this one): everything else. An error is
@@ -395,7 +438,8 @@ NuScenesDb NuScenesDb::load(const std::string& root, const std::string& version)
   for (size_t i = 0; i < ego_refs.size(); ++i) {
     const uint32_t e = eidx.find(ego_refs[i]);
     if (e == kNone) {
-      const std::string_view row = i < db.sample_data_.size() ? db.sample_data_[i].token : loader.last_token;
+      const std::string_view row =
+          i < db.sample_data_.size() ? db.sample_data_[i].token : loader.last_token;
       require_ref(eidx, ego_refs[i], sd_path, "ego_pose", row);
     }
     if (i < db.sample_data_.size()) db.sample_data_[i].ego_pose = e;
@@ -445,7 +489,8 @@ std::vector<uint32_t> NuScenesDb::scene_samples(const SceneRow& scene) const {
   const uint32_t scene_row = find("scene", scene.token);
   if (scene.first_sample != kNone) {
     std::unordered_set<uint32_t> seen;
-    for (uint32_t s = scene.first_sample; s != kNone && seen.insert(s).second; s = samples_[s].next) {
+    for (uint32_t s = scene.first_sample; s != kNone && seen.insert(s).second;
+         s = samples_[s].next) {
       if (samples_[s].scene != scene_row) break;
       out.push_back(s);
     }

@@ -29,12 +29,14 @@ void TokenIndex::rehash(size_t slots) {
 }
 
 bool TokenIndex::insert(std::string_view token, uint32_t row) {
-  if ((entries_.size() + 1) * 3 > slots_.size() * 2) rehash(slots_.empty() ? 16 : slots_.size() * 2);
+  if ((entries_.size() + 1) * 3 > slots_.size() * 2)
+    rehash(slots_.empty() ? 16 : slots_.size() * 2);
   const uint64_t h = hash(token);
   const size_t mask = slots_.size() - 1;
   size_t i = h & mask;
   for (; slots_[i] != 0; i = (i + 1) & mask)
-    if ((slots_[i] >> 32) == h && entries_[(slots_[i] & 0xffffffffu) - 1].token == token) return false;
+    if ((slots_[i] >> 32) == h && entries_[(slots_[i] & 0xffffffffu) - 1].token == token)
+      return false;
   entries_.push_back({token, row});
   slots_[i] = (h << 32) | entries_.size();
   return true;

@@ -33,8 +33,7 @@ int jpeg_reduction(double scale) {
   return 1;
 }
 
-std::vector<uint8_t> decode_image(const std::string& path, int reduction, int& width,
-                                  int& height) {
+std::vector<uint8_t> decode_image(const std::string& path, int reduction, int& width, int& height) {
   std::ifstream in(path, std::ios::binary | std::ios::ate);
   DTCL_CHECK(in.good(), ErrorKind::kData, path, "image file not found");
   const std::streamsize size = in.tellg();
@@ -54,13 +53,15 @@ std::vector<uint8_t> decode_image(const std::string& path, int reduction, int& w
   if (jpeg && reduction == 2) flags = cv::IMREAD_REDUCED_COLOR_2;
   if (jpeg && reduction == 4) flags = cv::IMREAD_REDUCED_COLOR_4;
   if (jpeg && reduction == 8) flags = cv::IMREAD_REDUCED_COLOR_8;
-  cv::Mat img = cv::imdecode(cv::Mat(1, static_cast<int>(bytes.size()), CV_8UC1, bytes.data()), flags);
+  cv::Mat img =
+      cv::imdecode(cv::Mat(1, static_cast<int>(bytes.size()), CV_8UC1, bytes.data()), flags);
   DTCL_CHECK(!img.empty(), ErrorKind::kData, path, "cannot decode image (not a JPEG or PNG?)");
   if (!jpeg && reduction > 1) {
     cv::Mat small;
-    cv::resize(img, small, cv::Size((img.cols + reduction - 1) / reduction,
-                                    (img.rows + reduction - 1) / reduction),
-               0, 0, cv::INTER_AREA);
+    cv::resize(
+        img, small,
+        cv::Size((img.cols + reduction - 1) / reduction, (img.rows + reduction - 1) / reduction), 0,
+        0, cv::INTER_AREA);
     img = small;
   }
   width = img.cols;
@@ -71,7 +72,9 @@ std::vector<uint8_t> decode_image(const std::string& path, int reduction, int& w
 
 void photometric_distortion(float* bgr, int width, int height, std::mt19937_64& rng) {
   std::uniform_int_distribution<int> coin(0, 1);
-  auto uniform = [&](double a, double b) { return std::uniform_real_distribution<double>(a, b)(rng); };
+  auto uniform = [&](double a, double b) {
+    return std::uniform_real_distribution<double>(a, b)(rng);
+  };
   const size_t n = static_cast<size_t>(width) * static_cast<size_t>(height) * 3;
   cv::Mat img(height, width, CV_32FC3, bgr);
   if (coin(rng)) {
@@ -113,8 +116,8 @@ void photometric_distortion(float* bgr, int width, int height, std::mt19937_64& 
   }
 }
 
-void load_image(const std::string& path, const ImageOptions& opt, std::mt19937_64* rng,
-                float* chw, const ImageGeometry& geom) {
+void load_image(const std::string& path, const ImageOptions& opt, std::mt19937_64* rng, float* chw,
+                const ImageGeometry& geom) {
   const int r = jpeg_reduction(opt.scale);
   int w = 0, h = 0;
   std::vector<uint8_t> px = decode_image(path, r, w, h);

@@ -32,7 +32,7 @@ struct ImageOptions {
 
 /// Sizes and the augmentation matrix for an image of width × height.
 struct ImageGeometry {
-  int width = 0, height = 0;      ///< original
+  int width = 0, height = 0;         ///< original
   int resized_w = 0, resized_h = 0;  ///< int(w · scale), int(h · scale)
   int padded_w = 0, padded_h = 0;    ///< rounded up to pad_divisor
   /// Original pixels → output pixels: diag(scale, scale, 1, 1) (MapTR).
@@ -47,15 +47,14 @@ int jpeg_reduction(double scale);
 
 /// Decodes `path` into 8-bit BGR at 1/`reduction` size (row-major, HWC).
 /// Returns the decoded width / height.
-std::vector<uint8_t> decode_image(const std::string& path, int reduction, int& width,
-                                  int& height);
+std::vector<uint8_t> decode_image(const std::string& path, int reduction, int& width, int& height);
 
 /// Loads one camera image into `chw` (float32 [3, padded_h, padded_w],
 /// normalised RGB, zero padding). `geom` must come from image_geometry() of
 /// the image's real size; a decoded size that disagrees throws. `rng`
 /// drives the photometric distortion when opt.photometric (nullptr = off).
-void load_image(const std::string& path, const ImageOptions& opt, std::mt19937_64* rng,
-                float* chw, const ImageGeometry& geom);
+void load_image(const std::string& path, const ImageOptions& opt, std::mt19937_64* rng, float* chw,
+                const ImageGeometry& geom);
 
 /// mmdet's PhotoMetricDistortion on a float BGR image in 0–255 (HWC,
 /// `pixels` = width · height): brightness ±32, contrast [0.5, 1.5] before

@@ -48,7 +48,7 @@ struct Scored {
 };
 struct SceneResult {
   std::vector<std::vector<std::vector<Scored>>> per_ct;  // [c][t]
-  std::vector<std::vector<int64_t>> inconsistent;          // [c][t]
+  std::vector<std::vector<int64_t>> inconsistent;        // [c][t]
   std::vector<int64_t> num_gts, num_preds, num_gt_tracks, num_pred_tracks;
 };
 
@@ -196,8 +196,9 @@ SceneResult evaluate_scene(const std::vector<CmapSample>& samples, const std::ve
       best_gts(p, g, t_max, best_cd, best_gt);
       std::vector<int> by_score(p.size());
       std::iota(by_score.begin(), by_score.end(), 0);
-      std::stable_sort(by_score.begin(), by_score.end(),
-                       [&](int a, int b) { return scores[static_cast<size_t>(a)] > scores[static_cast<size_t>(b)]; });
+      std::stable_sort(by_score.begin(), by_score.end(), [&](int a, int b) {
+        return scores[static_cast<size_t>(a)] > scores[static_cast<size_t>(b)];
+      });
       for (size_t t = 0; t < nt; ++t) {
         const double thr = opt.thresholds[t];
         std::vector<int> matched(p.size(), -1);  // GT index of each TP
@@ -244,7 +245,8 @@ void CmapOptions::validate() const {
   DTCL_CHECK(!thresholds.empty(), ErrorKind::kConfig, "cmap.thresholds",
              "needs at least one threshold");
   for (double t : thresholds) {
-    DTCL_CHECK(t > 0, ErrorKind::kConfig, "cmap.thresholds", "thresholds must be > 0 metres, got ", t);
+    DTCL_CHECK(t > 0, ErrorKind::kConfig, "cmap.thresholds", "thresholds must be > 0 metres, got ",
+               t);
   }
   DTCL_CHECK(num_eval_points >= 2, ErrorKind::kConfig, "cmap.num_eval_points", "must be >= 2, got ",
              num_eval_points);
@@ -255,8 +257,8 @@ void CmapOptions::validate() const {
   DTCL_CHECK(cons_frames >= 1, ErrorKind::kConfig, "cmap.cons_frames", "must be >= 1, got ",
              cons_frames);
   DTCL_CHECK(grid.width > 0 && grid.height > 0 && grid.size_x > 0 && grid.size_y > 0,
-             ErrorKind::kConfig, "cmap.grid", "needs a positive canvas and range, got ",
-             grid.width, " x ", grid.height, " px over ", grid.size_x, " x ", grid.size_y, " m");
+             ErrorKind::kConfig, "cmap.grid", "needs a positive canvas and range, got ", grid.width,
+             " x ", grid.height, " px over ", grid.size_x, " x ", grid.size_y, " m");
   DTCL_CHECK(grid.thickness >= 1, ErrorKind::kConfig, "cmap.grid.thickness", "must be >= 1, got ",
              grid.thickness);
   DTCL_CHECK(num_threads >= 0, ErrorKind::kConfig, "cmap.num_threads", "must be >= 0, got ",
@@ -377,8 +379,9 @@ std::string format_cmap_table(const CmapResult& r) {
                   static_cast<long long>(r.num_pred_tracks[c]));
     os << buf;
   }
-  std::snprintf(buf, sizeof(buf), "C-mAP %.4f  (%lld samples, %lld scenes, %s, %d threads, %.2f s)\n",
-                r.cmap, static_cast<long long>(r.num_samples), static_cast<long long>(r.num_scenes),
+  std::snprintf(buf, sizeof(buf),
+                "C-mAP %.4f  (%lld samples, %lld scenes, %s, %d threads, %.2f s)\n", r.cmap,
+                static_cast<long long>(r.num_samples), static_cast<long long>(r.num_scenes),
                 r.given_identities ? "identities given" : "tracks built (score > thr)",
                 r.num_threads, r.seconds);
   os << buf;

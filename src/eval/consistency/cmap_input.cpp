@@ -49,8 +49,8 @@ std::vector<CmapSample> pair_for_cmap(GtFile gt, ResultsFile results, const std:
     if (gt_has) {
       c.frame = gt_frames[s];
       DTCL_CHECK(!res_has || same_frame(c.frame, res_frames[r]), ErrorKind::kData, results_path,
-                 "sample ", c.token, ": the scene or pose differs from the GT file's (",
-                 gt_path, ")");
+                 "sample ", c.token, ": the scene or pose differs from the GT file's (", gt_path,
+                 ")");
     } else {
       c.frame = res_frames[r];
     }
@@ -130,7 +130,8 @@ nlohmann::json cmap_to_json(const CmapResult& r, const CmapOptions& options) {
           {"num_scenes", r.num_scenes},
           {"seconds", r.seconds},
           {"protocol",
-           {{"source", "MapTracker tools/tracking (prepare_gt_tracks, prepare_pred_tracks, calculate_cmap)"},
+           {{"source",
+             "MapTracker tools/tracking (prepare_gt_tracks, prepare_pred_tracks, calculate_cmap)"},
             {"thresholds", options.thresholds},
             {"num_eval_points", options.num_eval_points},
             {"num_track_points", options.num_track_points},
@@ -160,8 +161,8 @@ std::string format_map_beside_cmap(const EvalResult& map, const CmapResult& cmap
                   map.class_names[c].c_str(), map.ap_mean[c], cmap.ap_mean[c]);
     os << buf;
   }
-  std::snprintf(buf, sizeof(buf), "%-*s %9.4f %9.4f\n", static_cast<int>(w), mean_label,
-                map.map, cmap.cmap);
+  std::snprintf(buf, sizeof(buf), "%-*s %9.4f %9.4f\n", static_cast<int>(w), mean_label, map.map,
+                cmap.cmap);
   os << buf;
   return os.str();
 }

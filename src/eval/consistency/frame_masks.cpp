@@ -39,7 +39,8 @@ ClassMasks current_masks(const NormalizedFrame& f, const RasterGrid& g,
       for (const Point2& u : line) {
         // float64 throughout: metres, then canvas pixels.
         const double x = u.x * g.size_x + g.origin_x, y = u.y * g.size_y + g.origin_y;
-        px.push_back({(x - g.origin_x) / g.size_x * g.width, (y - g.origin_y) / g.size_y * g.height});
+        px.push_back(
+            {(x - g.origin_x) / g.size_x * g.width, (y - g.origin_y) / g.size_y * g.height});
       }
       out[c].push_back(draw(px, g, polygon[c]));
     }
@@ -65,7 +66,8 @@ ClassMasks warped_masks(const NormalizedFrame& prev, const Mat4& m, const Raster
         const float nx = std::min(1.0f, std::max(0.0f, (tx - ox) / sx));
         const float ny = std::min(1.0f, std::max(0.0f, (ty - oy) / sy));
         const float mx = nx * sx + ox, my = ny * sy + oy;
-        px.push_back({static_cast<double>((mx - ox) / sx * w), static_cast<double>((my - oy) / sy * h)});
+        px.push_back(
+            {static_cast<double>((mx - ox) / sx * w), static_cast<double>((my - oy) / sy * h)});
       }
       out[c].push_back(draw(px, g, polygon[c]));
     }
@@ -73,7 +75,8 @@ ClassMasks warped_masks(const NormalizedFrame& prev, const Mat4& m, const Raster
   return out;
 }
 
-std::vector<ClassMatch> match_masks(const ClassMasks& src, const ClassMasks& tgt, double iou_thresh) {
+std::vector<ClassMatch> match_masks(const ClassMasks& src, const ClassMasks& tgt,
+                                    double iou_thresh) {
   std::vector<ClassMatch> out(src.size());
   for (size_t c = 0; c < src.size(); ++c) {
     const auto& s = src[c];

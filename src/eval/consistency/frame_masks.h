@@ -57,6 +57,7 @@ struct ClassMatch {
 
 /// Per class: the assignment maximising the summed IoU (scipy
 /// linear_sum_assignment on -IoU), keeping pairs with IoU > `iou_thresh`.
-std::vector<ClassMatch> match_masks(const ClassMasks& src, const ClassMasks& tgt, double iou_thresh);
+std::vector<ClassMatch> match_masks(const ClassMasks& src, const ClassMasks& tgt,
+                                    double iou_thresh);
 
 }  // namespace dtcl::eval

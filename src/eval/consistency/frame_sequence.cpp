@@ -28,7 +28,8 @@ Mat4 prev2curr(const FramePose& prev, const FramePose& curr) {
   std::array<double, 3> t{};
   for (int i = 0; i < 3; ++i) {
     double s = 0.0;
-    for (int k = 0; k < 3; ++k) s += rt[static_cast<size_t>(3 * i + k)] * curr.translation[static_cast<size_t>(k)];
+    for (int k = 0; k < 3; ++k)
+      s += rt[static_cast<size_t>(3 * i + k)] * curr.translation[static_cast<size_t>(k)];
     t[static_cast<size_t>(i)] = -s;
   }
   const Mat4 g2c = to_mat4(rt, t);

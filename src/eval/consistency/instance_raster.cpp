@@ -61,8 +61,8 @@ cv::Mat scratch(int h, int w, int which) {
 InstanceMask finish(cv::Mat& canvas, const Crop& c) {
   int64_t area = cv::countNonZero(canvas);
   if (area < kSmallMaskPixels) {
-    static const cv::Mat kernel = cv::getStructuringElement(
-        cv::MORPH_ELLIPSE, cv::Size(kSmallMaskKernel, kSmallMaskKernel));
+    static const cv::Mat kernel =
+        cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(kSmallMaskKernel, kSmallMaskKernel));
     cv::Mat dilated = scratch(canvas.rows, canvas.cols, 1);
     cv::dilate(canvas, dilated, kernel);
     canvas = dilated;

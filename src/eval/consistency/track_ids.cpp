@@ -26,8 +26,8 @@ void check_inputs(const std::vector<ClassLines>& frames, const std::vector<Frame
   DTCL_CHECK(frames.size() == poses.size(), ErrorKind::kRuntime, "track_ids",
              "frames and poses differ in count: ", frames.size(), " vs ", poses.size());
   for (const ClassLines& f : frames) {
-    DTCL_CHECK(f.size() == opt.polygon.size(), ErrorKind::kRuntime, "track_ids",
-               "a frame has ", f.size(), " classes, the options ", opt.polygon.size());
+    DTCL_CHECK(f.size() == opt.polygon.size(), ErrorKind::kRuntime, "track_ids", "a frame has ",
+               f.size(), " classes, the options ", opt.polygon.size());
   }
 }
 
@@ -59,7 +59,8 @@ SceneTracks gt_track_ids(const std::vector<ClassLines>& frames, const std::vecto
     for (size_t c = 0; c < nc; ++c) {
       for (size_t k = 0; k < frames[f][c].size(); ++k) {
         const int src = m[c].tgt_to_src[k];
-        t.ids[f][c].push_back(src >= 0 ? t.ids[f - 1][c][static_cast<size_t>(src)] : t.num_tracks[c]++);
+        t.ids[f][c].push_back(src >= 0 ? t.ids[f - 1][c][static_cast<size_t>(src)]
+                                       : t.num_tracks[c]++);
         t.order[f][c].push_back(static_cast<int>(k));
       }
     }
@@ -80,14 +81,15 @@ SceneTracks pred_track_ids(const std::vector<ClassLines>& frames,
   first_frame(t, frames[0]);
   for (size_t f = 1; f < frames.size(); ++f) {
     const ClassMasks cur = current_masks(norm[f], opt.grid, opt.polygon);
-    const size_t first = f > static_cast<size_t>(opt.cons_frames) ? f - static_cast<size_t>(opt.cons_frames) : 0;
+    const size_t first =
+        f > static_cast<size_t>(opt.cons_frames) ? f - static_cast<size_t>(opt.cons_frames) : 0;
     // cand[h][c][k]: the identity frame f's instance k would inherit from
     // history frame first + h, or -1.
     std::vector<std::vector<std::vector<int64_t>>> cand;
     for (size_t p = first; p < f; ++p) {
-      const std::vector<ClassMatch> m = match_masks(
-          warped_masks(norm[p], prev2curr(poses[p], poses[f]), opt.grid, opt.polygon), cur,
-          opt.pred_iou_thresh);
+      const std::vector<ClassMatch> m =
+          match_masks(warped_masks(norm[p], prev2curr(poses[p], poses[f]), opt.grid, opt.polygon),
+                      cur, opt.pred_iou_thresh);
       std::vector<std::vector<int64_t>> per_class(nc);
       for (size_t c = 0; c < nc; ++c) {
         for (size_t k = 0; k < frames[f][c].size(); ++k) {
@@ -102,7 +104,7 @@ SceneTracks pred_track_ids(const std::vector<ClassLines>& frames,
       std::vector<int64_t> id(n, -1);
       std::vector<char> assigned(n, 0);
       std::unordered_set<int64_t> taken;
-      std::vector<int> missing;  // a list with repeats, as theirs
+      std::vector<int> missing;                 // a list with repeats, as theirs
       for (size_t h = cand.size(); h-- > 0;) {  // nearest history frame first
         for (size_t k = 0; k < n; ++k) {
           if (assigned[k]) continue;
