@@ -14,8 +14,11 @@
 //       --set data.root=/tmp/s --set data.version=v1.0-mini
 //       --set data.splits_file=/tmp/s/splits.json --set data.train_split=train
 // --profile writes a chrome://tracing file of the timed iterations (libtorch's
-// legacy profiler: one event per ATen op); --op-shapes N prints the N ops
-// (name and input shapes) with the largest self time (core/op_profile.h). --weights
+// legacy profiler: one event per ATen op); --op-shapes N prints, for the
+// forward (history and current frames, and the loss) and the backward
+// separately, the N ops (name and input shapes) with the largest self time
+// (core/op_profile.h; the backward's rows are autograd nodes such as
+// ConvolutionBackward0 and the ATen ops they call). --weights
 // starts from a checkpoint's model weights (a trained model's step costs
 // differ from a fresh one's: more confident predictions reach the losses).
 #include <sys/resource.h>
@@ -116,12 +119,25 @@ int run(int argc, char** argv) {
   };
   Phases sum;
   std::unique_ptr<torch::autograd::profiler::RecordProfile> prof;
+  // Op tables of the timed iterations: [0] forward and loss, [1] backward.
+  std::vector<dtcl::OpStat> op_tables[2];
+  double op_ms[2] = {0, 0};
   std::unique_ptr<dtcl::OpProfile> ops;
+  const auto record_ops = [&](bool timed) {
+    if (timed && op_shapes > 0) ops = std::make_unique<dtcl::OpProfile>();
+  };
+  const auto keep_ops = [&](int table) {
+    if (!ops) return;
+    ops->stop();
+    op_ms[table] += ops->recorded_ms();
+    dtcl::merge_op_stats(op_tables[table], ops->by_self_time());
+    ops.reset();
+  };
   for (int it = 0; it < warmup + iters; ++it) {
     if (it == warmup && !profile.empty()) {
       prof = std::make_unique<torch::autograd::profiler::RecordProfile>(profile);
     }
-    if (it == warmup && op_shapes > 0) ops = std::make_unique<dtcl::OpProfile>();
+    const bool timed = it >= warmup;
     Phases ph;
     dtcl::Stopwatch t;
     task.begin_step();
@@ -130,28 +146,35 @@ int run(int argc, char** argv) {
     // background while this step computes, so `load` is the wait for it.
     task.prefetch(request(it + 1));
     ph.load = t.lap();
+    record_ops(timed);
     std::vector<dtcl::models::MapPredictions> hist;
     const auto pred = dtcl::models::forward_with_history(
         model, task.batch(), dtcl::train::losses_read_history(cfg) ? &hist : nullptr);
     ph.forward = t.lap();
     auto terms = criterion(pred, hist, task.batch());
     ph.loss = t.lap();
+    keep_ops(0);
     opt->zero_grad();
+    record_ops(timed);
     terms.losses.total.backward();
     ph.backward = t.lap();
+    keep_ops(1);
     opt->step();
     ph.step = t.lap();
-    if (it >= warmup) sum += ph;
+    if (timed) sum += ph;
     std::printf(
         "  iter %d%s: %.3f s (load %.3f, forward %.3f, loss %.3f, backward %.3f, step %.3f)\n", it,
         it < warmup ? " (warm-up)" : "", ph.total(), ph.load, ph.forward, ph.loss, ph.backward,
         ph.step);
   }
   prof.reset();
-  if (ops) {
-    ops->stop();
-    std::printf("  ops of the %d timed iterations by self time:\n", iters);
-    dtcl::print_op_table(std::cout, ops->by_self_time(), op_shapes, ops->recorded_ms());
+  if (op_shapes > 0) {
+    const char* phase[2] = {"forward (history, current, loss)", "backward"};
+    for (int k = 0; k < 2; ++k) {
+      std::printf("  %s ops of the %d timed iterations by self time (%.0f ms recorded):\n",
+                  phase[k], iters, op_ms[k]);
+      dtcl::print_op_table(std::cout, op_tables[k], op_shapes, op_ms[k]);
+    }
   }
   const double k = 1.0 / iters;
   std::printf("%s: threads %d, batch %lld, history %lld, %d timed iterations after %d warm-up\n",

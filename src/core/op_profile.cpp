@@ -168,6 +168,24 @@ double OpProfile::recorded_ms() const {
 
 double OpProfile::conv_macs() const { return state_->macs; }
 
+void merge_op_stats(std::vector<OpStat>& into, const std::vector<OpStat>& more) {
+  std::unordered_map<std::string, size_t> index;
+  for (size_t i = 0; i < into.size(); ++i) index.emplace(into[i].name + " " + into[i].shapes, i);
+  for (const OpStat& m : more) {
+    const auto [it, added] = index.emplace(m.name + " " + m.shapes, into.size());
+    if (added) {
+      into.push_back(m);
+      continue;
+    }
+    OpStat& s = into[it->second];
+    s.calls += m.calls;
+    s.self_ms += m.self_ms;
+    s.total_ms += m.total_ms;
+  }
+  std::sort(into.begin(), into.end(),
+            [](const OpStat& a, const OpStat& b) { return a.self_ms > b.self_ms; });
+}
+
 void print_op_table(std::ostream& os, const std::vector<OpStat>& stats, int top, double total_ms) {
   char line[96];
   std::snprintf(line, sizeof line, "  %9s %6s %9s %6s  %s\n", "self ms", "self%", "total ms",

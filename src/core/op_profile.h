@@ -60,6 +60,11 @@ class OpProfile {
   uint64_t handle_ = 0;
 };
 
+/// Adds `more` into `into`, key by key (name and shapes): calls and times
+/// summed (one table over several recordings, e.g. the forward of every
+/// timed step).
+void merge_op_stats(std::vector<OpStat>& into, const std::vector<OpStat>& more);
+
 /// The `top` rows of `stats` as "self ms, share of `total_ms`, total ms,
 /// calls, name, shapes".
 void print_op_table(std::ostream& os, const std::vector<OpStat>& stats, int top, double total_ms);

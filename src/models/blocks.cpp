@@ -38,7 +38,7 @@ torch::Tensor sine_point_encoding(const torch::Tensor& pts, int64_t num_feats) {
 FfnImpl::FfnImpl(const FfnOptions& o) {
   fc1 = register_module("fc1", Linear(o.dims(), o.hidden()));
   fc2 = register_module("fc2", Linear(o.hidden(), o.dims()));
-  drop = register_module("drop", nn::Dropout(o.dropout()));
+  drop = register_module("drop", Dropout(o.dropout()));
 }
 
 torch::Tensor FfnImpl::forward(const torch::Tensor& x) {

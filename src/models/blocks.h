@@ -10,6 +10,7 @@
 
 #include <vector>
 
+#include "models/dropout.h"
 #include "models/linear.h"
 
 namespace dtcl::models {
@@ -43,7 +44,7 @@ class FfnImpl : public torch::nn::Module {
   explicit FfnImpl(const FfnOptions& options);
   torch::Tensor forward(const torch::Tensor& x);
   Linear fc1{nullptr}, fc2{nullptr};
-  torch::nn::Dropout drop{nullptr};
+  Dropout drop{nullptr};
 };
 TORCH_MODULE(Ffn);
 

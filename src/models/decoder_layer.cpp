@@ -35,7 +35,7 @@ MapDecoderLayerImpl::MapDecoderLayerImpl(const MapDecoderLayerOptions& o) : opti
   norm2 = register_module("norm2", nn::LayerNorm(nn::LayerNormOptions({C})));
   ffn = register_module("ffn", Ffn(FfnOptions(C, o.ffn_dims()).dropout(o.dropout())));
   norm3 = register_module("norm3", nn::LayerNorm(nn::LayerNormOptions({C})));
-  drop = register_module("drop", nn::Dropout(o.dropout()));
+  drop = register_module("drop", Dropout(o.dropout()));
 }
 
 torch::Tensor multi_head_attention(const nn::MultiheadAttentionImpl& attn, const torch::Tensor& qk,

@@ -72,7 +72,7 @@ class MapDecoderLayerImpl : public torch::nn::Module {
   MsDeformAttention cross_attn{nullptr};
   Ffn ffn{nullptr};
   torch::nn::LayerNorm norm1{nullptr}, norm2{nullptr}, norm3{nullptr}, norm_point{nullptr};
-  torch::nn::Dropout drop{nullptr};
+  Dropout drop{nullptr};
 
  private:
   /// x [S, N, C] sequence-first, pos likewise.

@@ -51,7 +51,7 @@ MsDeformAttentionImpl::MsDeformAttentionImpl(const MsDeformAttentionOptions& o) 
   if (o.output_proj()) {
     out_proj = register_module("output_proj", Linear(o.embed_dims(), o.embed_dims()));
   }
-  drop = register_module("drop", nn::Dropout(o.dropout()));
+  drop = register_module("drop", Dropout(o.dropout()));
   reset_parameters();
 }
 
@@ -106,7 +106,7 @@ TemporalSelfAttentionImpl::TemporalSelfAttentionImpl(const TemporalSelfAttention
   attention_weights = register_module("attention_weights", Linear(2 * C, hp));
   value_proj = register_module("value_proj", Linear(C, C));
   out_proj = register_module("output_proj", Linear(C, C));
-  drop = register_module("drop", nn::Dropout(o.dropout()));
+  drop = register_module("drop", Dropout(o.dropout()));
   reset_parameters();
 }
 

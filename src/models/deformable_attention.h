@@ -12,6 +12,7 @@
 
 #include <torch/torch.h>
 
+#include "models/dropout.h"
 #include "models/linear.h"
 #include "ops/kernel_impl.h"
 
@@ -65,7 +66,7 @@ class MsDeformAttentionImpl : public torch::nn::Module {
 
   Linear sampling_offsets{nullptr}, attention_weights{nullptr}, value_proj{nullptr},
       out_proj{nullptr};
-  torch::nn::Dropout drop{nullptr};
+  Dropout drop{nullptr};
 
  private:
   MsDeformAttentionOptions options_;
@@ -96,7 +97,7 @@ class TemporalSelfAttentionImpl : public torch::nn::Module {
 
   Linear sampling_offsets{nullptr}, attention_weights{nullptr}, value_proj{nullptr},
       out_proj{nullptr};
-  torch::nn::Dropout drop{nullptr};
+  Dropout drop{nullptr};
 
  private:
   TemporalSelfAttentionOptions options_;

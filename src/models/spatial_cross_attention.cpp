@@ -115,7 +115,7 @@ SpatialCrossAttentionImpl::SpatialCrossAttentionImpl(const SpatialCrossAttention
   }
   value_proj = register_module("value_proj", Linear(C, C));
   out_proj = register_module("output_proj", Linear(C, C));
-  drop = register_module("drop", nn::Dropout(o.dropout()));
+  drop = register_module("drop", Dropout(o.dropout()));
   reset_parameters();
 }
 

@@ -16,6 +16,7 @@
 
 #include <vector>
 
+#include "models/dropout.h"
 #include "models/linear.h"
 #include "ops/kernel_impl.h"
 
@@ -73,7 +74,7 @@ class SpatialCrossAttentionImpl : public torch::nn::Module {
 
   Linear attention_weights{nullptr}, sampling_offsets{nullptr}, value_proj{nullptr},
       out_proj{nullptr};
-  torch::nn::Dropout drop{nullptr};
+  Dropout drop{nullptr};
 
  private:
   SpatialCrossAttentionOptions options_;

@@ -17,8 +17,9 @@
 // Attention dropout (`training` and dropout_p > 0) draws its keep mask with
 // the default CPU generator exactly as at::dropout does (one bernoulli_(1 − p)
 // over [BH, S_q, S_k], row-major), so a seeded run drops the same weights on
-// both implementations; the fast kernel keeps the mask as bool (1 byte per
-// weight) for its backward.
+// both implementations (ops::bernoulli_fill draws them, bit for bit
+// bernoulli_'s); the fast kernel keeps the mask for its backward, as float
+// when it is no larger than one tile, else as bool (1 byte per weight).
 //
 //   at::Tensor o = dtcl::ops::chunked_attention(q, k, v,   // [8, 7000, 32] each
 //                                               blocked,   // bool [7000, 7000]

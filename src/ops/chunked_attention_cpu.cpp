@@ -1,17 +1,16 @@
 // Fast CPU kernel of the memory-efficient attention (chunked_attention.h).
 //
 // The work is a loop over tiles [BH, query block, key block]; every tile op
-// is one ATen call over all BH at once (bmm into BLAS, the elementwise passes
-// vectorised and spread over the intra-op threads), so no BLAS call runs
-// inside a parallel region. Per query block the forward keeps the running row
-// maximum m, the running sum l of exp(s − m) and the unnormalised output, and
-// rescales the last two by exp(m_old − m_new) when a key block raises the
-// maximum (the online softmax). It saves only the output O, the final shift m
-// and l; the backward recomputes each tile's p = exp(s − m) / l — the same
-// values the forward normalised by — and, with D_i = dO_i · O_i (which equals
-// Σ_j p_ij dP_ij), needs one pass over the keys per query block. A problem of
-// a single tile (MapTR's 1000 joint queries, the decoupled attentions) keeps
-// its p instead: at most one tile of memory, no second score product.
+// is one call over all BH at once: the products through ops::batched_gemm
+// (the BH matrices spread over the intra-op threads, one single-threaded
+// sgemm each), the elementwise passes vectorised ATen calls. Per query block the forward keeps the
+// running row maximum m, the running sum l of exp(s − m) and the unnormalised output, and rescales
+// the last two by exp(m_old − m_new) when a key block raises the maximum (the online softmax). It
+// saves only the output O, the final shift m and l; the backward recomputes each tile's p = exp(s −
+// m) / l — the same values the forward normalised by — and, with D_i = dO_i · O_i (which equals Σ_j
+// p_ij dP_ij), needs one pass over the keys per query block. A problem of a single tile (MapTR's
+// 1000 joint queries, the decoupled attentions) keeps its p instead: at most one tile of memory, no
+// second score product.
 #include <ATen/ATen.h>
 #include <ATen/record_function.h>
 #include <torch/csrc/autograd/custom_function.h>
@@ -19,6 +18,8 @@
 #include <algorithm>
 #include <limits>
 
+#include "ops/batched_gemm.h"
+#include "ops/bernoulli.h"
 #include "ops/chunked_attention.h"
 #include "ops/detail/kernels.h"
 
@@ -53,7 +54,7 @@ at::Tensor tile_of(const at::Tensor& mask, int64_t r0, int64_t n, int64_t c0, in
 /// Scores of one tile, s = q_blk · k_blkᵀ, −∞ where blocked. [BH, n, kb].
 at::Tensor tile_scores(const at::Tensor& q_blk, const at::Tensor& k_blk,
                        const at::Tensor& blocked) {
-  at::Tensor s = at::bmm(q_blk, k_blk.transpose(1, 2));
+  at::Tensor s = batched_matmul(q_blk, false, k_blk, true);
   if (blocked.defined()) s.masked_fill_(blocked, kNegInf);
   return s;
 }
@@ -62,7 +63,7 @@ at::Tensor tile_scores(const at::Tensor& q_blk, const at::Tensor& k_blk,
 /// argument (either may be undefined, which tensor arguments may not be).
 struct AttentionMasks {
   at::Tensor blocked;  ///< bool [S_q, S_k] or [BH, S_q, S_k], true = masked
-  at::Tensor keep;     ///< bool [BH, S_q, S_k] dropout keep mask
+  at::Tensor keep;     ///< [BH, S_q, S_k] dropout keep mask, 0 / 1 (bool or float)
 };
 
 using torch::autograd::AutogradContext;
@@ -103,7 +104,8 @@ struct ChunkedAttentionFunction : torch::autograd::Function<ChunkedAttentionFunc
         l.mul_(alpha).add_(s.sum(-1, /*keepdim=*/true));
         if (one_tile) probs = s / l;
         if (keep.defined()) s.mul_(tile_of(keep, r0, n, c0, kb));
-        acc.mul_(alpha).baddbmm_(s, v.narrow(1, c0, kb));
+        acc.mul_(alpha);
+        batched_gemm(acc, s, false, v.narrow(1, c0, kb), false, 1.0);
         m = m_new;
       }
       at::Tensor o = acc.div_(l);
@@ -153,12 +155,13 @@ struct ChunkedAttentionFunction : torch::autograd::Function<ChunkedAttentionFunc
         const at::Tensor keep_blk = tile_of(keep, r0, n, c0, kb);
         // Dropped weights pd = p · keep · scale feed the value product.
         const at::Tensor pd = keep.defined() ? p * keep_blk * scale : p;
-        dv.narrow(1, c0, kb).baddbmm_(pd.transpose(1, 2), g_blk);
-        at::Tensor dp = at::bmm(g_blk, v_blk.transpose(1, 2));
+        at::Tensor dv_blk = dv.narrow(1, c0, kb), dk_blk = dk.narrow(1, c0, kb);
+        batched_gemm(dv_blk, pd, true, g_blk, false, 1.0);
+        at::Tensor dp = batched_matmul(g_blk, false, v_blk, true);
         if (keep.defined()) dp.mul_(keep_blk).mul_(scale);
         at::Tensor& ds = dp.sub_(d).mul_(p);  // p ⊙ (dP − D)
-        dq_blk.baddbmm_(ds, k_blk);
-        dk.narrow(1, c0, kb).baddbmm_(ds.transpose(1, 2), q_blk);
+        batched_gemm(dq_blk, ds, false, k_blk, false, 1.0);
+        batched_gemm(dk_blk, ds, true, q_blk, false, 1.0);
       }
     }
     return {dq, dk, dv, at::Tensor(), at::Tensor(), at::Tensor(), at::Tensor(), at::Tensor()};
@@ -180,7 +183,12 @@ at::Tensor chunked_attention_fast(const at::Tensor& q, const at::Tensor& k, cons
   double scale = 1.0;
   if (dropout_p > 0) {
     // The draws of at::dropout's noise.bernoulli_(1 − p) over the same shape.
-    masks.keep = at::empty({BH, Sq, Sk}, q.options().dtype(at::kBool)).bernoulli_(1 - dropout_p);
+    // A mask of one tile's size at most is drawn as float 0 / 1 (the same
+    // draws): the tile products read it without a bool → float conversion
+    // per use; larger ones stay bool (1 byte per weight).
+    const bool small = BH * Sq * Sk * q.element_size() <= kAttentionBlockBytes;
+    masks.keep = at::empty({BH, Sq, Sk}, q.options().dtype(small ? q.scalar_type() : at::kBool));
+    bernoulli_fill(masks.keep, 1 - dropout_p);
     scale = 1.0 / (1.0 - dropout_p);
   }
   // Inference and the history frames (no graph) keep nothing for backward.

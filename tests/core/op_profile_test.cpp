@@ -67,6 +67,22 @@ TEST(OpProfile, OneAtATime) {
   OpProfile c;  // a stopped: a new one may record
 }
 
+TEST(OpProfile, MergeSumsEqualKeysAndKeepsTheRest) {
+  std::vector<OpStat> into = {{"aten::mm", "[2,3] [3,4]", 2, 5.0, 6.0},
+                              {"aten::add", "[2]", 1, 1.0, 1.0}};
+  merge_op_stats(into, {{"aten::mm", "[2,3] [3,4]", 1, 4.0, 4.5},
+                        {"aten::mm", "[5,3] [3,4]", 3, 7.0, 7.0}});
+  ASSERT_EQ(into.size(), 3u);
+  // Largest self time first: the merged [2,3] product (9 ms), then [5,3] (7).
+  EXPECT_EQ(into[0].shapes, "[2,3] [3,4]");
+  EXPECT_EQ(into[0].calls, 3);
+  EXPECT_DOUBLE_EQ(into[0].self_ms, 9.0);
+  EXPECT_DOUBLE_EQ(into[0].total_ms, 10.5);
+  EXPECT_EQ(into[1].shapes, "[5,3] [3,4]");
+  EXPECT_EQ(into[2].name, "aten::add");
+  EXPECT_EQ(into[2].calls, 1);
+}
+
 TEST(CpuFeatures, FlagsOfTheFirstProcessorAsWholeWords) {
   const std::string text =
       "processor\t: 0\nflags\t\t: fpu avx512f avx512_bf16 sse\n\n"
