@@ -24,6 +24,9 @@ int run_train(const Args& args) {
   p.option("--load-from", "CKPT",
            "start from a checkpoint's weights (ours or converted from MapTR), fresh optimiser "
            "and schedule (= --set train.load_from=CKPT)");
+  p.option("--precision", "fp32|bf16",
+           "backbone and neck precision on a CPU; bf16 needs AVX-512 BF16 "
+           "(= --set train.precision=...)");
   p.option("--dump-step", "DIR",
            "run exactly one optimiser step, write everything it computed into DIR, stop "
            "(docs/losses.md)");
@@ -51,6 +54,7 @@ int run_train(const Args& args) {
 
   std::vector<std::string> sets = p.all("--set");
   if (!p.get("--load-from").empty()) sets.push_back("train.load_from=" + p.get("--load-from"));
+  if (!p.get("--precision").empty()) sets.push_back("train.precision=" + p.get("--precision"));
   const auto rc = train::load_experiment(p.pos(0), sets);
   const bool resume = !p.get("--resume").empty();
   // A run seeded by load_from takes the backbone from that checkpoint.

@@ -1,11 +1,10 @@
 #include "models/dtcl_mapper.h"
 
-#include <ATen/autocast_mode.h>
-
 #include <algorithm>
 
 #include "core/error.h"
 #include "core/geometry/range2d.h"
+#include "models/autocast_scope.h"
 
 namespace dtcl::models {
 
@@ -143,14 +142,12 @@ MapPredictions DTCLMapperImpl::forward(const CameraInputs& frame, const ForwardO
   MapPredictions out;
   if (opts.keep_backbone_input) out.backbone_images = flat.detach().view_as(images);
   std::vector<torch::Tensor> feats;
+  {
+    const AutocastScope amp(flat.device(), opts.autocast_backbone);
+    feats = neck->forward(backbone->forward(flat));
+  }
   if (opts.autocast_backbone) {
-    at::autocast::set_enabled(true);
-    feats = neck->forward(backbone->forward(flat));
-    at::autocast::set_enabled(false);
-    at::autocast::clear_cache();
     for (auto& f : feats) f = f.to(torch::kFloat);
-  } else {
-    feats = neck->forward(backbone->forward(flat));
   }
   for (auto& f : feats) f = f.view({B, N, C, f.size(2), f.size(3)});
 

@@ -48,7 +48,9 @@ struct ForwardOptions {
   /// MapPredictions::backbone_images (a step record).
   bool keep_backbone_input = false;
   /// Autocast the backbone and the neck only, their features back to fp32
-  /// for the rest (MapTR's fp16 scope; train.amp with amp_scope backbone_neck).
+  /// for the rest (MapTR's fp16 scope): float16 on CUDA (train.amp with
+  /// amp_scope backbone_neck), bfloat16 on a CPU (train.precision bf16).
+  /// History frames run with the current frame's setting.
   bool autocast_backbone = false;
 };
 

@@ -1,5 +1,7 @@
 #include "models/fold_batchnorm.h"
 
+#include "models/autocast_scope.h"
+
 namespace dtcl::models {
 namespace {
 
@@ -64,8 +66,13 @@ torch::Tensor conv_bn_folded(const torch::nn::Conv2dImpl& conv,
   const auto format = x.is_contiguous(torch::MemoryFormat::ChannelsLast) && x.size(1) > 1
                           ? torch::MemoryFormat::ChannelsLast
                           : torch::MemoryFormat::Contiguous;
-  const auto weight = (conv.weight * scale.view({out, 1, 1, 1})).contiguous(format);
-  return run_conv(x, weight, bias, geometry.stride(), pad, geometry.dilation(), geometry.groups());
+  // Under the CPU autocast (train.precision bf16) the convolution runs in
+  // its dtype, as at::conv2d would: the input and the folded weight and bias
+  // cast (differentiably: the fp32 weights get the gradient).
+  const auto dtype = x.is_cpu() ? cpu_autocast_dtype_or(x.scalar_type()) : x.scalar_type();
+  const auto weight = (conv.weight * scale.view({out, 1, 1, 1})).to(dtype).contiguous(format);
+  return run_conv(x.to(dtype), weight, bias.to(dtype), geometry.stride(), pad, geometry.dilation(),
+                  geometry.groups());
 }
 
 FoldedConv fold_conv_bn(const torch::nn::Conv2dImpl& conv, const torch::nn::BatchNorm2dImpl& bn,

@@ -22,6 +22,7 @@ MapPredictions forward_with_history(DTCLMapper& model, const data::Batch& batch,
     for (int64_t k = K - 1; k >= 0; --k) {
       ForwardOptions hfo;
       hfo.one_to_many = 0;
+      hfo.autocast_backbone = current_opts.autocast_backbone;  // MapTR's fp16 covers them too
       if (fusion && prev.bev.defined() && batch.history2current_se2.defined()) {
         // history[k+1] → history[k] = (history[k] → current)⁻¹ · (history[k+1] → current).
         auto a = batch.history2current_se2.select(1, k);

@@ -1,5 +1,6 @@
 #include "train/map_task.h"
 
+#include "core/cpu_features.h"
 #include "core/error.h"
 #include "core/io/atomic_file.h"
 #include "core/log.h"
@@ -30,6 +31,12 @@ MapTask::MapTask(const ExperimentConfig& cfg, const c10::Device& device, MapTask
       device_(device),
       opts_(std::move(opts)),
       ahead_([this](const BatchRequest& r) { return build_batch(r); }) {
+  DTCL_CHECK(cfg_.train.precision == TrainPrecision::kFp32 ||
+                 (device_.is_cpu() && cpu_has_flag("avx512_bf16")),
+             ErrorKind::kUsage, "train.precision",
+             "bf16 trains the backbone in bfloat16 on a CPU with AVX-512 BF16 (avx512_bf16 in "
+             "/proc/cpuinfo); ",
+             device_.is_cpu() ? "this CPU has none" : "on CUDA use train.amp", ", use fp32");
   train_ds_ = data::make_dataset(cfg_.data, cfg_.data.train_split);
   DTCL_CHECK(train_ds_->size() > 0, ErrorKind::kData, cfg_.data.root, "training split '",
              cfg_.data.train_split, "' has no samples");
@@ -89,7 +96,8 @@ LossTerms MapTask::forward_loss(size_t micro, const StepCounts& counts) {
   models::ForwardOptions fo;
   fo.augment_seed = staged_[micro].augment_seed;
   fo.keep_backbone_input = recorder_ != nullptr;
-  fo.autocast_backbone = cfg_.train.amp && cfg_.train.amp_scope == AmpScope::kBackboneNeck;
+  fo.autocast_backbone = (cfg_.train.amp && cfg_.train.amp_scope == AmpScope::kBackboneNeck) ||
+                         cfg_.train.precision == TrainPrecision::kBf16;
   std::vector<models::MapPredictions> hist;
   const bool want_history = losses_read_history(cfg_);
   const models::MapPredictions pred =

@@ -27,6 +27,16 @@ enum class AmpScope {
 DTCL_CONFIG_ENUM(AmpScope, {AmpScope::kBackboneNeck, "backbone_neck"},
                  {AmpScope::kForward, "forward"})
 
+/// What the backbone and neck compute in on a CPU (train.precision).
+enum class TrainPrecision {
+  kFp32,
+  /// CPU autocast to bfloat16 over the backbone and neck (the scope of
+  /// MapTR's fp16), fp32 master weights, fp32 features onwards; needs AVX-512
+  /// BF16.
+  kBf16,
+};
+DTCL_CONFIG_ENUM(TrainPrecision, {TrainPrecision::kFp32, "fp32"}, {TrainPrecision::kBf16, "bf16"})
+
 struct OptimizerConfig {
   double lr = 3e-4;
   double weight_decay = 0.01;
@@ -124,6 +134,7 @@ struct TrainConfig {
   double clip_grad_norm = 35.0;  ///< global L2 norm; 0 = off
   bool amp = false;              ///< mixed precision (CUDA only)
   AmpScope amp_scope = AmpScope::kBackboneNeck;
+  TrainPrecision precision = TrainPrecision::kFp32;  ///< the CPU's counterpart of amp
   bool deterministic = false;
   int eval_interval = 2;           ///< evaluate every N epochs (0 = only at the end)
   int log_interval = 10;           ///< metrics.jsonl / TensorBoard every N steps
@@ -147,6 +158,8 @@ struct TrainConfig {
     v("clip_grad_norm", clip_grad_norm, "global L2 gradient-norm clip (0 = off)");
     v("amp", amp, "mixed precision on CUDA");
     v("amp_scope", amp_scope, "what amp autocasts: backbone_neck (MapTR) | forward");
+    v("precision", precision,
+      "fp32 | bf16: the backbone and neck in bfloat16 on a CPU with AVX-512 BF16");
     v("deterministic", deterministic, "deterministic algorithms and seeded order");
     v("eval_interval", eval_interval, "evaluate every N epochs (0 = only at the end)");
     v("log_interval", log_interval, "log every N optimiser steps");
@@ -172,6 +185,8 @@ struct TrainConfig {
     config::require(time_budget_minutes >= 0, k / "time_budget_minutes", "must be >= 0, got ",
                     time_budget_minutes);
     config::require(max_iters >= 0, k / "max_iters", "must be >= 0, got ", max_iters);
+    config::require(precision == TrainPrecision::kFp32 || !amp, k / "precision",
+                    "bf16 is the CPU's mixed precision; train.amp is CUDA's: set one of them");
     config::require(dist_timeout_s >= 1, k / "dist_timeout_s", "must be >= 1, got ",
                     dist_timeout_s);
   }

@@ -5,12 +5,15 @@
 // (norm_eval, frozen stem + layer1), with the decoder's attention dropout, and
 // with the joint self-attention over one-to-one + one-to-many queries (VPPSM
 // on). The steps are SGD so that each loss also pins the previous gradients.
+// Also train.precision bf16 against fp32.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <string>
 #include <vector>
 
+#include "core/cpu_features.h"
+#include "core/error.h"
 #include "synth/synth_dataset.h"
 #include "synth_test_options.h"
 #include "test_paths.h"
@@ -52,7 +55,12 @@ void expect_same_losses(const std::vector<std::string>& sets) {
   ASSERT_EQ(fast.size(), plain.size());
   for (size_t i = 0; i < fast.size(); ++i) {
     ASSERT_TRUE(std::isfinite(plain[i])) << "step " << i;
-    EXPECT_NEAR(fast[i], plain[i], 1e-5 * std::abs(plain[i])) << "step " << i;
+    // Step 0 compares one forward; each SGD step after it (lr 0.05) carries
+    // the previous steps' rounding differences on in the weights (the joint
+    // hybrid case with VPPSM: 0 at step 0, 6.5e-8 at step 1, 1.3e-5 at step 2
+    // since the tile products run through per-matrix BLAS calls).
+    const double tol = i == 0 ? 1e-5 : 3e-5;
+    EXPECT_NEAR(fast[i], plain[i], tol * std::abs(plain[i])) << "step " << i;
   }
   // The steps train: the losses are not all one value.
   EXPECT_NE(plain.front(), plain.back());
@@ -82,6 +90,35 @@ TEST(FastPaths, AttentionDropoutDrawsTheSameMasks) {
 TEST(FastPaths, JointHybridAttentionLossesMatchThePlainFormula) {
   expect_same_losses({"model.decoder.decoupled_self_attention=false", "model.hybrid.num_queries=20",
                       "loss.one2many.enabled=true", "loss.one2many.repeats=2"});
+}
+
+// train.precision bf16: the backbone and neck in bfloat16 (CPU autocast,
+// the folded convolutions cast alike), fp32 master weights. The losses move
+// by bfloat16's rounding (8 bits of mantissa) — close to fp32's, not equal.
+TEST(Bf16Training, LossesCloseToFp32AndNotEqual) {
+  if (!cpu_has_flag("avx512_bf16")) GTEST_SKIP() << "this CPU has no AVX-512 BF16";
+  const std::vector<double> fp32 = step_losses(kMapTRBackbone, true);
+  const std::vector<double> bf16 =
+      step_losses(with(kMapTRBackbone, {"train.precision=bf16"}), true);
+  ASSERT_EQ(fp32.size(), bf16.size());
+  bool any_differs = false;
+  for (size_t i = 0; i < fp32.size(); ++i) {
+    ASSERT_TRUE(std::isfinite(bf16[i])) << "step " << i;
+    EXPECT_NEAR(bf16[i], fp32[i], 2e-2 * std::abs(fp32[i])) << "step " << i;
+    any_differs = any_differs || bf16[i] != fp32[i];
+  }
+  EXPECT_TRUE(any_differs) << "bf16 gave fp32's losses to the bit: the autocast did not run";
+}
+
+TEST(Bf16Training, AmpAndBf16TogetherAreRefusedByName) {
+  try {
+    load_experiment(world_root() + "/config.yaml", {"train.amp=true", "train.precision=bf16"});
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("train.precision"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("set one of them"), std::string::npos) << msg;
+  }
 }
 
 }  // namespace
