@@ -149,7 +149,8 @@ int run(int argc, char** argv) {
     record_ops(timed);
     std::vector<dtcl::models::MapPredictions> hist;
     const auto pred = dtcl::models::forward_with_history(
-        model, task.batch(), dtcl::train::losses_read_history(cfg) ? &hist : nullptr);
+        model, task.batch(), dtcl::train::losses_read_history(cfg) ? &hist : nullptr,
+        dtcl::train::training_forward_options(cfg));
     ph.forward = t.lap();
     auto terms = criterion(pred, hist, task.batch());
     ph.loss = t.lap();

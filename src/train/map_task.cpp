@@ -26,6 +26,13 @@ losses::CriterionOptions criterion_options(const ExperimentConfig& cfg) {
   return co;
 }
 
+models::ForwardOptions training_forward_options(const ExperimentConfig& cfg) {
+  models::ForwardOptions fo;
+  fo.autocast_backbone = (cfg.train.amp && cfg.train.amp_scope == AmpScope::kBackboneNeck) ||
+                         cfg.train.precision == TrainPrecision::kBf16;
+  return fo;
+}
+
 MapTask::MapTask(const ExperimentConfig& cfg, const c10::Device& device, MapTaskOptions opts)
     : cfg_(cfg),
       device_(device),
@@ -93,11 +100,9 @@ LossTerms MapTask::forward_loss(size_t micro, const StepCounts& counts) {
   const auto norm = losses::StepNormalisers::of_step(
       losses::NormaliserCounts::from_vector(counts.local),
       losses::NormaliserCounts::from_vector(counts.global), counts.world_size);
-  models::ForwardOptions fo;
+  models::ForwardOptions fo = training_forward_options(cfg_);
   fo.augment_seed = staged_[micro].augment_seed;
   fo.keep_backbone_input = recorder_ != nullptr;
-  fo.autocast_backbone = (cfg_.train.amp && cfg_.train.amp_scope == AmpScope::kBackboneNeck) ||
-                         cfg_.train.precision == TrainPrecision::kBf16;
   std::vector<models::MapPredictions> hist;
   const bool want_history = losses_read_history(cfg_);
   const models::MapPredictions pred =

@@ -32,6 +32,11 @@ namespace dtcl::train {
 /// the class count, the query counts).
 losses::CriterionOptions criterion_options(const ExperimentConfig& cfg);
 
+/// The training forward's options that come from the config (today the
+/// backbone autocast: train.amp with amp_scope backbone_neck, or
+/// train.precision bf16); the per-step fields stay default.
+models::ForwardOptions training_forward_options(const ExperimentConfig& cfg);
+
 struct MapTaskOptions {
   std::string results_dir;  ///< "" = write no results file
   std::string config_hash;
