@@ -25,3 +25,16 @@ dtcl_add_test(dtcl_losses_tests DIR losses PCH torch DEPS dtcl_losses)
 dtcl_add_test(dtcl_train_tests  DIR train PCH torch  DEPS dtcl_train dtcl_synth)
 dtcl_add_test(dtcl_vis_tests    DIR vis PCH none    DEPS dtcl_vis)
 dtcl_add_test(dtcl_cli_tests    DIR cli PCH none    DEPS dtcl_cli)
+
+# The include graph of src/ against the layer table (tools/check_layers.py):
+# no include points to a higher or sibling layer, no cycle inside a layer.
+find_program(DTCL_PYTHON3 NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(NOT DTCL_PYTHON3)
+  find_program(DTCL_PYTHON3 NAMES python3)
+endif()
+if(DTCL_PYTHON3)
+  add_test(NAME layers COMMAND ${DTCL_PYTHON3} ${PROJECT_SOURCE_DIR}/tools/check_layers.py
+                               --src ${PROJECT_SOURCE_DIR}/src)
+  add_test(NAME layers_self_test COMMAND ${DTCL_PYTHON3}
+                                         ${PROJECT_SOURCE_DIR}/tools/check_layers.py --self-test)
+endif()

@@ -5,7 +5,7 @@
 #include <vector>
 
 #include "core/config/schema.h"
-#include "data/av2/av2_config.h"
+#include "data/av2_config.h"
 
 namespace dtcl::data {
 

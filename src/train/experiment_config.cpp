@@ -1,15 +1,8 @@
 #include "train/experiment_config.h"
 
 #include "core/io/atomic_file.h"
-#include "train/method_rules.h"
 
 namespace dtcl::train {
-
-void ExperimentConfig::validate(const config::Key& k) const {
-  config::require(static_cast<int>(data.classes.size()) >= 1, k / "data" / "classes",
-                  "needs at least one class");
-  check_method_rules(*this, k);
-}
 
 ResolvedConfig load_experiment(const std::string& file, const std::vector<std::string>& overrides) {
   ResolvedConfig rc;

@@ -38,6 +38,8 @@ struct ExperimentConfig {
     v("train", train, "training");
     v("eval", eval, "evaluation");
   }
+  /// The whole-config checks: at least one class, then the method rules
+  /// (train/method_rules.h; defined in method_rules.cpp).
   void validate(const config::Key& k) const;
 };
 

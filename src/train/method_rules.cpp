@@ -156,4 +156,13 @@ void check_method_rules(const ExperimentConfig& c, const config::Key& k) {
           " weights (one per decoder layer, model.num_decoder_layers), got ", lw.size());
 }
 
+// Defined here, beside the rules it runs: the config is one struct, its
+// cross-section rules one concept, and experiment_config.cpp (loading,
+// writing) does not include this file.
+void ExperimentConfig::validate(const config::Key& k) const {
+  config::require(static_cast<int>(data.classes.size()) >= 1, k / "data" / "classes",
+                  "needs at least one class");
+  check_method_rules(*this, k);
+}
+
 }  // namespace dtcl::train
