@@ -1,5 +1,8 @@
 #include "models/bev_former_encoder.h"
 
+#include "data/model_data_spec.h"
+#include "models/model_config.h"
+
 namespace dtcl::models {
 
 namespace nn = torch::nn;
@@ -116,6 +119,44 @@ torch::Tensor BevFormerEncoderImpl::forward(const std::vector<torch::Tensor>& fe
     x = layer->as<BevFormerLayerImpl>()->forward(x, pos, value, shapes, starts, proj);
   }
   return x;
+}
+
+namespace {
+
+// The settings GKT and BEVFormer share (BevEncoderConfig).
+BevFormerEncoderOptions encoder_options(const BevEncoderConfig& e, int64_t embed_dims,
+                                        int64_t num_levels, const data::ModelDataSpec& data) {
+  return BevFormerEncoderOptions(embed_dims, data.bev_h, data.bev_w, data.pc_range)
+      .z_range(e.z_range)
+      .num_layers(e.num_layers)
+      .num_points_in_pillar(e.num_points_in_pillar)
+      .num_levels(num_levels)
+      .num_cams(data.num_cams)
+      .ffn_dims(e.ffn_dims)
+      .dropout(e.dropout)
+      .use_can_bus(e.use_can_bus)
+      .tsa_heads(e.tsa_heads)
+      .tsa_points(e.tsa_points);
+}
+
+}  // namespace
+
+BevFormerEncoderOptions BevFormerEncoderOptions::from(const GktConfig& g, int64_t embed_dims,
+                                                      int64_t num_levels,
+                                                      const data::ModelDataSpec& data) {
+  return encoder_options(g, embed_dims, num_levels, data)
+      .sampling(SamplingKind::kGkt)
+      .kernel_h(g.kernel[0])
+      .kernel_w(g.kernel[1]);
+}
+
+BevFormerEncoderOptions BevFormerEncoderOptions::from(const BevFormerConfig& b, int64_t embed_dims,
+                                                      int64_t num_levels,
+                                                      const data::ModelDataSpec& data) {
+  return encoder_options(b, embed_dims, num_levels, data)
+      .sampling(SamplingKind::kDeformable)
+      .deform_heads(b.deform_heads)
+      .deform_points(b.deform_points);
 }
 
 }  // namespace dtcl::models

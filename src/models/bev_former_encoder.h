@@ -15,12 +15,26 @@
 #include "models/deformable_attention.h"
 #include "models/spatial_cross_attention.h"
 
+namespace dtcl::data {
+struct ModelDataSpec;
+}
+
 namespace dtcl::models {
+
+struct GktConfig;
+struct BevFormerConfig;
 
 struct BevFormerEncoderOptions {
   BevFormerEncoderOptions(int64_t embed_dims, int64_t bev_h, int64_t bev_w,
                           std::vector<double> pc_range)
       : embed_dims_(embed_dims), bev_h_(bev_h), bev_w_(bev_w), pc_range_(std::move(pc_range)) {}
+  /// The GKT encoder of `model.view_transformer.gkt` (or the BEVFormer one
+  /// of `.bevformer`) at `embed_dims` channels over `num_levels` FPN levels,
+  /// on the data's BEV grid, range and cameras.
+  static BevFormerEncoderOptions from(const GktConfig& gkt, int64_t embed_dims, int64_t num_levels,
+                                      const data::ModelDataSpec& data);
+  static BevFormerEncoderOptions from(const BevFormerConfig& bevformer, int64_t embed_dims,
+                                      int64_t num_levels, const data::ModelDataSpec& data);
   TORCH_ARG(int64_t, embed_dims);
   TORCH_ARG(int64_t, bev_h);
   TORCH_ARG(int64_t, bev_w);

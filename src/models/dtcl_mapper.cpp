@@ -11,110 +11,70 @@ namespace dtcl::models {
 
 namespace nn = torch::nn;
 
-// Kept as one constructor (84 lines): the order of register_module calls is
-// the order of the parameters (checkpoints, optimiser groups) and of the
-// seeded initialisation, so the modules are built in one visible sequence.
+// The order of the register_module calls is the order of the parameters
+// (checkpoints, optimiser groups) and of the seeded initialisation: the
+// modules are built in this one visible sequence.
 DTCLMapperImpl::DTCLMapperImpl(const DTCLMapperOptions& options) : options_(options) {
   const ModelConfig& m = options.model();
-  const auto& vt = m.view_transformer;
-  const int64_t C = m.embed_dims, P = m.num_points_per_line;
-  const int64_t I = m.num_queries + m.hybrid.num_queries;
-  TORCH_CHECK(options.pc_range().size() == 4, "DTCLMapper: expected pc_range of 4 values");
-  // Stages past the last one the FPN reads are not built: they would be
-  // parameters no loss reaches.
-  const int stages =
-      1 + *std::max_element(m.backbone.out_indices.begin(), m.backbone.out_indices.end());
-  backbone = register_module("backbone",
-                             ResNet(ResNetOptions(m.backbone.depth)
-                                        .num_stages(stages)
-                                        .base_width(m.backbone.base_width)
-                                        .out_indices(m.backbone.out_indices)
-                                        .frozen_stages(m.backbone.frozen_stages)
-                                        .norm_eval(m.backbone.norm_eval)
-                                        .fold_frozen_batchnorm(m.backbone.fold_frozen_batchnorm)));
-  neck = register_module("neck",
-                         Fpn(FpnOptions(backbone->out_channels(), C).num_outs(m.fpn_out_levels)));
-  if (vt.kind == ViewTransformerKind::kLss) {
-    const LssConfig& l = vt.lss;
-    lss = register_module("lss",
-                          Lss(LssOptions(C, options.bev_h(), options.bev_w(), options.pc_range())
-                                  .dbound(l.dbound)
-                                  .z_range(l.z_range)
-                                  .downsample(l.downsample)
-                                  .aspp_mid(l.aspp_mid)
-                                  .truncate_voxel_index(l.voxel_trunc)
-                                  .geometry(l.geometry)));
-  } else {
-    const BevEncoderConfig& e = vt.encoder();
-    const bool gkt = vt.kind == ViewTransformerKind::kGkt;
-    encoder = register_module(
-        "encoder",
-        BevFormerEncoder(
-            BevFormerEncoderOptions(C, options.bev_h(), options.bev_w(), options.pc_range())
-                .z_range(e.z_range)
-                .num_layers(e.num_layers)
-                .num_points_in_pillar(e.num_points_in_pillar)
-                .num_levels(m.fpn_out_levels)
-                .num_cams(options.num_cams())
-                .ffn_dims(e.ffn_dims)
-                .dropout(e.dropout)
-                .use_can_bus(e.use_can_bus)
-                .sampling(gkt ? SamplingKind::kGkt : SamplingKind::kDeformable)
-                .kernel_h(vt.gkt.kernel[0])
-                .kernel_w(vt.gkt.kernel[1])
-                .tsa_heads(e.tsa_heads)
-                .tsa_points(e.tsa_points)
-                .deform_heads(vt.bevformer.deform_heads)
-                .deform_points(vt.bevformer.deform_points)));
-  }
+  const data::ModelDataSpec& d = options.data();
+  TORCH_CHECK(d.pc_range.size() == 4, "DTCLMapper: expected pc_range of 4 values");
+  backbone = register_module("backbone", ResNet(ResNetOptions::from(m.backbone)));
+  neck = register_module(
+      "neck", Fpn(FpnOptions(backbone->out_channels(), m.embed_dims).num_outs(m.fpn_out_levels)));
+  register_view_transformer();
   if (m.fusion.kind != TemporalFusionKind::kNone) {
     fusion = register_module(
-        "fusion", TemporalFusion(
-                      TemporalFusionOptions(C, options.bev_h(), options.bev_w(), options.pc_range())
-                          .gru(m.fusion.kind == TemporalFusionKind::kGru)
-                          .num_heads(m.fusion.num_heads)
-                          .num_points(m.fusion.num_points)
-                          .dropout(m.fusion.dropout)));
+        "fusion", TemporalFusion(TemporalFusionOptions::from(m.fusion, m.embed_dims, d)));
   }
-  if (m.vppsm.enabled) {
-    vppsm = register_module("vppsm", Vppsm(VppsmOptions(C, m.num_queries, P, options.num_classes())
-                                               .num_o2m_instances(m.hybrid.num_queries)
-                                               .trunk_width(m.vppsm.trunk_width)
-                                               .head_channels(m.vppsm.head_channels)
-                                               .position_encoding(m.vppsm.position_encoding)
-                                               .weight_module(m.vppsm.weight_module)
-                                               .principal_axis_order(m.vppsm.point_order ==
-                                                                     PointOrder::kPrincipalAxis)));
-    query_embedding = register_module("query_embedding", nn::Embedding(I * P, C));
-  } else {
-    instance_embedding = register_module("instance_embedding", nn::Embedding(I, 2 * C));
-    pts_embedding = register_module("pts_embedding", nn::Embedding(P, 2 * C));
-    reference_points = register_module("reference_points", Linear(C, 2));
-    torch::NoGradGuard ng;
-    nn::init::xavier_uniform_(reference_points->weight);
-    nn::init::zeros_(reference_points->bias);
-  }
-  decoder =
-      register_module("decoder", MapDecoder(MapDecoderOptions(C, options.num_classes())
-                                                .num_layers(m.num_decoder_layers)
-                                                .points_per_instance(P)
-                                                .num_heads(m.decoder.num_heads)
-                                                .num_points(m.decoder.num_points)
-                                                .ffn_dims(m.decoder.ffn_dims)
-                                                .dropout(m.decoder.dropout)
-                                                .decoupled(m.decoder.decoupled_self_attention)
-                                                .attention_impl(m.decoder.memory_efficient_attention
-                                                                    ? ops::KernelImpl::kAuto
-                                                                    : ops::KernelImpl::kReference)
-                                                .contrastive_dims(m.contrastive_dims)));
+  register_queries();
+  decoder = register_module("decoder", MapDecoder(MapDecoderOptions::from(m, d.num_classes)));
   // Registered last, so that switching them on leaves the parameter order
   // and the seeded initialisation of every other module unchanged.
   if (m.aux_seg.bev) {
-    seg_head = register_module("seg_head", SegHead(SegHeadOptions(C, m.aux_seg.classes)));
+    seg_head =
+        register_module("seg_head", SegHead(SegHeadOptions(m.embed_dims, m.aux_seg.classes)));
   }
   if (m.aux_seg.pv) {
-    pv_seg_head = register_module("pv_seg_head", SegHead(SegHeadOptions(C, m.aux_seg.classes)));
+    pv_seg_head =
+        register_module("pv_seg_head", SegHead(SegHeadOptions(m.embed_dims, m.aux_seg.classes)));
   }
+}
+
+void DTCLMapperImpl::register_view_transformer() {
+  const ModelConfig& m = options_.model();
+  const ViewTransformerConfig& vt = m.view_transformer;
+  const data::ModelDataSpec& d = options_.data();
+  const int64_t C = m.embed_dims, levels = m.fpn_out_levels;
+  switch (vt.kind) {
+    case ViewTransformerKind::kLss:
+      lss = register_module("lss", Lss(LssOptions::from(vt.lss, C, d)));
+      break;
+    case ViewTransformerKind::kGkt:
+      encoder = register_module(
+          "encoder", BevFormerEncoder(BevFormerEncoderOptions::from(vt.gkt, C, levels, d)));
+      break;
+    case ViewTransformerKind::kBevFormer:
+      encoder = register_module(
+          "encoder", BevFormerEncoder(BevFormerEncoderOptions::from(vt.bevformer, C, levels, d)));
+      break;
+  }
+}
+
+void DTCLMapperImpl::register_queries() {
+  const ModelConfig& m = options_.model();
+  const int64_t C = m.embed_dims, P = m.num_points_per_line;
+  const int64_t I = m.num_queries + m.hybrid.num_queries;
+  if (m.vppsm.enabled) {
+    vppsm = register_module("vppsm", Vppsm(VppsmOptions::from(m, options_.data().num_classes)));
+    query_embedding = register_module("query_embedding", nn::Embedding(I * P, C));
+    return;
+  }
+  instance_embedding = register_module("instance_embedding", nn::Embedding(I, 2 * C));
+  pts_embedding = register_module("pts_embedding", nn::Embedding(P, 2 * C));
+  reference_points = register_module("reference_points", Linear(C, 2));
+  torch::NoGradGuard ng;
+  nn::init::xavier_uniform_(reference_points->weight);
+  nn::init::zeros_(reference_points->bias);
 }
 
 MapPredictions DTCLMapperImpl::forward(const CameraInputs& frame, const ForwardOptions& opts) {
@@ -126,19 +86,14 @@ MapPredictions DTCLMapperImpl::forward(const CameraInputs& frame, const ForwardO
   const int64_t B = images.size(0), N = images.size(1), img_h = images.size(3),
                 img_w = images.size(4);
   const int64_t C = m.embed_dims, P = m.num_points_per_line, Q = m.num_queries;
-  const int64_t Hb = options_.bev_h(), Wb = options_.bev_w();
+  const int64_t Hb = options_.data().bev_h, Wb = options_.data().bev_w;
 
   // GridMask: one draw for every camera of every sample (MapTR masks the
   // [B·N, C, H, W] stack at once), in training only.
   at::Tensor flat = images.flatten(0, 1);
   if (m.grid_mask.enabled && is_training()) {
-    GridMaskOptions g;
-    g.enabled = true;
-    g.prob = m.grid_mask.prob;
-    g.ratio = m.grid_mask.ratio;
-    g.mode = m.grid_mask.mode;
     std::mt19937_64 rng(opts.augment_seed);
-    flat = apply_grid_mask(flat, rng, g);
+    flat = apply_grid_mask(flat, rng, GridMaskOptions::from(m.grid_mask));
   }
   MapPredictions out;
   if (opts.keep_backbone_input) out.backbone_images = flat.detach().view_as(images);
@@ -180,7 +135,7 @@ MapPredictions DTCLMapperImpl::forward(const CameraInputs& frame, const ForwardO
   const int64_t I = Q + (o2m ? m.hybrid.num_queries : 0);
   torch::Tensor query, query_pos, ref;
   if (vppsm) {
-    auto v = vppsm->forward(bev, options_.pc_range(), o2m);
+    auto v = vppsm->forward(bev, options_.data().pc_range, o2m);
     out.instance_maps = v.instance_maps;
     out.semantic_logits = v.semantic_logits;
     if (m.vppsm.weight_module) out.weighted_instance_maps = v.o2o.scores;
@@ -219,11 +174,7 @@ DTCLMapper build_model(const ModelConfig& model, const data::ModelDataSpec& data
   DTCL_CHECK(model.num_points_per_line <= cells, ErrorKind::kConfig, "model.num_points_per_line",
              "must be <= the BEV cells (data.bev_h x data.bev_w = ", cells,
              ") for the VPPSM top-k, got ", model.num_points_per_line);
-  DTCLMapper net(DTCLMapperOptions(model, data.pc_range, data.num_classes)
-                     .bev_h(data.bev_h)
-                     .bev_w(data.bev_w)
-                     .num_cams(data.num_cams));
-  return net;
+  return DTCLMapper(DTCLMapperOptions(model, data));
 }
 
 std::pair<int64_t, int64_t> count_parameters(const torch::nn::Module& m) {

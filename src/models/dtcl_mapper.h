@@ -52,18 +52,17 @@ struct ForwardOptions {
   bool autocast_backbone = false;
 };
 
+/// The `model:` section this model is built from and the facts of the data
+/// it is built for. Each module takes its options from its own part of the
+/// section (ResNetOptions::from(model.backbone), LssOptions::from(
+/// model.view_transformer.lss, ...), ...).
 struct DTCLMapperOptions {
-  DTCLMapperOptions(ModelConfig model, std::vector<double> pc_range, int64_t num_classes)
-      : model_(std::move(model)), pc_range_(std::move(pc_range)), num_classes_(num_classes) {}
+  DTCLMapperOptions(ModelConfig model, data::ModelDataSpec data)
+      : model_(std::move(model)), data_(std::move(data)) {}
   TORCH_ARG(ModelConfig, model);
-  /// Model-frame range [xmin, ymin, xmax, ymax] metres (data.pc_range).
-  TORCH_ARG(std::vector<double>, pc_range);
-  TORCH_ARG(int64_t, num_classes);
-  /// BEV grid rows (↔ y) and columns (↔ x) (data.bev_h, data.bev_w).
-  TORCH_ARG(int64_t, bev_h) = 200;
-  TORCH_ARG(int64_t, bev_w) = 100;
-  /// Cameras (camera embeddings of the BEVFormer encoder).
-  TORCH_ARG(int64_t, num_cams) = 6;
+  /// Model-frame range, class count, BEV grid (data.bev_h × data.bev_w) and
+  /// cameras (the BEVFormer encoder's camera embeddings).
+  TORCH_ARG(data::ModelDataSpec, data);
 };
 
 class DTCLMapperImpl : public torch::nn::Module {
@@ -96,6 +95,11 @@ class DTCLMapperImpl : public torch::nn::Module {
   SegHead seg_head{nullptr}, pv_seg_head{nullptr};
 
  private:
+  /// The view transformer of model.view_transformer.kind (lss or encoder).
+  void register_view_transformer();
+  /// The queries: VPPSM and its content embedding, or MapTR's learned ones.
+  void register_queries();
+
   DTCLMapperOptions options_;
 };
 TORCH_MODULE(DTCLMapper);

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include "models/model_config.h"
+
 namespace dtcl::models {
 namespace {
 
@@ -64,6 +66,15 @@ at::Tensor apply_grid_mask(const at::Tensor& images, std::mt19937_64& rng,
   const GridMaskDraw d = draw_grid_mask(rng, h, opt);
   if (!d.apply) return images;
   return images * grid_mask(h, w, d, opt).to(images.options());
+}
+
+GridMaskOptions GridMaskOptions::from(const GridMaskConfig& c) {
+  GridMaskOptions g;
+  g.enabled = c.enabled;
+  g.prob = c.prob;
+  g.ratio = c.ratio;
+  g.mode = c.mode;
+  return g;
 }
 
 }  // namespace dtcl::models

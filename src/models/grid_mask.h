@@ -21,7 +21,11 @@
 
 namespace dtcl::models {
 
+struct GridMaskConfig;
+
 struct GridMaskOptions {
+  /// The GridMask of `model.grid_mask` (rows and columns both striped).
+  static GridMaskOptions from(const GridMaskConfig& grid_mask);
   bool enabled = false;
   double prob = 0.7;   ///< chance a forward is masked
   double ratio = 0.5;  ///< stripe width l = clamp(int(d·ratio + 0.5), 1, d − 1)

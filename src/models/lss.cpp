@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "data/model_data_spec.h"
 #include "models/blocks.h"
 #include "models/resnet.h"
 #include "ops/bev_pool.h"
@@ -222,6 +223,17 @@ LssOutput LssImpl::forward(const torch::Tensor& feats, const LssCameraInputs& ca
   out.bev = downsample->forward(bev);
   out.depth = depth.view({B, N, D, h, w});
   return out;
+}
+
+LssOptions LssOptions::from(const LssConfig& l, int64_t embed_dims,
+                            const data::ModelDataSpec& data) {
+  return LssOptions(embed_dims, data.bev_h, data.bev_w, data.pc_range)
+      .dbound(l.dbound)
+      .z_range(l.z_range)
+      .downsample(l.downsample)
+      .aspp_mid(l.aspp_mid)
+      .truncate_voxel_index(l.voxel_trunc)
+      .geometry(l.geometry);
 }
 
 }  // namespace dtcl::models

@@ -27,6 +27,10 @@
 #include "models/model_config.h"
 #include "ops/kernel_impl.h"
 
+namespace dtcl::data {
+struct ModelDataSpec;
+}
+
 namespace dtcl::models {
 
 /// Integer voxel (x, y, z) of points [..., 3] metres: (pts − lo) / cell
@@ -38,6 +42,9 @@ torch::Tensor lss_voxel_index(const torch::Tensor& pts, const torch::Tensor& lo,
 struct LssOptions {
   LssOptions(int64_t embed_dims, int64_t bev_h, int64_t bev_w, std::vector<double> pc_range)
       : embed_dims_(embed_dims), bev_h_(bev_h), bev_w_(bev_w), pc_range_(std::move(pc_range)) {}
+  /// `model.view_transformer.lss` at `embed_dims` channels on the data's
+  /// BEV grid and range.
+  static LssOptions from(const LssConfig& lss, int64_t embed_dims, const data::ModelDataSpec& data);
   TORCH_ARG(int64_t, embed_dims);
   TORCH_ARG(int64_t, bev_h);
   TORCH_ARG(int64_t, bev_w);

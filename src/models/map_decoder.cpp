@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "models/blocks.h"
+#include "models/model_config.h"
 
 namespace dtcl::models {
 
@@ -79,6 +80,21 @@ MapDecoderOutput MapDecoderImpl::forward(const torch::Tensor& query, const torch
     out.embeddings = contrastive_head->forward(inst);
   }
   return out;
+}
+
+MapDecoderOptions MapDecoderOptions::from(const ModelConfig& m, int64_t num_classes) {
+  const DecoderConfig& d = m.decoder;
+  return MapDecoderOptions(m.embed_dims, num_classes)
+      .num_layers(m.num_decoder_layers)
+      .points_per_instance(m.num_points_per_line)
+      .num_heads(d.num_heads)
+      .num_points(d.num_points)
+      .ffn_dims(d.ffn_dims)
+      .dropout(d.dropout)
+      .decoupled(d.decoupled_self_attention)
+      .attention_impl(d.memory_efficient_attention ? ops::KernelImpl::kAuto
+                                                   : ops::KernelImpl::kReference)
+      .contrastive_dims(m.contrastive_dims);
 }
 
 }  // namespace dtcl::models

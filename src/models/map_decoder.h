@@ -14,9 +14,15 @@
 
 namespace dtcl::models {
 
+struct ModelConfig;
+
 struct MapDecoderOptions {
   MapDecoderOptions(int64_t embed_dims, int64_t num_classes)
       : embed_dims_(embed_dims), num_classes_(num_classes) {}
+  /// The decoder of `model.decoder` with the model's embed_dims,
+  /// num_decoder_layers, num_points_per_line and contrastive_dims, for
+  /// `num_classes`.
+  static MapDecoderOptions from(const ModelConfig& model, int64_t num_classes);
   TORCH_ARG(int64_t, embed_dims);
   TORCH_ARG(int64_t, num_classes);
   TORCH_ARG(int64_t, num_layers) = 6;

@@ -1,5 +1,9 @@
 #include "models/resnet.h"
 
+#include <algorithm>
+
+#include "models/model_config.h"
+
 namespace dtcl::models {
 namespace {
 
@@ -216,6 +220,17 @@ std::vector<torch::Tensor> ResNetImpl::forward(const torch::Tensor& x) {
     }
   }
   return out;
+}
+
+ResNetOptions ResNetOptions::from(const BackboneConfig& b) {
+  const int stages = 1 + *std::max_element(b.out_indices.begin(), b.out_indices.end());
+  return ResNetOptions(b.depth)
+      .num_stages(stages)
+      .base_width(b.base_width)
+      .out_indices(b.out_indices)
+      .frozen_stages(b.frozen_stages)
+      .norm_eval(b.norm_eval)
+      .fold_frozen_batchnorm(b.fold_frozen_batchnorm);
 }
 
 }  // namespace dtcl::models

@@ -17,6 +17,8 @@
 
 namespace dtcl::models {
 
+struct BackboneConfig;
+
 /// The stem's 3x3 stride-2 max pooling (padding 1): torch::max_pool2d, bit
 /// for bit in output and gradient, run in the memory layout whose CPU kernel
 /// is faster; the result keeps the input's layout.
@@ -24,6 +26,9 @@ torch::Tensor stem_max_pool(const torch::Tensor& y);
 
 struct ResNetOptions {
   explicit ResNetOptions(int depth = 50) : depth_(depth) {}
+  /// The image backbone of `model.backbone`: only the stages up to the last
+  /// of out_indices are built (later ones would be parameters no loss reaches).
+  static ResNetOptions from(const BackboneConfig& backbone);
   /// 18 | 34 (BasicBlock) or 50 (Bottleneck). Fixed after construction.
   TORCH_ARG(int, depth);
   /// Width of the stem and of layer1 (64 in torchvision); stage k has

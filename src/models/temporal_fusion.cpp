@@ -1,6 +1,8 @@
 #include "models/temporal_fusion.h"
 
 #include "core/geometry/range_tensor.h"
+#include "data/model_data_spec.h"
+#include "models/model_config.h"
 
 namespace dtcl::models {
 
@@ -62,6 +64,15 @@ torch::Tensor TemporalFusionImpl::forward(const torch::Tensor& cur, const torch:
   auto pv = aligned.flatten(2).transpose(1, 2);
   auto out = norm(attn(q, torch::Tensor(), pv, o.bev_h(), o.bev_w()));
   return out.transpose(1, 2).reshape(cur.sizes());
+}
+
+TemporalFusionOptions TemporalFusionOptions::from(const FusionConfig& f, int64_t embed_dims,
+                                                  const data::ModelDataSpec& data) {
+  return TemporalFusionOptions(embed_dims, data.bev_h, data.bev_w, data.pc_range)
+      .gru(f.kind == TemporalFusionKind::kGru)
+      .num_heads(f.num_heads)
+      .num_points(f.num_points)
+      .dropout(f.dropout);
 }
 
 }  // namespace dtcl::models

@@ -14,7 +14,13 @@
 
 #include "models/deformable_attention.h"
 
+namespace dtcl::data {
+struct ModelDataSpec;
+}
+
 namespace dtcl::models {
+
+struct FusionConfig;
 
 /// Warps `prev` [B, C, H, W] (grid over pc_range, row 0 = ymin) into the
 /// current frame: current cell centre p → prev2cur⁻¹·p → bilinear sample
@@ -26,6 +32,10 @@ struct TemporalFusionOptions {
   TemporalFusionOptions(int64_t embed_dims, int64_t bev_h, int64_t bev_w,
                         std::vector<double> pc_range)
       : embed_dims_(embed_dims), bev_h_(bev_h), bev_w_(bev_w), pc_range_(std::move(pc_range)) {}
+  /// The baseline of `model.fusion` (kind self_attention or gru) at
+  /// `embed_dims` channels on the data's BEV grid and range.
+  static TemporalFusionOptions from(const FusionConfig& fusion, int64_t embed_dims,
+                                    const data::ModelDataSpec& data);
   TORCH_ARG(int64_t, embed_dims);
   TORCH_ARG(int64_t, bev_h);
   TORCH_ARG(int64_t, bev_w);

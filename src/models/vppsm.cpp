@@ -1,6 +1,7 @@
 #include "models/vppsm.h"
 
 #include "core/geometry/range2d.h"
+#include "models/model_config.h"
 
 namespace dtcl::models {
 
@@ -139,6 +140,17 @@ VppsmOutput VppsmImpl::forward(const torch::Tensor& bev, const std::vector<doubl
     out.o2m = select(out.o2m_instance_maps, o2m_weight, out.f_pos, pc_range);
   }
   return out;
+}
+
+VppsmOptions VppsmOptions::from(const ModelConfig& m, int64_t num_classes) {
+  const VppsmConfig& v = m.vppsm;
+  return VppsmOptions(m.embed_dims, m.num_queries, m.num_points_per_line, num_classes)
+      .num_o2m_instances(m.hybrid.num_queries)
+      .trunk_width(v.trunk_width)
+      .head_channels(v.head_channels)
+      .position_encoding(v.position_encoding)
+      .weight_module(v.weight_module)
+      .principal_axis_order(v.point_order == PointOrder::kPrincipalAxis);
 }
 
 }  // namespace dtcl::models

@@ -23,12 +23,17 @@
 
 namespace dtcl::models {
 
+struct ModelConfig;
+
 struct VppsmOptions {
   VppsmOptions(int64_t embed_dims, int64_t num_instances, int64_t num_points, int64_t num_classes)
       : embed_dims_(embed_dims),
         num_instances_(num_instances),
         num_points_(num_points),
         num_classes_(num_classes) {}
+  /// The VPPSM of `model.vppsm` for the model's query layout (embed_dims,
+  /// num_queries, num_points_per_line, hybrid.num_queries) and `num_classes`.
+  static VppsmOptions from(const ModelConfig& model, int64_t num_classes);
   TORCH_ARG(int64_t, embed_dims);
   /// Q one-to-one instance maps.
   TORCH_ARG(int64_t, num_instances);

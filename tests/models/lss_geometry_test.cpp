@@ -158,9 +158,13 @@ TEST(LssGeometry, ForwardReadsOnlyItsGeometrysInputs) {
 TEST(LssGeometry, ModelPassesTheBatchFields) {
   auto m = test_util::tiny_model_config();
   m.view_transformer.kind = ViewTransformerKind::kLss;
-  auto options = [](const ModelConfig& c) {
-    return DTCLMapperOptions(c, {-15.0, -30.0, 15.0, 30.0}, 3).bev_h(16).bev_w(8).num_cams(2);
-  };
+  data::ModelDataSpec spec;
+  spec.pc_range = {-15.0, -30.0, 15.0, 30.0};
+  spec.num_classes = 3;
+  spec.bev_h = 16;
+  spec.bev_w = 8;
+  spec.num_cams = 2;
+  auto options = [&](const ModelConfig& c) { return DTCLMapperOptions(c, spec); };
   torch::manual_seed(0);
   DTCLMapper mf(options(m));
   m.view_transformer.lss.geometry = LssGeometry::kMapTRv2;
