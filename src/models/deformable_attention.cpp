@@ -41,17 +41,23 @@ torch::Tensor bev_cell_centres(int64_t bev_h, int64_t bev_w, const torch::Tensor
   return torch::stack({grid[1].flatten(), grid[0].flatten()}, -1);
 }
 
+void DeformAttentionModule::register_projections(int64_t query_dims, int64_t offsets,
+                                                 int64_t weights, int64_t embed_dims,
+                                                 bool output_proj, double dropout) {
+  if (offsets > 0) {
+    sampling_offsets = register_module("sampling_offsets", Linear(query_dims, offsets));
+  }
+  attention_weights = register_module("attention_weights", Linear(query_dims, weights));
+  value_proj = register_module("value_proj", Linear(embed_dims, embed_dims));
+  if (output_proj) out_proj = register_module("output_proj", Linear(embed_dims, embed_dims));
+  drop = register_module("drop", nn::Dropout(dropout));
+}
+
 MsDeformAttentionImpl::MsDeformAttentionImpl(const MsDeformAttentionOptions& o) : options_(o) {
   TORCH_CHECK(o.embed_dims() % o.num_heads() == 0, "MsDeformAttention: embed_dims ", o.embed_dims(),
               " not divisible by num_heads ", o.num_heads());
   const int64_t hlp = o.num_heads() * o.num_levels() * o.num_points();
-  sampling_offsets = register_module("sampling_offsets", Linear(o.embed_dims(), hlp * 2));
-  attention_weights = register_module("attention_weights", Linear(o.embed_dims(), hlp));
-  value_proj = register_module("value_proj", Linear(o.embed_dims(), o.embed_dims()));
-  if (o.output_proj()) {
-    out_proj = register_module("output_proj", Linear(o.embed_dims(), o.embed_dims()));
-  }
-  drop = register_module("drop", nn::Dropout(o.dropout()));
+  register_projections(o.embed_dims(), hlp * 2, hlp, o.embed_dims(), o.output_proj(), o.dropout());
   reset_parameters();
 }
 
@@ -102,11 +108,8 @@ torch::Tensor MsDeformAttentionImpl::forward(const torch::Tensor& query,
 TemporalSelfAttentionImpl::TemporalSelfAttentionImpl(const TemporalSelfAttentionOptions& o)
     : options_(o) {
   const int64_t C = o.embed_dims(), hp = o.num_heads() * 2 * o.num_points();
-  sampling_offsets = register_module("sampling_offsets", Linear(2 * C, hp * 2));
-  attention_weights = register_module("attention_weights", Linear(2 * C, hp));
-  value_proj = register_module("value_proj", Linear(C, C));
-  out_proj = register_module("output_proj", Linear(C, C));
-  drop = register_module("drop", nn::Dropout(o.dropout()));
+  // Offsets and weights read concat(value_0, query + pos): 2C inputs.
+  register_projections(2 * C, hp * 2, hp, C, /*output_proj=*/true, o.dropout());
   reset_parameters();
 }
 

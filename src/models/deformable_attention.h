@@ -34,6 +34,26 @@ void init_deform_attention(const Linear& sampling_offsets, const Linear& attenti
                            int64_t heads, int64_t groups, int64_t points,
                            std::initializer_list<const Linear*> projections);
 
+/// The modules of every deformable attention, under mmcv's names:
+/// sampling_offsets and attention_weights (from the query), value_proj,
+/// output_proj and the dropout. Each attention derives from it and
+/// registers them with register_projections.
+class DeformAttentionModule : public torch::nn::Module {
+ public:
+  Linear sampling_offsets{nullptr}, attention_weights{nullptr}, value_proj{nullptr},
+      out_proj{nullptr};
+  torch::nn::Dropout drop{nullptr};
+
+ protected:
+  /// Builds and registers, in this order (the parameter order and the RNG
+  /// draws of the default Linear init): sampling_offsets query_dims →
+  /// `offsets` (none when 0), attention_weights query_dims → `weights`,
+  /// value_proj and output_proj embed_dims → embed_dims (output_proj only
+  /// with `output_proj`), drop.
+  void register_projections(int64_t query_dims, int64_t offsets, int64_t weights,
+                            int64_t embed_dims, bool output_proj, double dropout);
+};
+
 struct MsDeformAttentionOptions {
   explicit MsDeformAttentionOptions(int64_t embed_dims) : embed_dims_(embed_dims) {}
   TORCH_ARG(int64_t, embed_dims);
@@ -48,7 +68,7 @@ struct MsDeformAttentionOptions {
   TORCH_ARG(ops::KernelImpl, impl) = ops::KernelImpl::kAuto;
 };
 
-class MsDeformAttentionImpl : public torch::nn::Module {
+class MsDeformAttentionImpl : public DeformAttentionModule {
  public:
   explicit MsDeformAttentionImpl(const MsDeformAttentionOptions& options);
   void reset_parameters();
@@ -62,10 +82,6 @@ class MsDeformAttentionImpl : public torch::nn::Module {
                         const torch::Tensor& reference_points, const torch::Tensor& value,
                         const torch::Tensor& spatial_shapes,
                         const torch::Tensor& level_start_index);
-
-  Linear sampling_offsets{nullptr}, attention_weights{nullptr}, value_proj{nullptr},
-      out_proj{nullptr};
-  torch::nn::Dropout drop{nullptr};
 
  private:
   MsDeformAttentionOptions options_;
@@ -84,7 +100,7 @@ struct TemporalSelfAttentionOptions {
 /// num_bev_queue = 2, one level. Offsets / weights from
 /// concat(value_0, query + pos) (2C), softmax over points per (head, queue),
 /// outputs of the two queues averaged → Linear → dropout → + query.
-class TemporalSelfAttentionImpl : public torch::nn::Module {
+class TemporalSelfAttentionImpl : public DeformAttentionModule {
  public:
   explicit TemporalSelfAttentionImpl(const TemporalSelfAttentionOptions& options);
   void reset_parameters();
@@ -93,10 +109,6 @@ class TemporalSelfAttentionImpl : public torch::nn::Module {
   /// for both queues); bev_h, bev_w the grid. → [B, H·W, C].
   torch::Tensor forward(const torch::Tensor& query, const torch::Tensor& query_pos,
                         const torch::Tensor& prev_bev, int64_t bev_h, int64_t bev_w);
-
-  Linear sampling_offsets{nullptr}, attention_weights{nullptr}, value_proj{nullptr},
-      out_proj{nullptr};
-  torch::nn::Dropout drop{nullptr};
 
  private:
   TemporalSelfAttentionOptions options_;

@@ -103,19 +103,16 @@ SpatialCrossAttentionImpl::SpatialCrossAttentionImpl(const SpatialCrossAttention
   if (o.kind() == SamplingKind::kGkt) {
     TORCH_CHECK(C % Z == 0, "SpatialCrossAttention: embed_dims ", C,
                 " not divisible by the anchors (GKT heads) ", Z);
-    attention_weights =
-        register_module("attention_weights", Linear(C, Z * L * o.kernel_h() * o.kernel_w()));
+    // No sampling offsets: the taps sit at fixed kernel positions.
+    register_projections(C, 0, Z * L * o.kernel_h() * o.kernel_w(), C, /*output_proj=*/true,
+                         o.dropout());
   } else {
     TORCH_CHECK(C % o.num_heads() == 0 && o.num_points() % Z == 0,
                 "SpatialCrossAttention: bad deformable heads / points ", o.num_heads(), " / ",
                 o.num_points());
     const int64_t hlp = o.num_heads() * L * o.num_points();
-    sampling_offsets = register_module("sampling_offsets", Linear(C, hlp * 2));
-    attention_weights = register_module("attention_weights", Linear(C, hlp));
+    register_projections(C, hlp * 2, hlp, C, /*output_proj=*/true, o.dropout());
   }
-  value_proj = register_module("value_proj", Linear(C, C));
-  out_proj = register_module("output_proj", Linear(C, C));
-  drop = register_module("drop", nn::Dropout(o.dropout()));
   reset_parameters();
 }
 

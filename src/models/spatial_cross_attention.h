@@ -16,6 +16,7 @@
 
 #include <vector>
 
+#include "models/deformable_attention.h"
 #include "models/linear.h"
 #include "ops/kernel_impl.h"
 
@@ -60,7 +61,7 @@ struct SpatialCrossAttentionOptions {
   TORCH_ARG(ops::KernelImpl, impl) = ops::KernelImpl::kAuto;
 };
 
-class SpatialCrossAttentionImpl : public torch::nn::Module {
+class SpatialCrossAttentionImpl : public DeformAttentionModule {
  public:
   explicit SpatialCrossAttentionImpl(const SpatialCrossAttentionOptions& options);
   void reset_parameters();
@@ -70,10 +71,6 @@ class SpatialCrossAttentionImpl : public torch::nn::Module {
   torch::Tensor forward(const torch::Tensor& query, const torch::Tensor& value,
                         const torch::Tensor& spatial_shapes, const torch::Tensor& level_start_index,
                         const PillarProjection& proj);
-
-  Linear attention_weights{nullptr}, sampling_offsets{nullptr}, value_proj{nullptr},
-      out_proj{nullptr};
-  torch::nn::Dropout drop{nullptr};
 
  private:
   SpatialCrossAttentionOptions options_;
