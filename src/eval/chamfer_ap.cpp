@@ -2,15 +2,13 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
 #include <limits>
 #include <numeric>
-#include <sstream>
 
 #include "core/error.h"
 #include "core/parallel_for.h"
 #include "core/stopwatch.h"
+#include "core/str_format.h"
 #include "eval/buffer_gate.h"
 #include "eval/chamfer.h"
 #include "eval/numpy_sum.h"
@@ -208,44 +206,6 @@ void EvalOptions::validate() const {
              num_threads);
 }
 
-namespace {
-
-template <typename T>
-T average_precision_area_t(const std::vector<T>& recalls, const std::vector<T>& precisions) {
-  DTCL_CHECK(recalls.size() == precisions.size(), ErrorKind::kRuntime, "average_precision",
-             "recalls and precisions differ in length: ", recalls.size(), " vs ",
-             precisions.size());
-  const size_t n = recalls.size() + 2;
-  std::vector<T> mrec(n), mpre(n);
-  mrec[0] = 0;
-  mpre[0] = 0;
-  for (size_t i = 0; i < recalls.size(); ++i) {
-    mrec[i + 1] = recalls[i];
-    mpre[i + 1] = precisions[i];
-  }
-  mrec[n - 1] = 1;
-  mpre[n - 1] = 0;
-  for (size_t i = n - 1; i > 0; --i) mpre[i - 1] = std::max(mpre[i - 1], mpre[i]);
-  std::vector<T> terms;
-  terms.reserve(n);
-  for (size_t i = 0; i + 1 < n; ++i) {
-    if (mrec[i + 1] != mrec[i]) terms.push_back((mrec[i + 1] - mrec[i]) * mpre[i + 1]);
-  }
-  return numpy_sum(terms.data(), terms.size());
-}
-
-}  // namespace
-
-float average_precision_area(const std::vector<float>& recalls,
-                             const std::vector<float>& precisions) {
-  return average_precision_area_t(recalls, precisions);
-}
-
-double average_precision_area_f64(const std::vector<double>& recalls,
-                                  const std::vector<double>& precisions) {
-  return average_precision_area_t(recalls, precisions);
-}
-
 EvalResult evaluate(const std::vector<EvalSample>& samples, const EvalOptions& options) {
   options.validate();
   const Stopwatch since_start;
@@ -262,14 +222,9 @@ EvalResult evaluate(const std::vector<EvalSample>& samples, const EvalOptions& o
       });
 
   EvalResult r;
-  r.class_names = options.class_names;
-  r.thresholds = options.thresholds;
+  r.reset(options.class_names, options.thresholds);
   r.num_samples = static_cast<int64_t>(samples.size());
   r.num_threads = threads;
-  r.ap.assign(num_classes, std::vector<double>(num_t, 0.0));
-  r.ap_mean.assign(num_classes, 0.0);
-  r.num_gts.assign(num_classes, 0);
-  r.num_preds.assign(num_classes, 0);
   for (const SampleResult& s : per_sample) {
     r.counters.pairs += s.counters.pairs;
     r.counters.pairs_exact += s.counters.pairs_exact;
@@ -291,21 +246,10 @@ EvalResult evaluate(const std::vector<EvalSample>& samples, const EvalOptions& o
     // Sample order, then prediction order, for equal scores.
     std::stable_sort(all.begin(), all.end(),
                      [](const PredResult& a, const PredResult& b) { return a.score > b.score; });
-    const float eps = std::numeric_limits<float>::epsilon();
-    const float gt_den = std::max(static_cast<float>(num_gts), eps);
     for (size_t t = 0; t < num_t; ++t) {
-      std::vector<float> recalls(all.size()), precisions(all.size());
-      float tp = 0.0f, fp = 0.0f;  // float32 cumulative sums, like numpy
-      for (size_t k = 0; k < all.size(); ++k) {
-        if (all[k].tp_bits & (1u << t)) {
-          tp += 1.0f;
-        } else {
-          fp += 1.0f;
-        }
-        recalls[k] = tp / gt_den;
-        precisions[k] = tp / std::max(tp + fp, eps);
-      }
-      r.ap[c][t] = static_cast<double>(average_precision_area(recalls, precisions));
+      // float32 cumulative sums, like numpy
+      r.ap[c][t] = static_cast<double>(ranked_average_precision<float>(
+          all.size(), num_gts, [&](size_t k) { return (all[k].tp_bits & (1u << t)) != 0; }));
     }
     // numpy: cls_aps[:, c].mean() over the thresholds (float64).
     r.ap_mean[c] = numpy_mean(r.ap[c].data(), num_t);
@@ -317,17 +261,6 @@ EvalResult evaluate(const std::vector<EvalSample>& samples, const EvalOptions& o
   return r;
 }
 
-std::string threshold_key(double t) {
-  char buf[64];
-  for (int prec = 1; prec <= 17; ++prec) {
-    std::snprintf(buf, sizeof(buf), "%.*g", prec, t);
-    if (std::strtod(buf, nullptr) == t) break;
-  }
-  std::string s(buf);
-  if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
-  return s;
-}
-
 std::vector<double> threshold_preset(const std::string& name) {
   if (name == "maptr") return {0.5, 1.0, 1.5};
   if (name == "smn-100x50") return {1.0, 1.5, 2.0};
@@ -336,33 +269,9 @@ std::vector<double> threshold_preset(const std::string& name) {
 }
 
 std::string format_table(const EvalResult& r) {
-  std::ostringstream os;
-  char buf[256];
-  size_t w = 12;
-  for (const std::string& n : r.class_names) w = std::max(w, n.size());
-  std::snprintf(buf, sizeof(buf), "%-*s", static_cast<int>(w), "class");
-  os << buf;
-  for (double t : r.thresholds) {
-    std::snprintf(buf, sizeof(buf), " %9s", ("AP@" + threshold_key(t)).c_str());
-    os << buf;
-  }
-  std::snprintf(buf, sizeof(buf), " %9s %9s %9s\n", "AP", "GT", "pred");
-  os << buf;
-  for (size_t c = 0; c < r.class_names.size(); ++c) {
-    std::snprintf(buf, sizeof(buf), "%-*s", static_cast<int>(w), r.class_names[c].c_str());
-    os << buf;
-    for (double a : r.ap[c]) {
-      std::snprintf(buf, sizeof(buf), " %9.4f", a);
-      os << buf;
-    }
-    std::snprintf(buf, sizeof(buf), " %9.4f %9lld %9lld\n", r.ap_mean[c],
-                  static_cast<long long>(r.num_gts[c]), static_cast<long long>(r.num_preds[c]));
-    os << buf;
-  }
-  std::snprintf(buf, sizeof(buf), "mAP %.4f  (%lld samples, %d threads, %.2f s)\n", r.map,
-                static_cast<long long>(r.num_samples), r.num_threads, r.seconds);
-  os << buf;
-  return os.str();
+  return format_ap_rows(r, "AP@", "AP", {{"GT", &r.num_gts}, {"pred", &r.num_preds}}) +
+         str_format("mAP %.4f  (%lld samples, %d threads, %.2f s)\n", r.map,
+                    static_cast<long long>(r.num_samples), r.num_threads, r.seconds);
 }
 
 }  // namespace dtcl::eval

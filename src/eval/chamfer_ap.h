@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "core/geometry/polyline.h"
+#include "eval/average_precision.h"
 
 namespace dtcl::eval {
 
@@ -66,17 +67,11 @@ struct EvalCounters {
   int64_t ignored_labels = 0;  ///< instances whose label is not a configured class
 };
 
-struct EvalResult {
-  std::vector<std::string> class_names;
-  std::vector<double> thresholds;
-  /// ap[c][t]: AP of class c at thresholds[t] (a float32 value, widened).
-  std::vector<std::vector<double>> ap;
-  /// Mean over thresholds per class.
-  std::vector<double> ap_mean;
+/// The ApTable's ap[c][t] are float32 values, widened; num_preds counts the
+/// predictions with >= 2 points.
+struct EvalResult : ApTable {
   /// Mean of ap_mean over all classes.
   double map = 0.0;
-  std::vector<int64_t> num_gts;    ///< per class, over all samples
-  std::vector<int64_t> num_preds;  ///< per class (predictions with >= 2 points)
   int64_t num_samples = 0;
   int num_threads = 1;
   double seconds = 0.0;
@@ -87,17 +82,6 @@ struct EvalResult {
 /// than 2 points or a non-finite coordinate or score.
 EvalResult evaluate(const std::vector<EvalSample>& samples, const EvalOptions& options);
 
-/// VOC "area" AP (mmdet `average_precision`, mode 'area') in float32:
-/// recall 0 / precision 0 in front, recall 1 / precision 0 at the end,
-/// precision made non-increasing from the right, and the sum of
-/// (r[i+1] - r[i]) * p[i+1] where recall changes (numpy float32 sum).
-float average_precision_area(const std::vector<float>& recalls,
-                             const std::vector<float>& precisions);
-/// The same in float64 (MapTracker's C-mAP keeps its TP / FP sums in
-/// float64; eval/consistency/cmap.h).
-double average_precision_area_f64(const std::vector<double>& recalls,
-                                  const std::vector<double>& precisions);
-
 /// The human-readable report: AP per class x threshold, AP per class, mAP,
 /// GT / prediction counts, time.
 std::string format_table(const EvalResult& r);
@@ -106,8 +90,5 @@ std::string format_table(const EvalResult& r);
 /// "smn-100x50" (StreamMapNet's 100 x 50 m range: 1.0, 1.5, 2.0). Throws
 /// dtcl::Error(kUsage) listing the presets for an unknown name.
 std::vector<double> threshold_preset(const std::string& name);
-
-/// A threshold as a metrics key, like Python's str(float): "0.5", "1.0".
-std::string threshold_key(double t);
 
 }  // namespace dtcl::eval

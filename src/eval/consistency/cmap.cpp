@@ -2,15 +2,14 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <limits>
 #include <numeric>
-#include <sstream>
 #include <unordered_map>
 
 #include "core/error.h"
 #include "core/parallel_for.h"
 #include "core/stopwatch.h"
+#include "core/str_format.h"
 #include "eval/chamfer.h"
 #include "eval/chamfer_ap.h"
 #include "eval/consistency/line_simplify.h"
@@ -302,16 +301,11 @@ CmapResult evaluate_cmap(const std::vector<CmapSample>& samples, const CmapOptio
       });
 
   CmapResult r;
-  r.class_names = options.class_names;
-  r.thresholds = options.thresholds;
+  r.reset(options.class_names, options.thresholds);
   r.num_samples = static_cast<int64_t>(samples.size());
   r.num_scenes = static_cast<int64_t>(scenes.size());
   r.given_identities = given_ids;
   r.num_threads = threads;
-  r.ap.assign(nc, std::vector<double>(nt, 0.0));
-  r.ap_mean.assign(nc, 0.0);
-  r.num_gts.assign(nc, 0);
-  r.num_preds.assign(nc, 0);
   r.num_gt_tracks.assign(nc, 0);
   r.num_pred_tracks.assign(nc, 0);
   r.inconsistent.assign(nc, std::vector<int64_t>(nt, 0));
@@ -325,7 +319,6 @@ CmapResult evaluate_cmap(const std::vector<CmapSample>& samples, const CmapOptio
     }
   }
   // get_mAP: eps = np.finfo(np.float32).eps, sums in float64.
-  const double eps = static_cast<double>(std::numeric_limits<float>::epsilon());
   double total = 0.0;
   for (size_t t = 0; t < nt; ++t) {
     for (size_t c = 0; c < nc; ++c) {
@@ -335,15 +328,8 @@ CmapResult evaluate_cmap(const std::vector<CmapSample>& samples, const CmapOptio
       }
       std::stable_sort(all.begin(), all.end(),
                        [](const Scored& a, const Scored& b) { return a.score > b.score; });
-      std::vector<double> recalls(all.size()), precisions(all.size());
-      double tp = 0.0, fp = 0.0;
-      const double den = std::max(static_cast<double>(r.num_gts[c]), eps);
-      for (size_t k = 0; k < all.size(); ++k) {
-        (all[k].tp ? tp : fp) += 1.0;
-        recalls[k] = tp / den;
-        precisions[k] = tp / std::max(tp + fp, eps);
-      }
-      r.ap[c][t] = average_precision_area_f64(recalls, precisions);
+      r.ap[c][t] = ranked_average_precision<double>(all.size(), r.num_gts[c],
+                                                    [&](size_t k) { return all[k].tp; });
       r.ap_mean[c] += r.ap[c][t];
       total += r.ap[c][t];
     }
@@ -355,37 +341,13 @@ CmapResult evaluate_cmap(const std::vector<CmapSample>& samples, const CmapOptio
 }
 
 std::string format_cmap_table(const CmapResult& r) {
-  std::ostringstream os;
-  char buf[256];
-  size_t w = 12;
-  for (const std::string& n : r.class_names) w = std::max(w, n.size());
-  std::snprintf(buf, sizeof(buf), "%-*s", static_cast<int>(w), "class");
-  os << buf;
-  for (double t : r.thresholds) {
-    std::snprintf(buf, sizeof(buf), " %9s", ("CAP@" + threshold_key(t)).c_str());
-    os << buf;
-  }
-  std::snprintf(buf, sizeof(buf), " %9s %9s %9s %9s\n", "C-AP", "GT", "pred", "tracks");
-  os << buf;
-  for (size_t c = 0; c < r.class_names.size(); ++c) {
-    std::snprintf(buf, sizeof(buf), "%-*s", static_cast<int>(w), r.class_names[c].c_str());
-    os << buf;
-    for (double a : r.ap[c]) {
-      std::snprintf(buf, sizeof(buf), " %9.4f", a);
-      os << buf;
-    }
-    std::snprintf(buf, sizeof(buf), " %9.4f %9lld %9lld %9lld\n", r.ap_mean[c],
-                  static_cast<long long>(r.num_gts[c]), static_cast<long long>(r.num_preds[c]),
-                  static_cast<long long>(r.num_pred_tracks[c]));
-    os << buf;
-  }
-  std::snprintf(buf, sizeof(buf),
-                "C-mAP %.4f  (%lld samples, %lld scenes, %s, %d threads, %.2f s)\n", r.cmap,
-                static_cast<long long>(r.num_samples), static_cast<long long>(r.num_scenes),
-                r.given_identities ? "identities given" : "tracks built (score > thr)",
-                r.num_threads, r.seconds);
-  os << buf;
-  return os.str();
+  return format_ap_rows(
+             r, "CAP@", "C-AP",
+             {{"GT", &r.num_gts}, {"pred", &r.num_preds}, {"tracks", &r.num_pred_tracks}}) +
+         str_format("C-mAP %.4f  (%lld samples, %lld scenes, %s, %d threads, %.2f s)\n", r.cmap,
+                    static_cast<long long>(r.num_samples), static_cast<long long>(r.num_scenes),
+                    r.given_identities ? "identities given" : "tracks built (score > thr)",
+                    r.num_threads, r.seconds);
 }
 
 }  // namespace dtcl::eval

@@ -31,6 +31,7 @@
 #include <vector>
 
 #include "core/geometry/polyline.h"
+#include "eval/average_precision.h"
 #include "eval/consistency/frame_sequence.h"
 #include "eval/consistency/instance_raster.h"
 
@@ -83,17 +84,12 @@ struct CmapSample {
   std::vector<int64_t> pred_track_ids;
 };
 
-struct CmapResult {
-  std::vector<std::string> class_names;
-  std::vector<double> thresholds;
-  /// ap[c][t]: consistency-aware AP of class c at thresholds[t].
-  std::vector<std::vector<double>> ap;
-  /// Mean over thresholds per class (MapTracker's "Category mean AP").
-  std::vector<double> ap_mean;
+/// The ApTable's ap[c][t] are consistency-aware APs, ap_mean MapTracker's
+/// "Category mean AP"; num_gts counts all frames' GTs, num_preds the
+/// predictions in tracks.
+struct CmapResult : ApTable {
   /// Mean over classes and thresholds (MapTracker's "mean AP").
   double cmap = 0.0;
-  std::vector<int64_t> num_gts;          ///< per class, all frames
-  std::vector<int64_t> num_preds;        ///< per class, predictions in tracks
   std::vector<int64_t> num_gt_tracks;    ///< per class
   std::vector<int64_t> num_pred_tracks;  ///< per class
   /// inconsistent[c][t]: Chamfer TPs turned FP by the consistency rule.
