@@ -57,6 +57,16 @@ struct Reader {
     if (e.get_array().get(a) != simdjson::SUCCESS) fail(loc.str(suffix) + " is not an array");
     return a;
   }
+  /// o[key], or a failure with the message `missing()` where there is none.
+  template <class Missing>
+  element field(object o, const char* key, Missing&& missing) const {
+    element e;
+    if (o[key].get(e) != simdjson::SUCCESS) fail(missing());
+    return e;
+  }
+  element vectors_of(object sample, const std::string& token) const {
+    return field(sample, "vectors", [&] { return "sample " + token + " has no \"vectors\""; });
+  }
   double as_number(element e, const VectorLoc& loc, const char* suffix) const {
     double v = 0.0;
     if (e.get_double().get(v) != simdjson::SUCCESS) fail(loc.str(suffix) + " is not a number");
@@ -86,8 +96,7 @@ struct Reader {
   }
 
   Polyline points_of(object vec, const VectorLoc& loc) const {
-    element pts_el;
-    if (vec["pts"].get(pts_el) != simdjson::SUCCESS) fail(loc.str(" has no \"pts\""));
+    const element pts_el = field(vec, "pts", [&] { return loc.str(" has no \"pts\""); });
     const array pts = as_array(pts_el, loc, ".pts");
     Polyline line;
     line.reserve(pts.size());
@@ -208,6 +217,14 @@ element parse(simdjson::dom::parser& parser, simdjson::padded_string& text,
   return doc;
 }
 
+// A parsed file: the parser and the text its elements point into.
+struct ParsedFile {
+  simdjson::dom::parser parser;
+  simdjson::padded_string text;
+  element doc;
+  explicit ParsedFile(const std::string& path) : doc(parse(parser, text, path)) {}
+};
+
 void append_double(std::string& out, double v) {
   char buf[32];
   auto r = std::to_chars(buf, buf + sizeof(buf), v);  // shortest round-trip, like repr
@@ -268,6 +285,15 @@ void append_vector(std::string& out, const Polyline& pts, int label,
   out.push_back('}');
 }
 
+// `{"sample_token": <token>[, scene / pose], "vectors": [` of sample s.
+void append_sample_head(std::string& out, const std::string& token, const SequenceInfo& seq,
+                        size_t s) {
+  out.append("{\"sample_token\": ");
+  append_string(out, token);
+  append_sequence(out, seq, s);
+  out.append(", \"vectors\": [");
+}
+
 void check_sequence(const SequenceInfo& seq, size_t n, const std::string& path) {
   DTCL_CHECK(seq.frames.empty() || seq.frames.size() == n, ErrorKind::kRuntime, path, "has ",
              seq.frames.size(), " scene / pose entries for ", n, " samples");
@@ -276,25 +302,18 @@ void check_sequence(const SequenceInfo& seq, size_t n, const std::string& path) 
 }  // namespace
 
 GtFile read_gt_file(const std::string& path, const std::vector<std::string>& class_names) {
-  simdjson::dom::parser parser;
-  simdjson::padded_string text;
-  element doc = parse(parser, text, path);
+  const ParsedFile file(path);
   Reader rd(path, class_names);
-  object root = rd.as_object(doc, "the GT file");
-  element gts;
-  if (root["GTs"].get(gts) != simdjson::SUCCESS) rd.fail("no \"GTs\" key (not a MapTR GT file)");
+  object root = rd.as_object(file.doc, "the GT file");
+  element gts = rd.field(root, "GTs", [] { return "no \"GTs\" key (not a MapTR GT file)"; });
   GtFile out;
   size_t index = 0;
   for (element s : rd.as_array(gts, "\"GTs\"")) {
     object sample = rd.as_object(s, "a GT sample");
     std::string token = rd.token_of(sample, index);
     rd.sequence_of(sample, token, index++, out.sequence);
-    element vectors;
-    if (sample["vectors"].get(vectors) != simdjson::SUCCESS) {
-      rd.fail("sample " + token + " has no \"vectors\"");
-    }
     std::vector<MapInstance> insts;
-    rd.each_vector(vectors, token, [&](object v, const VectorLoc& loc) {
+    rd.each_vector(rd.vectors_of(sample, token), token, [&](object v, const VectorLoc& loc) {
       insts.push_back({rd.label_of(v, loc), rd.points_of(v, loc)});
     });
     out.tokens.push_back(std::move(token));
@@ -306,20 +325,16 @@ GtFile read_gt_file(const std::string& path, const std::vector<std::string>& cla
 
 ResultsFile read_results_file(const std::string& path,
                               const std::vector<std::string>& class_names) {
-  simdjson::dom::parser parser;
-  simdjson::padded_string text;
-  element doc = parse(parser, text, path);
+  const ParsedFile file(path);
   Reader rd(path, class_names);
-  object root = rd.as_object(doc, "the results file");
+  object root = rd.as_object(file.doc, "the results file");
   ResultsFile out;
   element meta;
   if (root["meta"].get(meta) == simdjson::SUCCESS) {
     out.meta = nlohmann::json::parse(simdjson::to_string(meta));
   }
-  element results;
-  if (root["results"].get(results) != simdjson::SUCCESS) {
-    rd.fail("no \"results\" key (not a MapTR results file)");
-  }
+  element results =
+      rd.field(root, "results", [] { return "no \"results\" key (not a MapTR results file)"; });
   // "track_id": the first vector of the file decides whether it has them.
   int has_ids = -1;
   auto read_vectors = [&](element vectors, const std::string& token) {
@@ -339,10 +354,8 @@ ResultsFile read_results_file(const std::string& path,
           rd.fail(loc.str(".track_id is not an integer"));
         ids.push_back(id);
       }
-      element score_el;
-      if (v["confidence_level"].get(score_el) != simdjson::SUCCESS) {
-        rd.fail(loc.str(" has no \"confidence_level\""));
-      }
+      element score_el =
+          rd.field(v, "confidence_level", [&] { return loc.str(" has no \"confidence_level\""); });
       ScoredInstance p;
       p.label = rd.label_of(v, loc);
       p.score = rd.as_number(score_el, loc, ".confidence_level");
@@ -359,9 +372,7 @@ ResultsFile read_results_file(const std::string& path,
       element vectors = field.value;
       object o;
       if (vectors.get_object().get(o) == simdjson::SUCCESS) {
-        if (o["vectors"].get(vectors) != simdjson::SUCCESS) {
-          rd.fail("sample " + token + " has no \"vectors\"");
-        }
+        vectors = rd.vectors_of(o, token);
         rd.sequence_of(o, token, out.tokens.size(), out.sequence);
       } else if (out.tokens.empty()) {
         out.sequence.missing = "sample " + token + " has no \"scene_token\"";
@@ -376,11 +387,7 @@ ResultsFile read_results_file(const std::string& path,
       object sample = rd.as_object(s, "a results sample");
       const std::string token = rd.token_of(sample, index);
       rd.sequence_of(sample, token, index++, out.sequence);
-      element vectors;
-      if (sample["vectors"].get(vectors) != simdjson::SUCCESS) {
-        rd.fail("sample " + token + " has no \"vectors\"");
-      }
-      read_vectors(vectors, token);
+      read_vectors(rd.vectors_of(sample, token), token);
     }
   }
   if (has_ids != 1) out.track_ids.clear();
@@ -394,10 +401,7 @@ void write_gt_file(const std::string& path, const GtFile& gt,
   std::string out = "{\"GTs\": [";
   for (size_t s = 0; s < gt.tokens.size(); ++s) {
     if (s) out.append(", ");
-    out.append("{\"sample_token\": ");
-    append_string(out, gt.tokens[s]);
-    append_sequence(out, gt.sequence, s);
-    out.append(", \"vectors\": [");
+    append_sample_head(out, gt.tokens[s], gt.sequence, s);
     for (size_t k = 0; k < gt.vectors[s].size(); ++k) {
       if (k) out.append(", ");
       const MapInstance& m = gt.vectors[s][k];
@@ -421,10 +425,7 @@ void write_results_file(const std::string& path, const ResultsFile& results,
   out.append(", \"results\": [");
   for (size_t s = 0; s < results.tokens.size(); ++s) {
     if (s) out.append(", ");
-    out.append("{\"sample_token\": ");
-    append_string(out, results.tokens[s]);
-    append_sequence(out, results.sequence, s);
-    out.append(", \"vectors\": [");
+    append_sample_head(out, results.tokens[s], results.sequence, s);
     DTCL_CHECK(!ids || results.track_ids[s].size() == results.vectors[s].size(),
                ErrorKind::kRuntime, path, "sample ", results.tokens[s], " has ",
                results.track_ids[s].size(), " track identities for ", results.vectors[s].size(),

@@ -7,8 +7,21 @@
 namespace dtcl::eval {
 namespace {
 
-InstanceMask draw(const Polyline& canvas_pts, const RasterGrid& g, bool polygon) {
-  return polygon ? draw_polygon_mask(canvas_pts, g) : draw_line_mask(canvas_pts, g);
+// Every line of `f` as a mask: `to_canvas` maps a normalised point to canvas
+// pixels, polygon[c] says whether class c is drawn filled.
+template <class ToCanvas>
+ClassMasks draw_frame(const NormalizedFrame& f, const RasterGrid& g,
+                      const std::vector<bool>& polygon, ToCanvas&& to_canvas) {
+  ClassMasks out(f.per_class.size());
+  for (size_t c = 0; c < f.per_class.size(); ++c) {
+    for (const Polyline& line : f.per_class[c]) {
+      Polyline px;
+      px.reserve(line.size());
+      for (const Point2& u : line) px.push_back(to_canvas(u));
+      out[c].push_back(polygon[c] ? draw_polygon_mask(px, g) : draw_line_mask(px, g));
+    }
+  }
+  return out;
 }
 
 }  // namespace
@@ -31,21 +44,11 @@ NormalizedFrame normalize_frame(const std::vector<std::vector<Polyline>>& per_cl
 
 ClassMasks current_masks(const NormalizedFrame& f, const RasterGrid& g,
                          const std::vector<bool>& polygon) {
-  ClassMasks out(f.per_class.size());
-  for (size_t c = 0; c < f.per_class.size(); ++c) {
-    for (const Polyline& line : f.per_class[c]) {
-      Polyline px;
-      px.reserve(line.size());
-      for (const Point2& u : line) {
-        // float64 throughout: metres, then canvas pixels.
-        const double x = u.x * g.size_x + g.origin_x, y = u.y * g.size_y + g.origin_y;
-        px.push_back(
-            {(x - g.origin_x) / g.size_x * g.width, (y - g.origin_y) / g.size_y * g.height});
-      }
-      out[c].push_back(draw(px, g, polygon[c]));
-    }
-  }
-  return out;
+  return draw_frame(f, g, polygon, [&](const Point2& u) {
+    // float64 throughout: metres, then canvas pixels.
+    const double x = u.x * g.size_x + g.origin_x, y = u.y * g.size_y + g.origin_y;
+    return Point2{(x - g.origin_x) / g.size_x * g.width, (y - g.origin_y) / g.size_y * g.height};
+  });
 }
 
 ClassMasks warped_masks(const NormalizedFrame& prev, const Mat4& m, const RasterGrid& g,
@@ -53,26 +56,16 @@ ClassMasks warped_masks(const NormalizedFrame& prev, const Mat4& m, const Raster
   const float ox = static_cast<float>(g.origin_x), oy = static_cast<float>(g.origin_y);
   const float sx = static_cast<float>(g.size_x), sy = static_cast<float>(g.size_y);
   const float w = static_cast<float>(g.width), h = static_cast<float>(g.height);
-  ClassMasks out(prev.per_class.size());
-  for (size_t c = 0; c < prev.per_class.size(); ++c) {
-    for (const Polyline& line : prev.per_class[c]) {
-      Polyline px;
-      px.reserve(line.size());
-      for (const Point2& u : line) {
-        const double x = u.x * g.size_x + g.origin_x, y = u.y * g.size_y + g.origin_y;
-        // [x, y, 0, 1] through the 4 x 4 transform, float64, then float32.
-        const float tx = static_cast<float>(m[0] * x + m[1] * y + m[2] * 0.0 + m[3]);
-        const float ty = static_cast<float>(m[4] * x + m[5] * y + m[6] * 0.0 + m[7]);
-        const float nx = std::min(1.0f, std::max(0.0f, (tx - ox) / sx));
-        const float ny = std::min(1.0f, std::max(0.0f, (ty - oy) / sy));
-        const float mx = nx * sx + ox, my = ny * sy + oy;
-        px.push_back(
-            {static_cast<double>((mx - ox) / sx * w), static_cast<double>((my - oy) / sy * h)});
-      }
-      out[c].push_back(draw(px, g, polygon[c]));
-    }
-  }
-  return out;
+  return draw_frame(prev, g, polygon, [&](const Point2& u) {
+    const double x = u.x * g.size_x + g.origin_x, y = u.y * g.size_y + g.origin_y;
+    // [x, y, 0, 1] through the 4 x 4 transform, float64, then float32.
+    const float tx = static_cast<float>(m[0] * x + m[1] * y + m[2] * 0.0 + m[3]);
+    const float ty = static_cast<float>(m[4] * x + m[5] * y + m[6] * 0.0 + m[7]);
+    const float nx = std::min(1.0f, std::max(0.0f, (tx - ox) / sx));
+    const float ny = std::min(1.0f, std::max(0.0f, (ty - oy) / sy));
+    const float mx = nx * sx + ox, my = ny * sy + oy;
+    return Point2{static_cast<double>((mx - ox) / sx * w), static_cast<double>((my - oy) / sy * h)};
+  });
 }
 
 std::vector<ClassMatch> match_masks(const ClassMasks& src, const ClassMasks& tgt,
