@@ -1,6 +1,5 @@
 #include "train/checkpoint_integrity.h"
 
-#include <cstdio>
 #include <filesystem>
 #include <map>
 #include <set>
@@ -8,15 +7,12 @@
 #include "core/error.h"
 #include "core/io/crc32.h"
 #include "core/io/zip_check.h"
+#include "core/str_format.h"
 
 namespace dtcl::train {
 namespace {
 
-std::string hex32(uint32_t v) {
-  char buf[16];
-  std::snprintf(buf, sizeof(buf), "%08x", v);
-  return buf;
-}
+std::string hex32(uint32_t v) { return str_format("%08x", v); }
 
 /// A contiguous CPU copy of `t` (the tensor itself when it already is one).
 torch::Tensor cpu_contiguous(const torch::Tensor& t) {

@@ -6,21 +6,17 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <map>
 
 #include "core/error.h"
 #include "core/io/atomic_file.h"
 #include "core/metrics_writer.h"
+#include "core/str_format.h"
 
 namespace dtcl::writers {
 namespace {
 
-std::string tick_label(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof(buf), "%.3g", v);
-  return buf;
-}
+std::string tick_label(double v) { return str_format("%.3g", v); }
 
 }  // namespace
 

@@ -17,6 +17,7 @@
 #include "core/huge_pages.h"
 #include "core/io/atomic_file.h"
 #include "core/metrics_writer.h"
+#include "core/str_format.h"
 #include "core/threads.h"
 #include "test_paths.h"
 
@@ -29,6 +30,15 @@ TEST(Error, CarriesKindWhereAndMessage) {
   EXPECT_EQ(e.where(), "scene.json");
   EXPECT_EQ(e.kind(), ErrorKind::kData);
   DTCL_EXPECT_THROW_WITH(DTCL_CHECK(1 == 2, ErrorKind::kConfig, "a.b", "got ", 3), "a.b: got 3");
+}
+
+TEST(StrFormat, PrintsLikePrintfAtAnyLength) {
+  EXPECT_EQ(dtcl::str_format("%08x", 0xbeefu), "0000beef");
+  EXPECT_EQ(dtcl::str_format("%-*s|%9.4f", 6, "ab", 0.5), "ab    |   0.5000");
+  EXPECT_EQ(dtcl::str_format("%s", ""), "");
+  // Longer than the stack buffer: the second pass writes all of it.
+  const std::string long_text(1000, 'x');
+  EXPECT_EQ(dtcl::str_format("<%s>", long_text.c_str()), "<" + long_text + ">");
 }
 
 TEST(Hash, IsFnv1a64) {
