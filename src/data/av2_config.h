@@ -32,13 +32,11 @@ struct Av2Config {
     v("gt_rules", gt_rules, "vector GT rules: maptrv2 (default) or maptr");
   }
   void validate(const config::Key& k) const {
-    config::require(train_interval >= 1, k / "train_interval", "must be >= 1, got ",
-                    train_interval);
-    config::require(val_interval >= 1, k / "val_interval", "must be >= 1, got ", val_interval);
+    config::require_min(k / "train_interval", train_interval, 1);
+    config::require_min(k / "val_interval", val_interval, 1);
     config::require(sync_tolerance_ms > 0.0, k / "sync_tolerance_ms", "must be > 0, got ",
                     sync_tolerance_ms);
-    config::require(image_pad_size >= 1, k / "image_pad_size", "must be >= 1, got ",
-                    image_pad_size);
+    config::require_min(k / "image_pad_size", image_pad_size, 1);
     config::require(gt_rules == "maptrv2" || gt_rules == "maptr", k / "gt_rules",
                     "expected 'maptrv2' or 'maptr', got '", gt_rules, "'");
   }

@@ -55,10 +55,9 @@ struct AuxSegDataConfig {
     v("pv_z", pv_z, "model-frame height of the GT lines projected into the cameras (m)");
   }
   void validate(const config::Key& k) const {
-    config::require(bev_thickness >= 1, k / "bev_thickness", "must be >= 1, got ", bev_thickness);
-    config::require(pv_thickness >= 1, k / "pv_thickness", "must be >= 1, got ", pv_thickness);
-    config::require(pv_down_sample >= 1, k / "pv_down_sample", "must be >= 1, got ",
-                    pv_down_sample);
+    config::require_min(k / "bev_thickness", bev_thickness, 1);
+    config::require_min(k / "pv_thickness", pv_thickness, 1);
+    config::require_min(k / "pv_down_sample", pv_down_sample, 1);
   }
 };
 
@@ -172,24 +171,22 @@ struct DataConfig {
     config::require(pc_range[0] < pc_range[2] && pc_range[1] < pc_range[3], k / "pc_range",
                     "expected xmin < xmax and ymin < ymax");
     config::require(!classes.empty(), k / "classes", "needs at least one class");
-    config::require(num_points >= 2, k / "num_points", "must be >= 2, got ", num_points);
-    config::require(history_frames >= 0, k / "history_frames", "must be >= 0, got ",
-                    history_frames);
-    config::require(batch_size >= 1, k / "batch_size", "must be >= 1, got ", batch_size);
-    config::require(num_workers >= 0, k / "num_workers", "must be >= 0, got ", num_workers);
+    config::require_min(k / "num_points", num_points, 2);
+    config::require_min(k / "history_frames", history_frames, 0);
+    config::require_min(k / "batch_size", batch_size, 1);
+    config::require_min(k / "num_workers", num_workers, 0);
     config::require(image_scale > 0.0 && image_scale <= 4.0, k / "image_scale",
                     "must be in (0, 4], got ", image_scale);
-    config::require(pad_divisor >= 1, k / "pad_divisor", "must be >= 1, got ", pad_divisor);
+    config::require_min(k / "pad_divisor", pad_divisor, 1);
     config::require(img_mean.size() == 3, k / "img_mean", "expected 3 values, got ",
                     img_mean.size());
     config::require(img_std.size() == 3, k / "img_std", "expected 3 values, got ", img_std.size());
     for (double s : img_std) config::require(s > 0.0, k / "img_std", "must be > 0, got ", s);
     config::require(bev_h >= 1 && bev_w >= 1, k / "bev_h", "raster size must be >= 1");
-    config::require(raster_thickness >= 1, k / "raster_thickness", "must be >= 1, got ",
-                    raster_thickness);
+    config::require_min(k / "raster_thickness", raster_thickness, 1);
     config::require(depth_min >= 0.0 && depth_min < depth_max, k / "depth_min",
                     "expected 0 <= depth_min < depth_max");
-    config::require(max_orderings >= 2, k / "max_orderings", "must be >= 2, got ", max_orderings);
+    config::require_min(k / "max_orderings", max_orderings, 2);
   }
 };
 

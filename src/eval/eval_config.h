@@ -23,9 +23,8 @@ struct EvalConfig {
     for (double t : thresholds) {
       config::require(t > 0, k / "thresholds", "thresholds must be > 0, got ", t);
     }
-    config::require(num_sample_points >= 2, k / "num_sample_points", "must be >= 2, got ",
-                    num_sample_points);
-    config::require(num_threads >= 0, k / "num_threads", "must be >= 0, got ", num_threads);
+    config::require_min(k / "num_sample_points", num_sample_points, 2);
+    config::require_min(k / "num_threads", num_threads, 0);
   }
 };
 

@@ -45,8 +45,8 @@ struct OneToManyLossConfig {
     v("repeats", repeats, "K, ground-truth repeats");
   }
   void validate(const config::Key& k) const {
-    config::require(weight >= 0, k / "weight", "must be >= 0, got ", weight);
-    config::require(repeats >= 1, k / "repeats", "must be >= 1, got ", repeats);
+    config::require_min(k / "weight", weight, 0);
+    config::require_min(k / "repeats", repeats, 1);
   }
 };
 
@@ -72,11 +72,11 @@ struct VppsmLossConfig {
     v("seg_class_weights", seg_class_weights, "CE weights, background first");
   }
   void validate(const config::Key& k) const {
-    config::require(var_weight >= 0, k / "var_weight", "must be >= 0, got ", var_weight);
-    config::require(dist_weight >= 0, k / "dist_weight", "must be >= 0, got ", dist_weight);
-    config::require(delta_v >= 0, k / "delta_v", "must be >= 0, got ", delta_v);
-    config::require(delta_d > 0, k / "delta_d", "must be > 0, got ", delta_d);
-    config::require(seg_weight >= 0, k / "seg_weight", "must be >= 0, got ", seg_weight);
+    config::require_min(k / "var_weight", var_weight, 0);
+    config::require_min(k / "dist_weight", dist_weight, 0);
+    config::require_min(k / "delta_v", delta_v, 0);
+    config::require_above(k / "delta_d", delta_d, 0);
+    config::require_min(k / "seg_weight", seg_weight, 0);
     config::require(!seg_class_weights.empty(), k / "seg_class_weights",
                     "needs one weight per class plus background");
   }
@@ -103,10 +103,10 @@ struct AifclLossConfig {
     v("memory_bank", memory_bank, "add last step's embeddings as negatives");
   }
   void validate(const config::Key& k) const {
-    config::require(weight >= 0, k / "weight", "must be >= 0, got ", weight);
-    config::require(max_v >= 1, k / "max_v", "must be >= 1, got ", max_v);
-    config::require(num_negatives >= 1, k / "num_negatives", "must be >= 1, got ", num_negatives);
-    config::require(radius > 0, k / "radius", "must be > 0, got ", radius);
+    config::require_min(k / "weight", weight, 0);
+    config::require_min(k / "max_v", max_v, 1);
+    config::require_min(k / "num_negatives", num_negatives, 1);
+    config::require_above(k / "radius", radius, 0);
   }
 };
 
@@ -133,13 +133,13 @@ struct MclLossConfig {
     v("sigma", sigma, "soft rasteriser width in metres");
   }
   void validate(const config::Key& k) const {
-    config::require(weight >= 0, k / "weight", "must be >= 0, got ", weight);
-    config::require(resolution > 0, k / "resolution", "must be > 0, got ", resolution);
+    config::require_min(k / "weight", weight, 0);
+    config::require_above(k / "resolution", resolution, 0);
     config::require(canvas.size() == 2 && canvas[0] > 0 && canvas[1] > 0, k / "canvas",
                     "expected [H, W] with H, W > 0");
     config::require(threshold >= 0 && threshold <= 1, k / "threshold", "must be in [0, 1], got ",
                     threshold);
-    config::require(sigma > 0, k / "sigma", "must be > 0, got ", sigma);
+    config::require_above(k / "sigma", sigma, 0);
   }
 };
 
@@ -163,8 +163,8 @@ struct DepthLossConfig {
     v("step", step, "depth bin width, metres");
   }
   void validate(const config::Key& k) const {
-    config::require(weight >= 0, k / "weight", "must be >= 0, got ", weight);
-    config::require(step > 0, k / "step", "must be > 0, got ", step);
+    config::require_min(k / "weight", weight, 0);
+    config::require_above(k / "step", step, 0);
     config::require(dmax > dmin, k / "dmax", "must be > dmin, got ", dmax);
   }
 };
@@ -183,8 +183,8 @@ struct SegLossConfig {
     v("pos_weight", pos_weight, "BCE weight of the positive (line) pixels");
   }
   void validate(const config::Key& k) const {
-    config::require(weight >= 0, k / "weight", "must be >= 0, got ", weight);
-    config::require(pos_weight > 0, k / "pos_weight", "must be > 0, got ", pos_weight);
+    config::require_min(k / "weight", weight, 0);
+    config::require_above(k / "pos_weight", pos_weight, 0);
   }
 };
 
@@ -230,16 +230,14 @@ struct LossConfig {
     v("pv_seg", pv_seg, "MapTRv2 perspective segmentation BCE (loss_pv_seg)");
   }
   void validate(const config::Key& k) const {
-    config::require(cls_weight >= 0, k / "cls_weight", "must be >= 0, got ", cls_weight);
-    config::require(pts_weight >= 0, k / "pts_weight", "must be >= 0, got ", pts_weight);
-    config::require(dir_weight >= 0, k / "dir_weight", "must be >= 0, got ", dir_weight);
+    config::require_min(k / "cls_weight", cls_weight, 0);
+    config::require_min(k / "pts_weight", pts_weight, 0);
+    config::require_min(k / "dir_weight", dir_weight, 0);
     config::require(focal_alpha >= 0 && focal_alpha <= 1, k / "focal_alpha",
                     "must be in [0, 1], got ", focal_alpha);
-    config::require(focal_gamma >= 0, k / "focal_gamma", "must be >= 0, got ", focal_gamma);
-    config::require(match_cls_weight >= 0, k / "match_cls_weight", "must be >= 0, got ",
-                    match_cls_weight);
-    config::require(match_pts_weight >= 0, k / "match_pts_weight", "must be >= 0, got ",
-                    match_pts_weight);
+    config::require_min(k / "focal_gamma", focal_gamma, 0);
+    config::require_min(k / "match_cls_weight", match_cls_weight, 0);
+    config::require_min(k / "match_pts_weight", match_pts_weight, 0);
     for (double w : layer_weights) {
       config::require(w >= 0, k / "layer_weights", "weights must be >= 0, got ", w);
     }

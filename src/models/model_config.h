@@ -80,7 +80,7 @@ struct BackboneConfig {
   void validate(const config::Key& k) const {
     config::require(depth == 18 || depth == 34 || depth == 50, k / "depth",
                     "expected 18, 34 or 50, got ", depth);
-    config::require(base_width >= 4, k / "base_width", "must be >= 4, got ", base_width);
+    config::require_min(k / "base_width", base_width, 4);
     config::require(frozen_stages >= -1 && frozen_stages <= 4, k / "frozen_stages",
                     "expected -1..4, got ", frozen_stages);
     config::require(!out_indices.empty(), k / "out_indices", "needs at least one stage");
@@ -118,9 +118,8 @@ struct BevEncoderConfig {
   }
   /// Checked only for the chosen kind (ViewTransformerConfig::validate).
   void check_encoder(const config::Key& k, int embed_dims) const {
-    config::require(num_layers >= 1, k / "num_layers", "must be >= 1, got ", num_layers);
-    config::require(num_points_in_pillar >= 1, k / "num_points_in_pillar", "must be >= 1, got ",
-                    num_points_in_pillar);
+    config::require_min(k / "num_layers", num_layers, 1);
+    config::require_min(k / "num_points_in_pillar", num_points_in_pillar, 1);
     config::require(z_range.size() == 2 && z_range[0] < z_range[1], k / "z_range",
                     "expected [zmin, zmax] with zmin < zmax");
     config::require(dropout >= 0 && dropout < 1, k / "dropout", "expected [0, 1), got ", dropout);
@@ -268,7 +267,7 @@ struct FusionConfig {
     if (kind == TemporalFusionKind::kNone) return;
     config::require(embed_dims % num_heads == 0, k / "num_heads", "must divide embed_dims (",
                     embed_dims, "), got ", num_heads);
-    config::require(num_points >= 1, k / "num_points", "must be >= 1, got ", num_points);
+    config::require_min(k / "num_points", num_points, 1);
     config::require(dropout >= 0 && dropout < 1, k / "dropout", "expected [0, 1), got ", dropout);
   }
 };
@@ -297,8 +296,8 @@ struct DecoderConfig {
       "tiled online-softmax self-attention (false = the plain [S, S] formula)");
   }
   void validate(const config::Key& k) const {
-    config::require(num_heads >= 1, k / "num_heads", "must be >= 1, got ", num_heads);
-    config::require(num_points >= 1, k / "num_points", "must be >= 1, got ", num_points);
+    config::require_min(k / "num_heads", num_heads, 1);
+    config::require_min(k / "num_points", num_points, 1);
     config::require(dropout >= 0 && dropout < 1, k / "dropout", "expected [0, 1), got ", dropout);
   }
 };
@@ -322,7 +321,7 @@ struct VppsmConfig {
     v("head_channels", head_channels, "instance / semantic head hidden width");
   }
   void validate(const config::Key& k) const {
-    config::require(trunk_width >= 4, k / "trunk_width", "must be >= 4, got ", trunk_width);
+    config::require_min(k / "trunk_width", trunk_width, 4);
     config::require(head_channels >= 1, k / "head_channels", "must be >= 1");
   }
 };
@@ -359,7 +358,7 @@ struct HybridConfig {
     v("num_queries", num_queries, "T one-to-many instance queries (0 = off)");
   }
   void validate(const config::Key& k) const {
-    config::require(num_queries >= 0, k / "num_queries", "must be >= 0, got ", num_queries);
+    config::require_min(k / "num_queries", num_queries, 0);
   }
 };
 
@@ -378,9 +377,7 @@ struct AuxSegConfig {
     v("pv", pv, "perspective segmentation head on the last FPN level (training only)");
     v("classes", classes, "segmentation channels: 1 (any element) or one per data class");
   }
-  void validate(const config::Key& k) const {
-    config::require(classes >= 1, k / "classes", "must be >= 1, got ", classes);
-  }
+  void validate(const config::Key& k) const { config::require_min(k / "classes", classes, 1); }
 };
 
 struct ModelConfig {
@@ -420,13 +417,10 @@ struct ModelConfig {
   void validate(const config::Key& k) const {
     config::require(embed_dims > 0 && embed_dims % 8 == 0, k / "embed_dims",
                     "must be a positive multiple of 8, got ", embed_dims);
-    config::require(num_queries > 0, k / "num_queries", "must be > 0, got ", num_queries);
-    config::require(num_points_per_line >= 2, k / "num_points_per_line", "must be >= 2, got ",
-                    num_points_per_line);
-    config::require(num_decoder_layers >= 1, k / "num_decoder_layers", "must be >= 1, got ",
-                    num_decoder_layers);
-    config::require(contrastive_dims >= 0, k / "contrastive_dims", "must be >= 0, got ",
-                    contrastive_dims);
+    config::require_above(k / "num_queries", num_queries, 0);
+    config::require_min(k / "num_points_per_line", num_points_per_line, 2);
+    config::require_min(k / "num_decoder_layers", num_decoder_layers, 1);
+    config::require_min(k / "contrastive_dims", contrastive_dims, 0);
     config::require(fpn_out_levels >= static_cast<int>(backbone.out_indices.size()),
                     k / "fpn_out_levels", "must be >= the number of backbone out_indices (",
                     backbone.out_indices.size(), "), got ", fpn_out_levels);

@@ -59,16 +59,14 @@ struct OptimizerConfig {
       "effective batch the lr is given for; lr is scaled linearly (0 = no scaling)");
   }
   void validate(const config::Key& k) const {
-    config::require(lr > 0, k / "lr", "must be > 0, got ", lr);
-    config::require(weight_decay >= 0, k / "weight_decay", "must be >= 0, got ", weight_decay);
-    config::require(backbone_lr_mult >= 0, k / "backbone_lr_mult", "must be >= 0, got ",
-                    backbone_lr_mult);
+    config::require_above(k / "lr", lr, 0);
+    config::require_min(k / "weight_decay", weight_decay, 0);
+    config::require_min(k / "backbone_lr_mult", backbone_lr_mult, 0);
     config::require(
         betas.size() == 2 && betas[0] >= 0 && betas[0] < 1 && betas[1] >= 0 && betas[1] < 1,
         k / "betas", "must be two values in [0, 1)");
-    config::require(eps > 0, k / "eps", "must be > 0, got ", eps);
-    config::require(reference_batch >= 0, k / "reference_batch", "must be >= 0, got ",
-                    reference_batch);
+    config::require_above(k / "eps", eps, 0);
+    config::require_min(k / "reference_batch", reference_batch, 0);
   }
 };
 
@@ -86,7 +84,7 @@ struct ScheduleConfig {
     v("by_epoch", by_epoch, "cosine updated per epoch (true) or per iteration");
   }
   void validate(const config::Key& k) const {
-    config::require(warmup_iters >= 0, k / "warmup_iters", "must be >= 0, got ", warmup_iters);
+    config::require_min(k / "warmup_iters", warmup_iters, 0);
     config::require(warmup_ratio > 0 && warmup_ratio <= 1, k / "warmup_ratio",
                     "must be in (0, 1], got ", warmup_ratio);
     config::require(min_lr_ratio >= 0 && min_lr_ratio <= 1, k / "min_lr_ratio",
@@ -108,11 +106,9 @@ struct CheckpointConfig {
     v("save_best", save_best, "keep best.ckpt by validation mAP");
   }
   void validate(const config::Key& k) const {
-    config::require(interval_epochs >= 1, k / "interval_epochs", "must be >= 1, got ",
-                    interval_epochs);
-    config::require(interval_iters >= 0, k / "interval_iters", "must be >= 0, got ",
-                    interval_iters);
-    config::require(keep_last >= 0, k / "keep_last", "must be >= 0, got ", keep_last);
+    config::require_min(k / "interval_epochs", interval_epochs, 1);
+    config::require_min(k / "interval_iters", interval_iters, 0);
+    config::require_min(k / "keep_last", keep_last, 0);
   }
 };
 
@@ -160,20 +156,16 @@ struct TrainConfig {
     v("checkpoint", checkpoint, "checkpointing");
   }
   void validate(const config::Key& k) const {
-    config::require(epochs >= 1, k / "epochs", "must be >= 1, got ", epochs);
-    config::require(num_threads >= 0, k / "num_threads", "must be >= 0, got ", num_threads);
-    config::require(accumulate >= 1, k / "accumulate", "must be >= 1, got ", accumulate);
-    config::require(clip_grad_norm >= 0, k / "clip_grad_norm", "must be >= 0, got ",
-                    clip_grad_norm);
-    config::require(eval_interval >= 0, k / "eval_interval", "must be >= 0, got ", eval_interval);
-    config::require(log_interval >= 1, k / "log_interval", "must be >= 1, got ", log_interval);
-    config::require(nonfinite_patience >= 1, k / "nonfinite_patience", "must be >= 1, got ",
-                    nonfinite_patience);
-    config::require(time_budget_minutes >= 0, k / "time_budget_minutes", "must be >= 0, got ",
-                    time_budget_minutes);
-    config::require(max_iters >= 0, k / "max_iters", "must be >= 0, got ", max_iters);
-    config::require(dist_timeout_s >= 1, k / "dist_timeout_s", "must be >= 1, got ",
-                    dist_timeout_s);
+    config::require_min(k / "epochs", epochs, 1);
+    config::require_min(k / "num_threads", num_threads, 0);
+    config::require_min(k / "accumulate", accumulate, 1);
+    config::require_min(k / "clip_grad_norm", clip_grad_norm, 0);
+    config::require_min(k / "eval_interval", eval_interval, 0);
+    config::require_min(k / "log_interval", log_interval, 1);
+    config::require_min(k / "nonfinite_patience", nonfinite_patience, 1);
+    config::require_min(k / "time_budget_minutes", time_budget_minutes, 0);
+    config::require_min(k / "max_iters", max_iters, 0);
+    config::require_min(k / "dist_timeout_s", dist_timeout_s, 1);
   }
 };
 

@@ -13,7 +13,7 @@
 //       v("schedule", schedule, "cosine | step");
 //     }
 //     void validate(const dtcl::config::Key& k) const {
-//       dtcl::config::require(lr > 0, k / "lr", "must be > 0, got ", lr);
+//       dtcl::config::require_above(k / "lr", lr, 0);   // "must be > 0, got -1"
 //     }
 //   };
 //   DTCL_CONFIG_ENUM(LrSchedule, {LrSchedule::kCosine, "cosine"}, {LrSchedule::kStep, "step"})
@@ -72,6 +72,18 @@ void require(bool cond, const Key& key, Args&&... args) {
   if (!cond) {
     throw Error(ErrorKind::kConfig, key.str(), detail::str_cat(std::forward<Args>(args)...));
   }
+}
+
+/// The range checks most fields need, their message made from the bound:
+/// require_min(k / "epochs", epochs, 1) throws "must be >= 1, got 0".
+template <typename T, typename L>
+void require_min(const Key& key, const T& value, const L& lo) {
+  require(value >= lo, key, "must be >= ", lo, ", got ", value);
+}
+/// Throws "must be > lo, got value" unless value > lo.
+template <typename T, typename L>
+void require_above(const Key& key, const T& value, const L& lo) {
+  require(value > lo, key, "must be > ", lo, ", got ", value);
 }
 
 namespace detail {
