@@ -54,8 +54,6 @@ KNOWN_CYCLES = {
         "to eval/ touches predict/predict.h",
     ("synth/av2_output", "synth/synth_dataset"):
         "synth_dataset.cpp calls the AV2 writer, whose header takes synth_dataset.h's world types",
-    ("losses/criterion", "losses/criterion_terms"):
-        "make_loss_terms (criterion_terms.h) takes criterion.h's CriterionOptions / LossTerm",
 }
 STRICT_LAYERS = {"data", "train"}
 

@@ -9,7 +9,7 @@
 #include <memory>
 #include <vector>
 
-#include "losses/criterion.h"
+#include "losses/loss_term_interface.h"
 
 namespace dtcl::losses {
 
