@@ -70,8 +70,8 @@ TEST(OpProfile, OneAtATime) {
 TEST(OpProfile, MergeSumsEqualKeysAndKeepsTheRest) {
   std::vector<OpStat> into = {{"aten::mm", "[2,3] [3,4]", 2, 5.0, 6.0},
                               {"aten::add", "[2]", 1, 1.0, 1.0}};
-  merge_op_stats(into, {{"aten::mm", "[2,3] [3,4]", 1, 4.0, 4.5},
-                        {"aten::mm", "[5,3] [3,4]", 3, 7.0, 7.0}});
+  merge_op_stats(
+      into, {{"aten::mm", "[2,3] [3,4]", 1, 4.0, 4.5}, {"aten::mm", "[5,3] [3,4]", 3, 7.0, 7.0}});
   ASSERT_EQ(into.size(), 3u);
   // Largest self time first: the merged [2,3] product (9 ms), then [5,3] (7).
   EXPECT_EQ(into[0].shapes, "[2,3] [3,4]");
