@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <iostream>
 #include <opencv2/imgcodecs.hpp>
+#include <optional>
 
 #include "cli/args.h"
 #include "cli/commands.h"
@@ -21,8 +22,11 @@
 #include "core/stopwatch.h"
 #include "data/dataset_factory.h"
 #include "data/nuscenes/nuscenes_dataset.h"
+#include "eval/consistency/cmap_input.h"
 #include "eval/map_json.h"
+#include "predict/consistency.h"
 #include "predict/predict.h"
+#include "predict/stream.h"
 #include "synth/synth_dataset.h"
 #include "train/checkpoint.h"
 #include "train/map_task.h"
@@ -44,10 +48,12 @@ struct DemoPaths {
   std::string metrics() const { return work + "/metrics.json"; }
 };
 
-// A split's predictions and their Chamfer-AP.
+// A split's predictions and their Chamfer-AP; for the trained model also
+// the C-mAP of the split streamed.
 struct Scored {
   predict::SplitPredictions pred;
   eval::EvalResult eval;
+  std::optional<predict::ConsistencyScore> consistency;
 };
 
 // Step 1: synthesises the dataset into `dir` (seed 0) unless it holds a
@@ -125,6 +131,15 @@ bool stopped_by_budget(const train::TrainResult& tr, const train::TrainConfig& t
   return !tr.completed && !tr.interrupted && !by_iters;
 }
 
+// C-mAP (MapTracker's protocol) of the model on `val` streamed scene by
+// scene, as it runs on a drive (predict/stream.h).
+predict::ConsistencyScore score_consistency(models::DTCLMapper& model, const data::Dataset& val,
+                                            const train::ExperimentConfig& cfg,
+                                            const c10::Device& device) {
+  const predict::SplitPredictions streamed = predict::predict_stream(model, val, cfg.data, device);
+  return predict::evaluate_consistency(streamed, cfg.data);
+}
+
 // Step 4: the final weights (the run's last checkpoint) on the val split;
 // writes the MapTR results JSON and the metrics JSON.
 Scored score_trained(const train::ResolvedConfig& rc, const train::TrainResult& tr,
@@ -138,6 +153,7 @@ Scored score_trained(const train::ResolvedConfig& rc, const train::TrainResult& 
   train::load_model_weights(ckpt, *model);
   model->to(device);
   Scored s = score(model, val, cfg, device);
+  s.consistency = score_consistency(model, val, cfg, device);
   predict::write_results_json(paths.results(), s.pred, cfg.data.classes, rc.hash,
                               predict::split_hash(val.name(), s.pred.tokens), ckpt);
   nlohmann::json metrics = eval::metrics_to_json(s.eval, predict::eval_options(cfg.data, cfg.eval));
@@ -148,8 +164,11 @@ Scored score_trained(const train::ResolvedConfig& rc, const train::TrainResult& 
   metrics["stopped_by_time_budget"] = stopped_by_budget(tr, cfg.train);
   metrics["train_seconds"] = tr.wall_seconds;
   metrics["checkpoint"] = ckpt;
+  metrics["consistency"] = eval::cmap_to_json(s.consistency->result, s.consistency->options);
+  metrics["consistency"]["streamed"] = true;
   io::write_file_atomic(paths.metrics(), metrics.dump(2) + "\n");
-  std::cout << eval::format_table(s.eval) << std::flush;
+  std::cout << eval::format_table(s.eval) << eval::format_cmap_table(s.consistency->result)
+            << std::flush;
   return s;
 }
 
@@ -197,10 +216,11 @@ std::string draw_scene(const data::Dataset& val, const train::ExperimentConfig& 
   return scene;
 }
 
-// "  name          before -> after", the APs with 4 decimals.
-std::string ap_row(const std::string& name, double before, double after) {
-  char buf[96];
-  std::snprintf(buf, sizeof(buf), "demo:   %-13s %.4f -> %.4f\n", name.c_str(), before, after);
+// "  name          before -> after    C-AP", the APs with 4 decimals.
+std::string ap_row(const std::string& name, double before, double after, double c_ap) {
+  char buf[112];
+  std::snprintf(buf, sizeof(buf), "demo:   %-13s %.4f -> %.4f    %.4f\n", name.c_str(), before,
+                after, c_ap);
   return buf;
 }
 
@@ -226,12 +246,15 @@ void print_summary(const train::TrainResult& tr, const train::TrainConfig& tc, c
             << "\n"
             << "demo: training time " << format_duration(tr.wall_seconds) << "; whole demo "
             << format_duration(demo_seconds) << "\n"
-            << "demo: val AP        untrained -> trained (" << after.pred.tokens.size()
-            << " samples)\n";
+            << "demo: val AP        untrained -> trained    C-AP / C-mAP of the trained model, streamed ("
+            << after.pred.tokens.size() << " samples)\n";
+  const eval::CmapResult& cmap = after.consistency->result;
   for (size_t c = 0; c < after.eval.class_names.size(); ++c) {
-    std::cout << ap_row(after.eval.class_names[c], before.eval.ap_mean[c], after.eval.ap_mean[c]);
+    std::cout << ap_row(after.eval.class_names[c], before.eval.ap_mean[c], after.eval.ap_mean[c],
+                        cmap.ap_mean[c]);
   }
-  std::cout << ap_row("mAP", before.eval.map, after.eval.map) << "demo: pictures      "
+  std::cout << ap_row("mAP", before.eval.map, after.eval.map, cmap.cmap)
+            << "demo: pictures      "
             << paths.pictures << "/ (" << pictures << " PNG, prediction beside GT)\n"
             << "demo: scene map     " << paths.scene << "/scene_" << scene
             << "_merged.png (prediction beside GT)\n"

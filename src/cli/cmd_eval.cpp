@@ -17,7 +17,9 @@
 #include "eval/consistency/cmap_input.h"
 #include "eval/map_json.h"
 #include "eval/synthetic_input.h"
+#include "predict/consistency.h"
 #include "predict/predict.h"
+#include "predict/stream.h"
 #include "train/checkpoint.h"
 #include "train/experiment_config.h"
 
@@ -42,15 +44,21 @@ std::vector<double> parse_thresholds(const ArgParser& p) {
   return out;
 }
 
+// C-mAP's options as the flags set them (MapTracker's constants otherwise).
+eval::CmapOptions cmap_flag_options(const ArgParser& p) {
+  eval::CmapOptions o;
+  if (p.has("--threads")) o.num_threads = p.get_int("--threads");
+  if (p.has("--score-thr")) o.score_threshold = p.get_double("--score-thr");
+  return o;
+}
+
 // C-mAP options from the flags: the classes, MapTracker's constants, the
 // canvas laid out for `range` (turns `samples` to MapTracker's axes).
 eval::CmapOptions cmap_options(const ArgParser& p, const std::vector<std::string>& classes,
                                const std::array<double, 4>& range,
                                std::vector<eval::CmapSample>& samples) {
-  eval::CmapOptions o;
+  eval::CmapOptions o = cmap_flag_options(p);
   o.class_names = classes;
-  if (p.has("--threads")) o.num_threads = p.get_int("--threads");
-  if (p.has("--score-thr")) o.score_threshold = p.get_double("--score-thr");
   o.grid = eval::cmap_layout(range, samples);
   o.validate();
   return o;
@@ -94,7 +102,11 @@ int eval_checkpoint(const ArgParser& p) {
   model->to(device);
   models::prepare_inference(*model, read_inference_options(p), device);
   auto ds = data::make_dataset(cfg.data, split);
-  const predict::SplitPredictions pred = predict::predict_split(model, *ds, cfg.data, device);
+  // C-mAP measures the model as it runs on a drive: streamed.
+  const bool streaming = p.has("--streaming") || p.has("--consistency");
+  const predict::SplitPredictions pred =
+      streaming ? predict::predict_stream(model, *ds, cfg.data, device)
+                : predict::predict_split(model, *ds, cfg.data, device);
   eval::EvalOptions opt = predict::eval_options(cfg.data, cfg.eval);
   if (p.has("--thresholds")) opt.thresholds = parse_thresholds(p);
   if (p.has("--threads")) opt.num_threads = p.get_int("--threads");
@@ -105,23 +117,15 @@ int eval_checkpoint(const ArgParser& p) {
   }
   const eval::EvalResult r = eval::evaluate(samples, opt);
   std::cout << eval::format_table(r);
-  std::cout << "split " << split << ": " << pred.tokens.size() << " samples, " << pred.fps()
+  std::cout << "split " << split << ": " << pred.tokens.size() << " samples"
+            << (streaming ? " streamed scene by scene" : "") << ", " << pred.fps()
             << " FPS (forward + decode, " << device.str() << ")\n";
   nlohmann::json consistency;
   if (p.has("--consistency")) {
-    std::vector<eval::CmapSample> cs(pred.tokens.size());
-    for (size_t i = 0; i < cs.size(); ++i) {
-      cs[i].token = pred.tokens[i];
-      cs[i].frame = pred.frames[i];
-      cs[i].gts = pred.gts[i];
-      cs[i].preds = pred.preds[i];
-    }
-    const std::vector<double>& pc = cfg.data.pc_range;
-    const eval::CmapOptions co =
-        cmap_options(p, cfg.data.classes, {pc[0], pc[1], pc[2], pc[3]}, cs);
-    const eval::CmapResult cr = eval::evaluate_cmap(cs, co);
-    std::cout << eval::format_cmap_table(cr) << eval::format_map_beside_cmap(r, cr);
-    consistency = eval::cmap_to_json(cr, co);
+    const predict::ConsistencyScore c =
+        predict::evaluate_consistency(pred, cfg.data, cmap_flag_options(p));
+    std::cout << eval::format_cmap_table(c.result) << eval::format_map_beside_cmap(r, c.result);
+    consistency = eval::cmap_to_json(c.result, c.options);
   }
   const std::string ds_hash = predict::split_hash(ds->name(), pred.tokens);
   if (p.has("--write-results")) {
@@ -136,6 +140,7 @@ int eval_checkpoint(const ArgParser& p) {
     m["dataset_hash"] = ds_hash;
     m["split"] = split;
     m["fps"] = pred.fps();
+    m["streaming"] = streaming;
     if (!consistency.is_null()) m["consistency"] = consistency;
     io::write_file_atomic(p.get("--out"), m.dump(2) + "\n");
     log::info("metrics written to ", p.get("--out"));
@@ -159,7 +164,12 @@ int run_eval(const Args& args) {
   p.flag("--maptrv2", "use 100-point predictions as given (MapTRv2 behaviour)");
   p.flag("--consistency",
          "also compute MapTracker's consistency-aware mAP (C-mAP; the GT or results file must "
-         "carry each sample's scene_token and model2global pose)");
+         "carry each sample's scene_token and model2global pose); CONFIG CKPT: the split is "
+         "streamed (implies --streaming)");
+  p.flag("--streaming",
+         "CONFIG CKPT: predict scene by scene, frames in timestamp order, one frame per forward; "
+         "a temporal-fusion model gets its previous BEV from its own previous frame (reset at "
+         "each scene start) instead of history frames recomputed per sample");
   p.option(
       "--score-thr", "S",
       "--consistency: score threshold of the predictions linked into tracks (MapTracker: 0.4)");

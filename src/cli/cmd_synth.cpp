@@ -30,6 +30,10 @@ int run_synth(const Args& args) {
   p.option("--base-config", "FILE",
            "config that DIR/config.yaml inherits (default <repo>/configs/dtcl_tiny_synth.yaml)",
            "");
+  p.option("--towns", "N",
+           "towns (separate road networks and map locations; nuscenes only); N >= 2 also writes "
+           "the geographic split, whole towns in val (data.split_scheme: geographic)",
+           "1");
   p.option("--threads", "N", "render threads (0 = all cores)", "0");
   p.flag("--preview", "also write DIR/preview.png, a contact sheet of one frame");
   p.flag("--quiet", "print warnings and errors only (CI)");
@@ -46,6 +50,7 @@ int run_synth(const Args& args) {
   o.seed = static_cast<uint64_t>(seed);
   o.size = synth::parse_size(p.get("--size"));
   o.threads = p.get_int("--threads");
+  o.towns = p.get_int("--towns");
   o.preview = p.has("--preview");
   o.base_config = p.get("--base-config");
   if (o.base_config.empty()) {
@@ -68,6 +73,10 @@ int run_synth(const Args& args) {
                 st.images_per_second, st.threads);
     std::printf("synth: splits train %d / val %d %s; config %s/config.yaml\n", st.train_scenes,
                 st.val_scenes, av2 ? "logs" : "scenes", root.c_str());
+    if (st.towns > 1) {
+      std::printf("synth: %d towns; geographic splits train %d / val %d scenes (whole towns)\n",
+                  st.towns, st.geographic_train_scenes, st.geographic_val_scenes);
+    }
     if (!st.preview_path.empty()) std::printf("synth: preview %s\n", st.preview_path.c_str());
   }
   return 0;

@@ -27,7 +27,10 @@ DTCL_CONFIG_ENUM(CanBusSource, {CanBusSource::kAuto, "auto"}, {CanBusSource::kNo
 /// Which scene lists the split names (train / val) select.
 enum class SplitScheme {
   kOriginal,    ///< the dataset's official splits (nuscenes-devkit; AV2's folders)
-  kGeographic,  ///< StreamMapNet's geographically disjoint split (data/splits/README.md)
+  /// StreamMapNet's geographically disjoint split (data/splits/README.md);
+  /// with data.splits_file, the file's "geographic" object (a synthetic
+  /// world of several towns, `dtcl synth --towns N`).
+  kGeographic,
 };
 DTCL_CONFIG_ENUM(SplitScheme, {SplitScheme::kOriginal, "original"},
                  {SplitScheme::kGeographic, "geographic"})
@@ -67,7 +70,8 @@ struct DataConfig {
   std::string root;  ///< dataset root directory
   std::string version = "v1.0-trainval";
   std::string splits_file;  ///< JSON of scene-name splits; empty = built in
-  /// The built-in scene lists the split names select (splits_file empty).
+  /// The scene lists the split names select: the built-in ones (splits_file
+  /// empty), or the splits file's top level / its "geographic" object.
   SplitScheme split_scheme = SplitScheme::kOriginal;
   std::string train_split = "train";
   std::string val_split = "val";
@@ -157,11 +161,6 @@ struct DataConfig {
                     k / "can_bus",
                     "'required' needs dataset nuscenes (the CAN-bus expansion is "
                     "nuScenes only), got dataset av2");
-    config::require(split_scheme == SplitScheme::kOriginal || splits_file.empty(),
-                    k / "split_scheme",
-                    "geographic selects built-in scene lists; it cannot be combined with "
-                    "data.splits_file (",
-                    splits_file, ")");
     config::require(split_scheme == SplitScheme::kOriginal || dataset == DatasetKind::kNuScenes,
                     k / "split_scheme",
                     "geographic is available for nuscenes only: StreamMapNet's Argoverse 2 log "

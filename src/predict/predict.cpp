@@ -12,34 +12,42 @@
 
 namespace dtcl::predict {
 
+data::Batch collate_inputs(const std::vector<data::Sample>& samples,
+                           const std::vector<size_t>& sample_ids, const data::DataConfig& data,
+                           bool with_history, const c10::Device& device) {
+  // The forward reads no targets: skip the raster and depth ones.
+  data::DataConfig inputs_only = data;
+  inputs_only.rasters = false;
+  inputs_only.depth = false;
+  if (!with_history) inputs_only.history_frames = 0;
+  return data::to_device(
+      data::collate(samples, sample_ids, inputs_only, /*training=*/false, 0), device);
+}
+
+void append_prediction(SplitPredictions& out, const data::Sample& sample,
+                       std::vector<ScoredInstance> preds) {
+  out.tokens.push_back(sample.current.token);
+  out.preds.push_back(std::move(preds));
+  out.gts.push_back(sample.gt);
+  out.frames.push_back(sequence_frame(sample.current));
+}
+
 void predict_samples(models::DTCLMapper& model, const std::vector<data::Sample>& samples,
                      const std::vector<size_t>& sample_ids, const data::DataConfig& data,
                      const c10::Device& device, SplitPredictions& out, int64_t max_instances,
                      models::MapPredictions* raw_pred, data::FrameBatch* raw_frame) {
   const torch::NoGradGuard no_grad;
   const models::EvalModeScope eval_mode(*model);
-  // The forward reads no targets: skip the raster and depth ones. History
-  // frames are read only by a temporal-fusion model.
-  data::DataConfig inputs_only = data;
-  inputs_only.rasters = false;
-  inputs_only.depth = false;
-  if (model->options().model().fusion.kind == models::TemporalFusionKind::kNone) {
-    inputs_only.history_frames = 0;
-  }
-  const data::Batch batch = data::to_device(
-      data::collate(samples, sample_ids, inputs_only, /*training=*/false, 0), device);
+  // History frames are read only by a temporal-fusion model.
+  const bool fusion = model->options().model().fusion.kind != models::TemporalFusionKind::kNone;
+  const data::Batch batch = collate_inputs(samples, sample_ids, data, fusion, device);
   const Stopwatch forward_time;
   const models::MapPredictions pred = models::forward_with_history(model, batch, nullptr);
   auto maps = models::decode_predictions(pred, data.pc_range, max_instances);
   out.forward_seconds += forward_time.seconds();
   if (raw_pred != nullptr) *raw_pred = pred;
   if (raw_frame != nullptr) *raw_frame = batch.current;
-  for (size_t b = 0; b < samples.size(); ++b) {
-    out.tokens.push_back(samples[b].current.token);
-    out.preds.push_back(std::move(maps[b]));
-    out.gts.push_back(samples[b].gt);
-    out.frames.push_back(sequence_frame(samples[b].current));
-  }
+  for (size_t b = 0; b < samples.size(); ++b) append_prediction(out, samples[b], std::move(maps[b]));
 }
 
 SplitPredictions predict_split(models::DTCLMapper& model, const data::Dataset& ds,

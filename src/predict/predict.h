@@ -40,6 +40,19 @@ struct SplitPredictions {
   }
 };
 
+/// The sensor inputs of `samples` as one batch on `device`: no raster or
+/// depth targets (a sample needs no GT and no LiDAR sweep), history frames
+/// only when `with_history` (data.history_frames of them); the can_bus
+/// deltas still refer to each sample's previous frame. `sample_ids` seed
+/// the collation (data::collate).
+data::Batch collate_inputs(const std::vector<data::Sample>& samples,
+                           const std::vector<size_t>& sample_ids, const data::DataConfig& data,
+                           bool with_history, const c10::Device& device);
+
+/// Appends `sample`'s token, GT and scene / pose with its predictions.
+void append_prediction(SplitPredictions& out, const data::Sample& sample,
+                       std::vector<ScoredInstance> preds);
+
 /// Runs the model (eval mode for the call, no grad) on `samples` as one
 /// batch and appends their tokens, top `max_instances` predictions and GT to
 /// `out`. Only the sensor inputs are collated (no raster or depth targets),

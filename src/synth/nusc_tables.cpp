@@ -42,8 +42,7 @@ std::string NuscTables::token(uint64_t kind, uint64_t a, uint64_t b, uint64_t c)
   return token32(mix(seed_, kind, a, b, c));
 }
 
-NuscTables::NuscTables(uint64_t seed, const Rig& rig, const std::string& location)
-    : seed_(seed), rig_(rig), location_(location) {
+NuscTables::NuscTables(uint64_t seed, const Rig& rig) : seed_(seed), rig_(rig) {
   for (json* t : {&scene_, &sample_, &sample_data_, &ego_pose_, &calibrated_sensor_, &sensor_,
                   &log_, &instance_, &sample_annotation_, &category_, &attribute_, &visibility_}) {
     *t = json::array();
@@ -171,15 +170,16 @@ void NuscTables::add_annotations(uint64_t si,
 
 void NuscTables::add_scene(const ScenePlan& sc,
                            const std::vector<std::array<Capture, kNumChannels>>& captures,
-                           const std::vector<std::vector<Annotation>>& annotations) {
+                           const std::vector<std::vector<Annotation>>& annotations,
+                           const std::string& location) {
   const uint64_t si = static_cast<uint64_t>(sc.index);
   const std::string log_token = token(kLog, si), scene_token = token(kScene, si);
-  log_tokens_.push_back(log_token);
+  log_locations_.emplace_back(log_token, location);
   log_.push_back({{"token", log_token},
                   {"logfile", "synth-" + sc.name},
                   {"vehicle", "synth-ego"},
                   {"date_captured", "2020-09-13"},
-                  {"location", location_}});
+                  {"location", location}});
   add_calibrations(si);
   add_samples(si, scene_token, captures);
   add_annotations(si, annotations);
@@ -193,13 +193,23 @@ void NuscTables::add_scene(const ScenePlan& sc,
                     {"description", "synthetic drive, seed " + std::to_string(seed_)}});
 }
 
+void NuscTables::add_map(const std::string& filename, const std::string& location) {
+  maps_.emplace_back(filename, location);
+}
+
 void NuscTables::write(const std::string& dir) const {
   io::make_dirs(dir);
   json map = json::array();
-  map.push_back({{"token", token(kMap)},
-                 {"log_tokens", log_tokens_},
-                 {"category", "semantic_prior"},
-                 {"filename", map_filename_}});
+  for (size_t m = 0; m < maps_.size(); ++m) {
+    json logs = json::array();
+    for (const auto& [log, location] : log_locations_) {
+      if (location == maps_[m].second) logs.push_back(log);
+    }
+    map.push_back({{"token", token(kMap, m)},
+                   {"log_tokens", logs},
+                   {"category", "semantic_prior"},
+                   {"filename", maps_[m].first}});
+  }
   const std::pair<const char*, const json*> tables[] = {{"attribute", &attribute_},
                                                         {"calibrated_sensor", &calibrated_sensor_},
                                                         {"category", &category_},

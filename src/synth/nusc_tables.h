@@ -2,7 +2,7 @@
 // row by row while scenes are generated and written as `<root>/<version>/
 // <table>.json` (one JSON array per table, tokens 32 hex digits).
 //
-//   NuscTables t(seed);
+//   NuscTables t(seed, rig);
 //   t.add_scene(plan, rig, ego_poses, ...);   // see synth_dataset.cpp
 //   t.write(root + "/v1.0-mini");
 //
@@ -43,15 +43,18 @@ struct Annotation {
 
 class NuscTables {
  public:
-  NuscTables(uint64_t seed, const Rig& rig, const std::string& location);
+  NuscTables(uint64_t seed, const Rig& rig);
 
-  /// Adds one scene: captures[frame][channel] (channels in kNumChannels
-  /// order), annotations[frame].
+  /// Adds one scene driven in `location` (its log's location):
+  /// captures[frame][channel] (channels in kNumChannels order),
+  /// annotations[frame].
   void add_scene(const ScenePlan& scene,
                  const std::vector<std::array<Capture, kNumChannels>>& captures,
-                 const std::vector<std::vector<Annotation>>& annotations);
-  /// The map table row (semantic-prior raster) for `filename`.
-  void set_map_raster(const std::string& filename) { map_filename_ = filename; }
+                 const std::vector<std::vector<Annotation>>& annotations,
+                 const std::string& location);
+  /// A map table row: the semantic-prior raster `filename` of `location`,
+  /// listing the logs of that location's scenes.
+  void add_map(const std::string& filename, const std::string& location);
 
   /// Writes the 13 tables into `dir` (created if needed).
   void write(const std::string& dir) const;
@@ -71,10 +74,12 @@ class NuscTables {
 
   uint64_t seed_;
   Rig rig_;
-  std::string location_, map_filename_;
+  /// The map rows: raster filename and location.
+  std::vector<std::pair<std::string, std::string>> maps_;
   nlohmann::json scene_, sample_, sample_data_, ego_pose_, calibrated_sensor_, sensor_, log_,
       instance_, sample_annotation_, category_, attribute_, visibility_;
-  std::vector<std::string> log_tokens_;
+  /// The log token and location of every scene, in scene order.
+  std::vector<std::pair<std::string, std::string>> log_locations_;
 };
 
 }  // namespace dtcl::synth

@@ -24,6 +24,7 @@
 #include "synth/road_network.h"
 #include "synth/scene_plan.h"
 #include "synth/synth_random.h"
+#include "synth/towns.h"
 
 namespace dtcl::synth {
 namespace {
@@ -56,8 +57,10 @@ OutputFormat parse_format(const std::string& name) {
 }
 
 std::string config_yaml_head(const SynthOptions& o, const std::string& root) {
+  const std::string towns = o.towns > 1 ? " in " + std::to_string(o.towns) + " towns" : "";
   std::string yaml = "# Written by dtcl synth (seed " + std::to_string(o.seed) + ", " +
-                     std::to_string(o.scenes) + " scenes, size " + size_name(o.size) + ").\n";
+                     std::to_string(o.scenes) + " scenes" + towns + ", size " + size_name(o.size) +
+                     ").\n";
   yaml += "_base_: " + o.base_config + "\n";
   yaml += "data:\n";
   yaml += "  root: " + root + "\n";
@@ -92,7 +95,7 @@ void write_map_files(const std::string& root, const World& world, uint64_t seed,
   const std::string name = "maps/" + token32(mix(seed, 0x9a9)) + ".png";
   DTCL_CHECK(cv::imwrite(root + "/" + name, grey), ErrorKind::kIo, root + "/" + name,
              "cannot write PNG");
-  tables.set_map_raster(name);
+  tables.add_map(name, world.location);
 }
 
 // One scene's captures (six cameras and the LiDAR per key frame), the
@@ -178,22 +181,45 @@ void render_scene(const std::string& root, const World& world, const GroundPaint
   });
 }
 
+std::string scene_name(int s) {
+  char name[32];
+  std::snprintf(name, sizeof(name), "scene-%04d", s + 1);
+  return name;
+}
+
+nlohmann::json scene_names(const std::vector<int>& scenes) {
+  nlohmann::json out = nlohmann::json::array();
+  for (int s : scenes) out.push_back(scene_name(s));
+  return out;
+}
+
+// The geographic split of a world of several towns (synth/towns.h): the
+// "geographic" object of splits.json; sets its sizes in `st`.
+nlohmann::json geographic_splits(const SynthOptions& o, SynthStats& st) {
+  const SceneSplit g = geographic_split(o.scenes, o.towns);
+  st.geographic_train_scenes = static_cast<int>(g.train.size());
+  st.geographic_val_scenes = static_cast<int>(g.val.size());
+  return {{"source", "dtcl synth --towns " + std::to_string(o.towns) +
+                         ": scene s in town s mod towns, every fifth town (else the last) in val"},
+          {"train", scene_names(g.train)},
+          {"val", scene_names(g.val)}};
+}
+
 // splits.json by scene name; sets the split sizes in `st`.
 void write_splits(const std::string& root, const SynthOptions& o, SynthStats& st) {
   const std::vector<int> val = val_scene_indices(o.scenes);
   nlohmann::json train_names = nlohmann::json::array(), val_names = nlohmann::json::array();
   for (int s = 0; s < o.scenes; ++s) {
-    char name[32];
-    std::snprintf(name, sizeof(name), "scene-%04d", s + 1);
     const bool is_val = std::find(val.begin(), val.end(), s) != val.end();
-    if (is_val) val_names.push_back(name);
-    if (!is_val || o.scenes == 1) train_names.push_back(name);
+    if (is_val) val_names.push_back(scene_name(s));
+    if (!is_val || o.scenes == 1) train_names.push_back(scene_name(s));
   }
   nlohmann::json splits = {{"source", "dtcl synth --seed " + std::to_string(o.seed)},
                            {"train", train_names},
                            {"val", val_names},
                            {"mini_train", train_names},
                            {"mini_val", val_names}};
+  if (o.towns > 1) splits["geographic"] = geographic_splits(o, st);
   io::write_file_atomic(root + "/splits.json", splits.dump(1) + "\n");
   st.train_scenes = static_cast<int>(train_names.size());
   st.val_scenes = static_cast<int>(val_names.size());
@@ -206,6 +232,11 @@ void write_config(const std::string& root, const SynthOptions& o) {
   yaml += "  splits_file: " + root + "/splits.json\n";
   yaml += "  train_split: train\n";
   yaml += "  val_split: val\n";
+  if (o.towns > 1) {
+    yaml +=
+        "  # --set data.split_scheme=geographic: train and val from different towns "
+        "(splits.json \"geographic\")\n";
+  }
   io::write_file_atomic(root + "/config.yaml", yaml);
 }
 
@@ -215,9 +246,13 @@ SynthStats generate_dataset(const SynthOptions& o) {
   DTCL_CHECK(!o.out.empty(), ErrorKind::kUsage, "--out", "an output directory is required");
   DTCL_CHECK(o.scenes >= 1, ErrorKind::kUsage, "--scenes", "must be >= 1, got ", o.scenes);
   DTCL_CHECK(o.frames >= 2, ErrorKind::kUsage, "--frames", "must be >= 2, got ", o.frames);
+  DTCL_CHECK(o.towns >= 1 && o.towns <= o.scenes, ErrorKind::kUsage, "--towns",
+             "must be in [1, --scenes = ", o.scenes, "] (every town has a scene), got ", o.towns);
   if (o.format == OutputFormat::kAv2) {
     DTCL_CHECK(!o.preview, ErrorKind::kUsage, "--preview",
                "is only available with --format nuscenes");
+    DTCL_CHECK(o.towns == 1, ErrorKind::kUsage, "--towns",
+               "is only available with --format nuscenes (the geographic split is nuScenes only)");
     return generate_av2_logs(o);
   }
   const Stopwatch since_start;
@@ -225,21 +260,26 @@ SynthStats generate_dataset(const SynthOptions& o) {
   io::make_dirs(root);
   const int threads = render_threads(o);
 
-  const World world = build_world(o.seed, world_nodes_for(o.scenes));
+  std::vector<World> towns;
   const Rig rig = make_rig(o.size);
-  NuscTables tables(o.seed, rig, world.location);
-  write_map_files(root, world, o.seed, tables);
+  NuscTables tables(o.seed, rig);
+  for (int t = 0; t < o.towns; ++t) {
+    towns.push_back(build_town(o.seed, t, o.towns, o.scenes));
+    write_map_files(root, towns.back(), town_seed(o.seed, t, o.towns), tables);
+  }
   for (int c = 0; c < kNumChannels; ++c) io::make_dirs(root + "/samples/" + NuscTables::channel(c));
 
   SynthStats st;
   st.threads = threads;
   st.scenes = o.scenes;
+  st.towns = o.towns;
   double render_s = 0;
   std::vector<cv::Mat> preview_images(6);
   Pose3 preview_lidar;
   const int preview_frame = o.frames / 2;
 
   for (int s = 0; s < o.scenes; ++s) {
+    const World& world = towns[static_cast<size_t>(town_of_scene(s, o.towns))];
     const ScenePlan sc = plan_scene(world, o.seed, s, o.frames);
     char log_name[64];
     std::snprintf(log_name, sizeof(log_name), "synth-s%llu-%s",
@@ -251,7 +291,7 @@ SynthStats generate_dataset(const SynthOptions& o) {
                  o.preview && s == 0 ? &preview_images : nullptr);
     render_s += render_time.seconds();
     if (o.preview && s == 0) preview_lidar = caps.caps[preview_frame][6].ego2global * rig.lidar2ego;
-    tables.add_scene(sc, caps.caps, caps.anns);
+    tables.add_scene(sc, caps.caps, caps.anns, world.location);
     st.frames += o.frames;
     st.images += 6 * o.frames;
     st.sweeps += o.frames;
@@ -262,7 +302,7 @@ SynthStats generate_dataset(const SynthOptions& o) {
   write_config(root, o);
 
   if (o.preview) {
-    const cv::Mat sheet = contact_sheet(world, preview_images, preview_lidar);
+    const cv::Mat sheet = contact_sheet(towns.front(), preview_images, preview_lidar);
     st.preview_path = root + "/preview.png";
     DTCL_CHECK(cv::imwrite(st.preview_path, sheet, {cv::IMWRITE_PNG_COMPRESSION, 9}),
                ErrorKind::kIo, st.preview_path, "cannot write PNG");

@@ -8,10 +8,12 @@
 //   // st.images_per_second, st.seconds; /tmp/synth/config.yaml is ready
 //
 // Layout written under o.out:
-//   v1.0-mini/*.json (13 tables)    maps/expansion/synth-town.json
-//   maps/<token>.png (semantic prior raster referenced by map.json)
+//   v1.0-mini/*.json (13 tables)    maps/expansion/synth-town.json (--towns N:
+//     synth-town-1.json ... synth-town-N.json)
+//   maps/<token>.png (semantic prior raster of each town, referenced by map.json)
 //   samples/CAM_*/<log>__CAM_*__<ts>.jpg   samples/LIDAR_TOP/<log>__LIDAR_TOP__<ts>.pcd.bin
-//   splits.json ({"train": [...], "val": [...], "mini_train", "mini_val"})
+//   splits.json ({"train": [...], "val": [...], "mini_train", "mini_val"}; with
+//     towns >= 2 also "geographic": {"train": [...], "val": [...]}, whole towns in val)
 //   config.yaml (_base_ = <base_config>, data.root = o.out)
 // Output is identical for a seed whatever `threads` is.
 #pragma once
@@ -40,12 +42,19 @@ struct SynthOptions {
   /// Absolute path written as `_base_` into config.yaml ("" = no config.yaml).
   std::string base_config;
   bool preview = false;  ///< also write <out>/preview.png (contact sheet; nuScenes only)
+  /// Towns (separate road networks and map locations, synth/towns.h); >= 2
+  /// also writes the geographic split (whole towns in val) into
+  /// splits.json. nuScenes only; 1 = the single-town world.
+  int towns = 1;
   OutputFormat format = OutputFormat::kNuscenes;
 };
 
 struct SynthStats {
   int scenes = 0, frames = 0, images = 0, sweeps = 0;
   int train_scenes = 0, val_scenes = 0;
+  int towns = 1;
+  /// The geographic split's sizes (towns >= 2; 0 otherwise).
+  int geographic_train_scenes = 0, geographic_val_scenes = 0;
   double seconds = 0;            ///< whole generation
   double render_seconds = 0;     ///< images + sweeps (rendering and encoding)
   double images_per_second = 0;  ///< camera images / render_seconds

@@ -70,6 +70,14 @@ TEST(DemoCli, TrainsEvaluatesAndDraws) {
   ASSERT_TRUE(m.at("untrained_mAP").is_number());
   EXPECT_GE(m.at("mAP").get<double>(), 0.0);
   EXPECT_LE(m.at("mAP").get<double>(), 1.0);
+  // C-mAP beside mAP: the val split streamed scene by scene.
+  EXPECT_TRUE(has(r.output, "C-AP / C-mAP of the trained model, streamed")) << r.output;
+  const auto& cons = m.at("consistency");
+  EXPECT_TRUE(cons.at("streamed").get<bool>());
+  ASSERT_TRUE(cons.at("C-mAP").is_number());
+  EXPECT_GE(cons.at("C-mAP").get<double>(), 0.0);
+  EXPECT_LE(cons.at("C-mAP").get<double>(), 1.0);
+  EXPECT_EQ(cons.at("C-AP_mean").size(), 3u);
   // The final weights are scored: the run's last checkpoint.
   EXPECT_EQ(m.at("checkpoint").get<std::string>(), work + "/checkpoints/iter_000000003.ckpt");
 
@@ -120,6 +128,9 @@ TEST(DemoCli, TheSameRunGivesBitwiseTheSameNumbers) {
   const auto ma = nlohmann::json::parse(dtcl::io::read_file(works[0] + "/metrics.json"));
   const auto mb = nlohmann::json::parse(dtcl::io::read_file(works[1] + "/metrics.json"));
   for (const char* key : {"mAP", "untrained_mAP", "AP"}) EXPECT_EQ(ma.at(key), mb.at(key)) << key;
+  for (const char* key : {"C-mAP", "C-AP"}) {
+    EXPECT_EQ(ma.at("consistency").at(key), mb.at("consistency").at(key)) << key;
+  }
 }
 
 TEST(DemoCli, ANonPositiveBudgetIsAUsageError) {

@@ -11,6 +11,7 @@
 
 #include "core/config/schema.h"
 #include "core/error.h"
+#include "core/io/atomic_file.h"
 #include "data/data_config.h"
 #include "data/nuscenes/geographic_splits.h"
 #include "data/nuscenes/nuscenes_dataset.h"
@@ -93,14 +94,34 @@ TEST(GeographicSplits, ReaderBuildsTheListedScenes) {
   EXPECT_EQ(ds.name(), "nuscenes:v1.0-mini:train:geographic");
 }
 
+TEST(GeographicSplits, ASplitsFileGivesItsGeographicObject) {
+  const std::string dir = test::make_temp_dir("geo_splits_file");
+  const std::string with = dir + "/with.json", without = dir + "/without.json";
+  io::write_file_atomic(with,
+                        R"({"train": ["scene-0001", "scene-0002"], "val": ["scene-0003"],)"
+                        R"( "geographic": {"train": ["scene-0002"], "val": ["scene-0001"]}})");
+  io::write_file_atomic(without, R"({"train": ["scene-0001"], "val": ["scene-0003"]})");
+  EXPECT_EQ(split_scenes(with, "train", "v1.0-mini"),
+            (std::vector<std::string>{"scene-0001", "scene-0002"}));
+  EXPECT_EQ(split_scenes(with, "train", "v1.0-mini", SplitScheme::kGeographic),
+            (std::vector<std::string>{"scene-0002"}));
+  EXPECT_EQ(split_scenes(with, "val", "v1.0-mini", SplitScheme::kGeographic),
+            (std::vector<std::string>{"scene-0001"}));
+  DTCL_EXPECT_THROW_WITH(split_scenes(with, "test", "v1.0-mini", SplitScheme::kGeographic),
+                         with + ": no split named 'geographic.test'");
+  DTCL_EXPECT_THROW_WITH(
+      split_scenes(without, "val", "v1.0-mini", SplitScheme::kGeographic),
+      without + ": data.split_scheme geographic reads the splits file's \"geographic\" object "
+                "{split: [scenes]}, which this file has not (a synthetic world writes one with "
+                "dtcl synth --towns N, N >= 2)");
+}
+
 TEST(GeographicSplits, ConfigRules) {
   DataConfig c;
   c.split_scheme = SplitScheme::kGeographic;
   c.validate(config::Key("data"));  // nuScenes, built-in lists: fine
   c.splits_file = "s.json";
-  DTCL_EXPECT_THROW_WITH(c.validate(config::Key("data")),
-                         "data.split_scheme: geographic selects built-in scene lists; it cannot be "
-                         "combined with data.splits_file (s.json)");
+  c.validate(config::Key("data"));  // the file's "geographic" object (a synthetic world)
   c.splits_file.clear();
   c.dataset = DatasetKind::kArgoverse2;
   DTCL_EXPECT_THROW_WITH(c.validate(config::Key("data")),

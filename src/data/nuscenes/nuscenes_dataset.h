@@ -31,8 +31,10 @@ namespace dtcl::data::nusc {
 /// MapTR's camera order.
 const std::vector<std::string>& default_cameras();
 
-/// Scene names of `split` from a splits JSON file ("" = the built-in lists
-/// of `scheme`: the official ones, or StreamMapNet's geographic train / val).
+/// Scene names of `split` from a splits JSON file ({split: [scenes]}; the
+/// geographic scheme reads its "geographic" object of the same form) or,
+/// with "", the built-in lists of `scheme`: the official ones, or
+/// StreamMapNet's geographic train / val.
 std::vector<std::string> split_scenes(const std::string& splits_file, const std::string& split,
                                       const std::string& version,
                                       SplitScheme scheme = SplitScheme::kOriginal);
