@@ -241,20 +241,19 @@ void print_summary(const train::TrainResult& tr, const train::TrainConfig& tc, c
   } else if (tr.completed) {
     how += ", the whole schedule";
   }
-  std::cout << "\ndemo: ---------------------------------------- summary\n"
-            << "demo: training      " << steps << " of " << tr.total_iters << " steps" << how
-            << "\n"
-            << "demo: training time " << format_duration(tr.wall_seconds) << "; whole demo "
-            << format_duration(demo_seconds) << "\n"
-            << "demo: val AP        untrained -> trained    C-AP / C-mAP of the trained model, streamed ("
-            << after.pred.tokens.size() << " samples)\n";
+  std::cout
+      << "\ndemo: ---------------------------------------- summary\n"
+      << "demo: training      " << steps << " of " << tr.total_iters << " steps" << how << "\n"
+      << "demo: training time " << format_duration(tr.wall_seconds) << "; whole demo "
+      << format_duration(demo_seconds) << "\n"
+      << "demo: val AP        untrained -> trained    C-AP / C-mAP of the trained model, streamed ("
+      << after.pred.tokens.size() << " samples)\n";
   const eval::CmapResult& cmap = after.consistency->result;
   for (size_t c = 0; c < after.eval.class_names.size(); ++c) {
     std::cout << ap_row(after.eval.class_names[c], before.eval.ap_mean[c], after.eval.ap_mean[c],
                         cmap.ap_mean[c]);
   }
-  std::cout << ap_row("mAP", before.eval.map, after.eval.map, cmap.cmap)
-            << "demo: pictures      "
+  std::cout << ap_row("mAP", before.eval.map, after.eval.map, cmap.cmap) << "demo: pictures      "
             << paths.pictures << "/ (" << pictures << " PNG, prediction beside GT)\n"
             << "demo: scene map     " << paths.scene << "/scene_" << scene
             << "_merged.png (prediction beside GT)\n"

@@ -104,9 +104,9 @@ int eval_checkpoint(const ArgParser& p) {
   auto ds = data::make_dataset(cfg.data, split);
   // C-mAP measures the model as it runs on a drive: streamed.
   const bool streaming = p.has("--streaming") || p.has("--consistency");
-  const predict::SplitPredictions pred =
-      streaming ? predict::predict_stream(model, *ds, cfg.data, device)
-                : predict::predict_split(model, *ds, cfg.data, device);
+  const predict::SplitPredictions pred = streaming
+                                             ? predict::predict_stream(model, *ds, cfg.data, device)
+                                             : predict::predict_split(model, *ds, cfg.data, device);
   eval::EvalOptions opt = predict::eval_options(cfg.data, cfg.eval);
   if (p.has("--thresholds")) opt.thresholds = parse_thresholds(p);
   if (p.has("--threads")) opt.num_threads = p.get_int("--threads");

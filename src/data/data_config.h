@@ -26,7 +26,7 @@ DTCL_CONFIG_ENUM(CanBusSource, {CanBusSource::kAuto, "auto"}, {CanBusSource::kNo
 
 /// Which scene lists the split names (train / val) select.
 enum class SplitScheme {
-  kOriginal,    ///< the dataset's official splits (nuscenes-devkit; AV2's folders)
+  kOriginal,  ///< the dataset's official splits (nuscenes-devkit; AV2's folders)
   /// StreamMapNet's geographically disjoint split (data/splits/README.md);
   /// with data.splits_file, the file's "geographic" object (a synthetic
   /// world of several towns, `dtcl synth --towns N`).

@@ -20,8 +20,8 @@ data::Batch collate_inputs(const std::vector<data::Sample>& samples,
   inputs_only.rasters = false;
   inputs_only.depth = false;
   if (!with_history) inputs_only.history_frames = 0;
-  return data::to_device(
-      data::collate(samples, sample_ids, inputs_only, /*training=*/false, 0), device);
+  return data::to_device(data::collate(samples, sample_ids, inputs_only, /*training=*/false, 0),
+                         device);
 }
 
 void append_prediction(SplitPredictions& out, const data::Sample& sample,
@@ -47,7 +47,8 @@ void predict_samples(models::DTCLMapper& model, const std::vector<data::Sample>&
   out.forward_seconds += forward_time.seconds();
   if (raw_pred != nullptr) *raw_pred = pred;
   if (raw_frame != nullptr) *raw_frame = batch.current;
-  for (size_t b = 0; b < samples.size(); ++b) append_prediction(out, samples[b], std::move(maps[b]));
+  for (size_t b = 0; b < samples.size(); ++b)
+    append_prediction(out, samples[b], std::move(maps[b]));
 }
 
 SplitPredictions predict_split(models::DTCLMapper& model, const data::Dataset& ds,

@@ -43,8 +43,7 @@ models::MapPredictions stream_step(models::DTCLMapper& model, const data::FrameB
   TORCH_CHECK(inputs.images.defined() && inputs.images.size(0) == 1,
               "stream_step: expected one frame (images [1, N, 3, H, W])");
   const bool fusion = model->options().model().fusion.kind != models::TemporalFusionKind::kNone;
-  const models::ForwardOptions fo =
-      stream_forward_options(state, frame, inputs.images.device());
+  const models::ForwardOptions fo = stream_forward_options(state, frame, inputs.images.device());
   models::MapPredictions pred = model->forward(inputs, fo);
   state.scene = frame.scene;
   state.model2global = model2global(frame);

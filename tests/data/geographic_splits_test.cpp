@@ -111,9 +111,10 @@ TEST(GeographicSplits, ASplitsFileGivesItsGeographicObject) {
                          with + ": no split named 'geographic.test'");
   DTCL_EXPECT_THROW_WITH(
       split_scenes(without, "val", "v1.0-mini", SplitScheme::kGeographic),
-      without + ": data.split_scheme geographic reads the splits file's \"geographic\" object "
-                "{split: [scenes]}, which this file has not (a synthetic world writes one with "
-                "dtcl synth --towns N, N >= 2)");
+      without +
+          ": data.split_scheme geographic reads the splits file's \"geographic\" object "
+          "{split: [scenes]}, which this file has not (a synthetic world writes one with "
+          "dtcl synth --towns N, N >= 2)");
 }
 
 TEST(GeographicSplits, ConfigRules) {

@@ -45,8 +45,8 @@ void expect_same_outputs(const models::MapPredictions& a, const models::MapPredi
 }
 
 TEST(StreamOrder, ScenesInFirstSeenOrderFramesByTimestamp) {
-  const std::vector<StreamKey> keys{
-      {"b", 30}, {"a", 20}, {"b", 10}, {"a", 5}, {"c", 0}, {"b", 20}, {"a", 20}};
+  const std::vector<StreamKey> keys{{"b", 30}, {"a", 20}, {"b", 10}, {"a", 5},
+                                    {"c", 0},  {"b", 20}, {"a", 20}};
   // b first seen first; inside b 10 < 20 < 30; a's two 20s keep input order.
   EXPECT_EQ(stream_order(keys), (std::vector<size_t>{2, 5, 0, 3, 1, 6, 4}));
   EXPECT_TRUE(stream_order({}).empty());

@@ -28,7 +28,7 @@ namespace {
 
 // The list `name` of a splits object {split: [scenes]}; `path` names it in
 // errors ("" = the file's top level).
-std::vector<std::string> find_split(simdjson::ondemand::object obj, const std::string& file,
+std::vector<std::string> find_split(simdjson::ondemand::object& obj, const std::string& file,
                                     const std::string& path, const std::string& name) {
   for (auto f : obj) {
     std::string_view k = json::take(f.unescaped_key(), file, "key");
