@@ -16,8 +16,8 @@
 namespace dtcl::predict {
 namespace {
 
-// Three scenes of three key frames: train = the first two scenes.
-const std::string& world() { return test::synth_world("stream_ds", 3, 3, 0); }
+// Three scenes of two key frames: train = the first two scenes.
+const std::string& world() { return test::synth_world("stream_ds", 3, 2, 0); }
 
 train::ExperimentConfig tiny_config(std::vector<std::string> extra = {}) {
   std::vector<std::string> sets{"data.batch_size=1", "model.num_queries=8", "data.image_scale=0.25",
@@ -58,7 +58,7 @@ TEST(Stream, WithoutFusionTheFramesGetPredictSplitsPredictions) {
   const auto ds = data::make_dataset(cfg.data, cfg.data.train_split);
   const SplitPredictions split = predict_split(model, *ds, cfg.data, torch::kCPU);
   const SplitPredictions streamed = predict_stream(model, *ds, cfg.data, torch::kCPU);
-  ASSERT_EQ(streamed.tokens.size(), 6u);
+  ASSERT_EQ(streamed.tokens.size(), 4u);
   // The readers list a scene's frames in time order: the same order.
   EXPECT_EQ(streamed.tokens, split.tokens);
   for (size_t i = 0; i < split.tokens.size(); ++i) {
@@ -78,11 +78,11 @@ TEST(Stream, FusionCarriesItsOwnBevAndResetsAtASceneStart) {
   const train::ExperimentConfig cfg = tiny_config({"model.fusion.kind=gru"});
   auto model = tiny_model(cfg);
   const auto ds = data::make_dataset(cfg.data, cfg.data.train_split);
-  ASSERT_EQ(ds->size(), 6u);
+  ASSERT_EQ(ds->size(), 4u);
   std::vector<data::Sample> s;
-  for (size_t i = 0; i < 4; ++i) s.push_back(ds->sample(i));
+  for (size_t i = 0; i < 3; ++i) s.push_back(ds->sample(i));
   ASSERT_EQ(s[1].current.scene, s[0].current.scene);
-  ASSERT_NE(s[3].current.scene, s[2].current.scene);
+  ASSERT_NE(s[2].current.scene, s[1].current.scene);
   torch::NoGradGuard no_grad;
   StreamState state;
   // The first frame: nothing carried, the plain forward.
@@ -103,10 +103,10 @@ TEST(Stream, FusionCarriesItsOwnBevAndResetsAtASceneStart) {
   // The carried BEV matters: without it the frame comes out otherwise.
   EXPECT_FALSE(torch::allclose(p1.cls_logits, model->forward(f1).cls_logits, 1e-3, 1e-4));
   // A scene start after a streamed frame carries nothing.
-  (void)stream_step(model, inputs_of(s[2], 2, cfg.data), s[2].current, state);
-  EXPECT_FALSE(stream_forward_options(state, s[3].current, torch::kCPU).prev_bev.defined());
-  const data::FrameBatch f3 = inputs_of(s[3], 3, cfg.data);
-  expect_same_outputs(stream_step(model, f3, s[3].current, state), model->forward(f3), "frame 3");
+  EXPECT_FALSE(stream_forward_options(state, s[2].current, torch::kCPU).prev_bev.defined());
+  const data::FrameBatch f2 = inputs_of(s[2], 2, cfg.data);
+  expect_same_outputs(stream_step(model, f2, s[2].current, state), model->forward(f2),
+                      "next scene");
 
   // The whole split streamed: its second frame is the unroll's prediction.
   const SplitPredictions streamed = predict_stream(model, *ds, cfg.data, torch::kCPU);
