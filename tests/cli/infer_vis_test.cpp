@@ -1,13 +1,15 @@
-// `dtcl infer` and `dtcl vis CONFIG` end to end on a tiny synthetic dataset
-// with a randomly initialised tiny model: raw-image inference on a sample's
-// own images and written calibration reproduces the sample's vectors, its
-// usage errors, and the files `dtcl vis CONFIG --scene` writes.
+// `dtcl infer`, `dtcl eval CONFIG CKPT` and `dtcl vis CONFIG` end to end on a
+// tiny synthetic dataset with a randomly initialised tiny model: raw-image
+// inference on a sample's own images and written calibration reproduces the
+// sample's vectors, its usage errors, the checkpoint's C-mAP on the streamed
+// split, and the files `dtcl vis CONFIG --scene` writes.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
 #include "data/dataset.h"
@@ -181,6 +183,35 @@ TEST(CliInfer, UsageErrorsOfRawInputs) {
   EXPECT_EQ(r.output,
             "error: infer: give either --sample TOKEN or --image PATH (per camera) with --calib "
             "FILE\n");
+}
+
+nlohmann::json read_json(const std::string& path) {
+  std::ifstream f(path);
+  return nlohmann::json::parse(f);
+}
+
+TEST(CliEval, ConsistencyStreamsTheSplitAndReportsCmapBesideMap) {
+  const World& w = world();
+  const std::string dir = test::make_temp_dir("cli_eval_stream");
+  // Batch 1 in both runs: the streamed frames get exactly the batched ones'
+  // predictions (a model without fusion carries nothing).
+  const std::string base = "eval " + w.config + " " + w.ckpt + w.sets + " --set data.batch_size=1";
+  auto r = run_dtcl(base + " --consistency --out " + dir + "/streamed.json");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("samples streamed scene by scene"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("mean (mAP / C-mAP)"), std::string::npos) << r.output;
+  const nlohmann::json streamed = read_json(dir + "/streamed.json");
+  EXPECT_TRUE(streamed.at("streaming").get<bool>());
+  EXPECT_EQ(streamed.at("consistency").at("identities"), "built");
+  ASSERT_TRUE(streamed.at("consistency").at("C-mAP").is_number());
+  r = run_dtcl(base + " --out " + dir + "/batched.json");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_EQ(r.output.find("streamed scene by scene"), std::string::npos) << r.output;
+  const nlohmann::json batched = read_json(dir + "/batched.json");
+  EXPECT_FALSE(batched.at("streaming").get<bool>());
+  EXPECT_FALSE(batched.contains("consistency"));
+  EXPECT_EQ(batched.at("AP"), streamed.at("AP"));
+  EXPECT_EQ(batched.at("dataset_hash"), streamed.at("dataset_hash"));  // same order
 }
 
 TEST(CliVis, ConfigAndSceneWriteEveryPicture) {
