@@ -48,13 +48,7 @@ OUTSIDE = {"bench": {"cli"}}
 
 # Cycles inside a layer that are known and not yet taken apart, each with why.
 # A cycle not listed here fails; src/data and src/train have none.
-KNOWN_CYCLES = {
-    ("eval/consistency/", "eval/map_json"):
-        "map_json.h returns consistency/frame_sequence.h's SequenceFrame; moving that header "
-        "to eval/ touches predict/predict.h",
-    ("synth/av2_output", "synth/synth_dataset"):
-        "synth_dataset.cpp calls the AV2 writer, whose header takes synth_dataset.h's world types",
-}
+KNOWN_CYCLES = {}
 STRICT_LAYERS = {"data", "train"}
 
 INCLUDE = re.compile(r'^\s*#\s*include\s+"([^"]+)"', re.MULTILINE)

@@ -33,7 +33,7 @@
 
 #include "core/geometry/polyline.h"
 #include "eval/chamfer_ap.h"
-#include "eval/consistency/frame_sequence.h"
+#include "eval/frame_sequence.h"
 
 namespace dtcl::eval {
 

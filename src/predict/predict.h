@@ -21,7 +21,7 @@
 #include "data/data_config.h"
 #include "data/dataset.h"
 #include "eval/chamfer_ap.h"
-#include "eval/consistency/frame_sequence.h"
+#include "eval/frame_sequence.h"
 #include "eval/eval_config.h"
 #include "models/dtcl_mapper.h"
 

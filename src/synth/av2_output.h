@@ -22,7 +22,7 @@
 #include <string>
 
 #include "synth/road_network.h"
-#include "synth/synth_dataset.h"
+#include "synth/synth_options.h"
 
 namespace dtcl::synth {
 

@@ -3,7 +3,7 @@
 #include <algorithm>
 
 #include "core/error.h"
-#include "synth/synth_dataset.h"
+#include "synth/synth_options.h"
 #include "synth/synth_random.h"
 
 namespace dtcl::synth {

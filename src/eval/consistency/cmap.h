@@ -32,7 +32,7 @@
 
 #include "core/geometry/polyline.h"
 #include "eval/average_precision.h"
-#include "eval/consistency/frame_sequence.h"
+#include "eval/frame_sequence.h"
 #include "eval/consistency/instance_raster.h"
 
 namespace dtcl::eval {

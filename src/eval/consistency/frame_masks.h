@@ -20,7 +20,7 @@
 #include <vector>
 
 #include "core/geometry/polyline.h"
-#include "eval/consistency/frame_sequence.h"
+#include "eval/frame_sequence.h"
 #include "eval/consistency/instance_raster.h"
 
 namespace dtcl::eval {

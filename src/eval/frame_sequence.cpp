@@ -1,4 +1,4 @@
-#include "eval/consistency/frame_sequence.h"
+#include "eval/frame_sequence.h"
 
 #include <algorithm>
 #include <map>
