@@ -21,8 +21,8 @@
 #include "data/data_config.h"
 #include "data/dataset.h"
 #include "eval/chamfer_ap.h"
-#include "eval/frame_sequence.h"
 #include "eval/eval_config.h"
+#include "eval/frame_sequence.h"
 #include "models/dtcl_mapper.h"
 
 namespace dtcl::predict {

@@ -12,9 +12,9 @@
 #include "core/error.h"
 #include "eval/consistency/cmap.h"
 #include "eval/consistency/frame_masks.h"
-#include "eval/frame_sequence.h"
 #include "eval/consistency/instance_raster.h"
 #include "eval/consistency/track_ids.h"
+#include "eval/frame_sequence.h"
 #include "test_paths.h"
 
 namespace dtcl::eval {

@@ -32,8 +32,8 @@
 
 #include "core/geometry/polyline.h"
 #include "eval/average_precision.h"
-#include "eval/frame_sequence.h"
 #include "eval/consistency/instance_raster.h"
+#include "eval/frame_sequence.h"
 
 namespace dtcl::eval {
 

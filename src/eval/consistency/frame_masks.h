@@ -20,8 +20,8 @@
 #include <vector>
 
 #include "core/geometry/polyline.h"
-#include "eval/frame_sequence.h"
 #include "eval/consistency/instance_raster.h"
+#include "eval/frame_sequence.h"
 
 namespace dtcl::eval {
 
