@@ -3,6 +3,8 @@
 #include <fstream>
 #include <sstream>
 
+#include "core/error.h"
+
 namespace dtcl {
 
 bool cpuinfo_has_flag(const std::string& cpuinfo_text, const std::string& flag) {
@@ -28,6 +30,12 @@ bool cpu_has_flag(const std::string& flag) {
   std::ostringstream text;
   text << f.rdbuf();
   return cpuinfo_has_flag(text.str(), flag);
+}
+
+void require_cpu_bf16(const std::string& where) {
+  DTCL_CHECK(cpu_has_flag("avx512_bf16"), ErrorKind::kUsage, where,
+             "bf16 needs a CPU with AVX-512 BF16 (avx512_bf16 in /proc/cpuinfo); "
+             "this one has none, use fp32");
 }
 
 }  // namespace dtcl

@@ -1,5 +1,5 @@
 // CPU instruction-set features, read from /proc/cpuinfo (Linux), for the
-// modes that need them (bf16 inference needs AVX-512 BF16).
+// modes that need them (bf16 inference and training need AVX-512 BF16).
 #pragma once
 
 #include <string>
@@ -12,5 +12,9 @@ bool cpuinfo_has_flag(const std::string& cpuinfo_text, const std::string& flag);
 
 /// cpuinfo_has_flag on this machine's /proc/cpuinfo (false if unreadable).
 bool cpu_has_flag(const std::string& flag);
+
+/// Throws dtcl::Error(kUsage) naming `where` when this CPU lacks AVX-512
+/// BF16 (oneDNN's bfloat16 kernels; without it bf16 would be emulated).
+void require_cpu_bf16(const std::string& where);
 
 }  // namespace dtcl

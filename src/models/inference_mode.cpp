@@ -24,10 +24,7 @@ void prepare_inference(DTCLMapperImpl& model, const InferenceOptions& o,
   const bool bf16 = o.precision == Precision::kBf16;
   DTCL_CHECK(!bf16 || o.fold_batchnorm, ErrorKind::kUsage, "--precision",
              "bf16 runs the folded backbone; it cannot be combined with --no-fold");
-  DTCL_CHECK(!bf16 || !device.is_cpu() || cpu_has_flag("avx512_bf16"), ErrorKind::kUsage,
-             "--precision",
-             "bf16 needs a CPU with AVX-512 BF16 (avx512_bf16 in /proc/cpuinfo); "
-             "this one has none, use fp32");
+  if (bf16 && device.is_cpu()) require_cpu_bf16("--precision");
   model.eval();
   // Idempotent: a model prepared before (bench --variants reuses one) first
   // goes back to its unfolded convolutions.

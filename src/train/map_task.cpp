@@ -38,12 +38,11 @@ MapTask::MapTask(const ExperimentConfig& cfg, const c10::Device& device, MapTask
       device_(device),
       opts_(std::move(opts)),
       ahead_([this](const BatchRequest& r) { return build_batch(r); }) {
-  DTCL_CHECK(cfg_.train.precision == TrainPrecision::kFp32 ||
-                 (device_.is_cpu() && cpu_has_flag("avx512_bf16")),
-             ErrorKind::kUsage, "train.precision",
-             "bf16 trains the backbone in bfloat16 on a CPU with AVX-512 BF16 (avx512_bf16 in "
-             "/proc/cpuinfo); ",
-             device_.is_cpu() ? "this CPU has none" : "on CUDA use train.amp", ", use fp32");
+  if (cfg_.train.precision == TrainPrecision::kBf16) {
+    DTCL_CHECK(device_.is_cpu(), ErrorKind::kUsage, "train.precision",
+               "bf16 is the CPU's mixed precision; on CUDA use train.amp");
+    require_cpu_bf16("train.precision");
+  }
   train_ds_ = data::make_dataset(cfg_.data, cfg_.data.train_split);
   DTCL_CHECK(train_ds_->size() > 0, ErrorKind::kData, cfg_.data.root, "training split '",
              cfg_.data.train_split, "' has no samples");

@@ -1,9 +1,8 @@
 #include "train/step_runner.h"
 
-#include <ATen/autocast_mode.h>
-
 #include "core/error.h"
 #include "core/stopwatch.h"
+#include "models/autocast_scope.h"
 
 namespace dtcl::train {
 
@@ -57,13 +56,13 @@ void StepRunner::accumulate(int64_t iter, int64_t total, StepStats& s) {
   torch::Tensor total_sum;
   for (int a = 0; a < A; ++a) {
     // backbone_neck: the task's model autocasts only those (MapTask sets
-    // ForwardOptions::autocast_backbone); forward: all of it, loss included.
+    // ForwardOptions::autocast_backbone); forward: all of it, loss included
+    // (train.amp is CUDA's mixed precision).
     const bool whole = cfg_.amp && cfg_.amp_scope == AmpScope::kForward;
-    if (whole) at::autocast::set_enabled(true);
-    LossTerms lt = task_.forward_loss(static_cast<size_t>(a), counts);
-    if (whole) {
-      at::autocast::set_enabled(false);
-      at::autocast::clear_cache();
+    LossTerms lt;
+    {
+      const models::AutocastScope amp(c10::Device(c10::kCUDA), whole);
+      lt = task_.forward_loss(static_cast<size_t>(a), counts);
     }
     DTCL_CHECK(lt.total.defined() && lt.total.numel() == 1, ErrorKind::kRuntime, "train",
                "the task's forward_loss must return a scalar total loss");
