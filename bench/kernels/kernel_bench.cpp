@@ -9,6 +9,7 @@
 #include <ostream>
 
 #include "core/stopwatch.h"
+#include "ops/bernoulli.h"
 #include "ops/bev_pool.h"
 #include "ops/chunked_attention.h"
 #include "ops/gkt_sample.h"
@@ -151,6 +152,18 @@ std::function<at::Tensor(KernelImpl)> attention_workload(int64_t BH, int64_t S,
   };
 }
 
+/// The decoder's attention dropout (p = 0.1) over BH x S x S weights, from
+/// the same seed for both implementations (so their outputs are equal).
+std::function<at::Tensor(KernelImpl)> dropout_workload(int64_t BH, int64_t S) {
+  const at::Tensor x = leaf(at::rand({BH, S, S}));
+  const at::Tensor r = at::randn({BH, S, S});
+  return [=](KernelImpl impl) {
+    x.mutable_grad().reset();
+    at::manual_seed(7);
+    return forward_backward(apply_dropout(x, 0.1, true, impl), r);
+  };
+}
+
 double time_ms(const KernelWorkload& k, KernelImpl impl, int iters, at::Tensor* out) {
   *out = k.run(impl);  // warm-up
   const Stopwatch timer;
@@ -161,11 +174,11 @@ double time_ms(const KernelWorkload& k, KernelImpl impl, int iters, at::Tensor* 
 }  // namespace
 
 std::vector<std::string> kernel_benchmark_names() {
-  return {"ms_deform_attn_decoder",  "ms_deform_attn_tsa", "ms_deform_attn_tsa_tiny",
-          "gkt_sample_encoder",      "bev_pool_lss",       "bev_pool_points",
-          "polyline_raster_mcl",     "soft_union_mcl",     "linear_bev",
-          "linear_decoder",          "attention_joint",    "attention_inter_instance",
-          "attention_intra_instance"};
+  return {"ms_deform_attn_decoder",   "ms_deform_attn_tsa", "ms_deform_attn_tsa_tiny",
+          "gkt_sample_encoder",       "bev_pool_lss",       "bev_pool_points",
+          "polyline_raster_mcl",      "soft_union_mcl",     "linear_bev",
+          "linear_decoder",           "attention_joint",    "attention_inter_instance",
+          "attention_intra_instance", "dropout_attention"};
 }
 
 KernelWorkload::KernelWorkload(const std::string& name) : name_(name) {
@@ -214,6 +227,9 @@ KernelWorkload::KernelWorkload(const std::string& name) : name_(name) {
   } else if (name == "attention_intra_instance") {
     shape_ = "BH=350x8 S=20 Dh=32 (points of one instance)";
     run_ = attention_workload(2800, 20, 0);
+  } else if (name == "dropout_attention") {
+    shape_ = "[160, 350, 350] attention weights, p = 0.1";
+    run_ = dropout_workload(160, 350);
   } else {
     TORCH_CHECK(false, "KernelWorkload: unknown kernel ", name);
   }

@@ -51,7 +51,9 @@ class KernelWorkload {
 /// linear_bev / linear_decoder, attention_joint (chunked_attention over
 /// MapTR's 50 x 20 joint queries, 8 heads x 32 ch), attention_inter_instance
 /// (MapTRv2's 350 instances per point index with the hybrid mask) and
-/// attention_intra_instance (20 points per instance).
+/// attention_intra_instance (20 points per instance), dropout_attention
+/// (apply_dropout, p = 0.1, over the inter-instance attention's
+/// [160, 350, 350] weights).
 std::vector<std::string> kernel_benchmark_names();
 
 /// For every kernel: one warm-up run per implementation, then `iters` timed

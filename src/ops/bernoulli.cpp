@@ -10,7 +10,7 @@
 #include <torch/csrc/autograd/custom_function.h>
 
 #include <algorithm>
-#include <array>
+#include <cmath>
 #include <cstdint>
 #include <mutex>
 #include <vector>
@@ -19,25 +19,28 @@ namespace dtcl::ops {
 namespace {
 
 constexpr const char* kOp = "bernoulli_fill";
-constexpr int kN = at::MERSENNE_STATE_N;  // 624
-constexpr int kM = at::MERSENNE_STATE_M;  // 397
+constexpr int64_t kN = at::MERSENNE_STATE_N;  // 624
+constexpr int64_t kM = at::MERSENNE_STATE_M;  // 397
 constexpr uint32_t kMatrixA = 0x9908b0df, kUpper = 0x80000000, kLower = 0x7fffffff;
 
-inline uint32_t twist(uint32_t u, uint32_t v) {
-  return (((u & kUpper) | (v & kLower)) >> 1) ^ ((v & 1) ? kMatrixA : 0);
+/// Elements per chunk, two words each: the word buffer stays in L2.
+constexpr int64_t kChunk = 32768;
+
+// The two loops, inlined into one AVX2 and one baseline x86-64 copy each
+// (picked once at run time; elsewhere only the baseline exists).
+
+/// x[j] = x[j − 227] ^ twist(x[j − 624], x[j − 623]) for j in [from, to): the
+/// state refresh of at::mt19937 (MT19937RNGEngine.h) as one linear
+/// recurrence over the engine's output sequence. Its shortest dependence is
+/// 227 words, so it vectorises.
+inline __attribute__((always_inline)) void extend_words(uint32_t* x, int64_t from, int64_t to) {
+  for (int64_t j = from; j < to; ++j) {
+    const uint32_t u = x[j - kN], v = x[j - kN + 1];
+    x[j] = x[j - (kN - kM)] ^ (((u & kUpper) | (v & kLower)) >> 1) ^ ((v & 1u) ? kMatrixA : 0u);
+  }
 }
 
-/// The state refresh of at::mt19937 (MT19937RNGEngine.h), the same words.
-void next_state(at::mt19937_data_pod& s) {
-  uint32_t* p = s.state_.data();
-  for (int i = 0; i < kN - kM; ++i) p[i] = p[i + kM] ^ twist(p[i], p[i + 1]);
-  for (int i = kN - kM; i < kN - 1; ++i) p[i] = p[i + kM - kN] ^ twist(p[i], p[i + 1]);
-  p[kN - 1] = p[kM - 1] ^ twist(p[kN - 1], p[0]);
-  s.left_ = kN;
-  s.next_ = 0;
-}
-
-inline uint32_t temper(uint32_t y) {
+inline __attribute__((always_inline)) uint32_t temper(uint32_t y) {
   y ^= (y >> 11);
   y ^= (y << 7) & 0x9d2c5680;
   y ^= (y << 15) & 0xefc60000;
@@ -45,43 +48,61 @@ inline uint32_t temper(uint32_t y) {
   return y;
 }
 
-/// The next `count` outputs of the engine whose state is `s` (advanced as
-/// `count` calls of at::mt19937::operator() would): each call decrements
-/// left_, refreshes the state when it reaches 0, then reads state_[next_++].
-void draw_words(at::mt19937_data_pod& s, uint32_t* out, int64_t count) {
-  while (count > 0) {
-    if (s.left_ == 1) {  // this call refreshes the state, then reads word 0
-      next_state(s);
-      out[0] = temper(s.state_[0]);
-      s.next_ = 1;
-      ++out;
-      --count;
-      continue;
-    }
-    const int64_t k = std::min<int64_t>(count, s.left_ - 1);
-    const uint32_t* src = s.state_.data() + s.next_;
-    for (int64_t i = 0; i < k; ++i) out[i] = temper(src[i]);
-    s.next_ += static_cast<uint32_t>(k);
-    s.left_ -= static_cast<int>(k);
-    out += k;
-    count -= k;
-  }
-}
-
-/// Elements per block: two words each.
-constexpr int64_t kBlock = 8192;
-
-/// One draw of bernoulli_distribution<double>(p): the generator's random64()
-/// (first word high, second low), its low 53 bits as u = bits · 2⁻⁵³, u < p.
-/// u < p ⇔ bits < p · 2⁵³ exactly (a power-of-two scaling).
+/// One draw of bernoulli_distribution<double>(p) per element: the
+/// generator's random64() (first word high, second low), its low 53 bits
+/// `bits` as u = bits · 2⁻⁵³, and u < p. With T = ⌈p · 2⁵³⌉ (exact in double)
+/// u < p ⇔ bits < T, compared as two 32-bit halves.
 template <typename T>
-void fill_block(const uint32_t* w, int64_t n, double threshold, T* out) {
+inline __attribute__((always_inline)) void fill_words(const uint32_t* __restrict__ w, int64_t n,
+                                                      uint32_t t_hi, uint32_t t_lo,
+                                                      T* __restrict__ out) {
   for (int64_t i = 0; i < n; ++i) {
-    const uint64_t bits = (static_cast<uint64_t>(w[2 * i] & 0x1fffff) << 32) | w[2 * i + 1];
-    out[i] = static_cast<T>(static_cast<double>(bits) < threshold);
+    const uint32_t hi = temper(w[2 * i]) & 0x1fffffu, lo = temper(w[2 * i + 1]);
+    out[i] = static_cast<T>((hi < t_hi) | ((hi == t_hi) & (lo < t_lo)));
   }
 }
 
+#if defined(__x86_64__)
+__attribute__((target("avx2"))) void extend_avx2(uint32_t* x, int64_t from, int64_t to) {
+  extend_words(x, from, to);
+}
+template <typename T>
+__attribute__((target("avx2"))) void fill_avx2(const uint32_t* w, int64_t n, uint32_t t_hi,
+                                               uint32_t t_lo, T* out) {
+  fill_words(w, n, t_hi, t_lo, out);
+}
+bool cpu_has_avx2() {
+  static const bool has = __builtin_cpu_supports("avx2");
+  return has;
+}
+#endif
+
+void extend(uint32_t* x, int64_t from, int64_t to) {
+#if defined(__x86_64__)
+  if (cpu_has_avx2()) return extend_avx2(x, from, to);
+#endif
+  extend_words(x, from, to);
+}
+
+template <typename T>
+void fill(const uint32_t* w, int64_t n, uint32_t t_hi, uint32_t t_lo, T* out) {
+#if defined(__x86_64__)
+  if (cpu_has_avx2()) return fill_avx2(w, n, t_hi, t_lo, out);
+#endif
+  fill_words(w, n, t_hi, t_lo, out);
+}
+
+/// Fills out[0, n) from the default generator and advances its state as n
+/// calls of random64() (2n calls of at::mt19937::operator()) would.
+///
+/// The engine keeps a window S of 624 words of its output sequence x; a call
+/// decrements left_, refreshes the window to the next 624 words when left_
+/// reaches 0, and returns temper(state_[next_++]). So the unread words of S
+/// are its last left_ − 1, and every later word follows from the recurrence
+/// (extend_words). Here x is laid out linearly in `buf` (buf[i] = x[base + i],
+/// x's index 0 being S's first word), generated a chunk at a time by one
+/// thread and tempered and compared by all; at the end the window holding
+/// the last word read is written back with its next_ and left_.
 template <typename T>
 void fill_from_generator(T* out, int64_t n, double p) {
   auto* gen = at::get_generator_or_default<at::CPUGeneratorImpl>(
@@ -89,12 +110,41 @@ void fill_from_generator(T* out, int64_t n, double p) {
   std::lock_guard<std::mutex> lock(gen->mutex_);
   at::mt19937 engine = gen->engine();
   at::mt19937_data_pod s = engine.data();
-  const double threshold = p * 9007199254740992.0;  // p · 2⁵³
-  std::vector<uint32_t> words(static_cast<size_t>(2 * kBlock));
-  for (int64_t b = 0; b < n; b += kBlock) {
-    const int64_t m = std::min(kBlock, n - b);
-    draw_words(s, words.data(), 2 * m);
-    fill_block(words.data(), m, threshold, out + b);
+  const auto t = static_cast<uint64_t>(std::ceil(p * 9007199254740992.0));  // ⌈p · 2⁵³⌉
+  const auto t_hi = static_cast<uint32_t>(t >> 32), t_lo = static_cast<uint32_t>(t);
+
+  std::vector<uint32_t> buf(static_cast<size_t>(kN + 2 * kChunk + kN));
+  std::copy(s.state_.begin(), s.state_.end(), buf.begin());
+  int64_t base = 0, valid = kN;
+  int64_t pos = kN - (s.left_ - 1);  // the next word to read
+  for (int64_t b = 0; b < n; b += kChunk) {
+    const int64_t m = std::min(kChunk, n - b);
+    if (pos + 2 * m > valid) {
+      extend(buf.data(), valid, pos + 2 * m);
+      valid = pos + 2 * m;
+    }
+    const uint32_t* w = buf.data() + pos;
+    at::parallel_for(0, m, 4096, [&](int64_t begin, int64_t end) {
+      fill(w + 2 * begin, end - begin, t_hi, t_lo, out + b + begin);
+    });
+    pos += 2 * m;
+    if (valid > kN && pos == valid) {  // keep the last 624 words for the recurrence
+      std::copy(buf.begin() + (valid - kN), buf.begin() + valid, buf.begin());
+      base += valid - kN;
+      pos = valid = kN;
+    }
+  }
+
+  const int64_t read_end = base + pos;  // x's index after the last word read
+  if (read_end <= kN) {                 // every word came from S
+    s.next_ += static_cast<uint32_t>(2 * n);
+    s.left_ -= static_cast<int>(2 * n);
+  } else {
+    const int64_t window = (read_end - 1) / kN * kN;  // x's index of the new S
+    if (window + kN - base > valid) extend(buf.data(), valid, window + kN - base);
+    std::copy(buf.begin() + (window - base), buf.begin() + (window - base + kN), s.state_.begin());
+    s.next_ = static_cast<uint32_t>(read_end - window);
+    s.left_ = static_cast<int>(kN + 1 - s.next_);
   }
   engine.set_data(s);
   gen->set_engine(engine);

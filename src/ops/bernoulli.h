@@ -8,10 +8,10 @@
 // loop costs ~5 ns per element; the decoder's attention dropout over
 // [160, 350, 350] weights took 100 ms per layer, a tenth of DTCLMapper-b's
 // forward. The fast path copies the generator's mt19937 state out (under the
-// generator's mutex), runs the same recurrence in blocks (the raw outputs
-// tempered and turned into masks in vectorisable loops) and writes the
-// advanced state back, so a seeded run draws bit for bit what libtorch would
-// and every later draw is unchanged too.
+// generator's mutex), extends the engine's output sequence by its linear
+// recurrence on one thread, tempers and compares the words on all threads,
+// and writes the advanced state back, so a seeded run draws bit for bit what
+// libtorch would and every later draw is unchanged too (bernoulli.cpp).
 //
 //   at::Tensor keep = at::empty({160, 350, 350}, at::kBool);
 //   dtcl::ops::bernoulli_fill(keep, 0.9);            // == keep.bernoulli_(0.9)
