@@ -27,6 +27,10 @@ dtcl_add_layer(dtcl_ops DIR ops PCH aten
 # file compiles without it.
 set_source_files_properties(ops/adamw_update_cpu.cpp PROPERTIES
   COMPILE_OPTIONS "-ffp-contract=off;-fno-math-errno" SKIP_PRECOMPILE_HEADERS ON)
+# The attention's fused backward passes round as the ATen ops they replace
+# (src/ops/attention_tile_cpu.cpp): no FMA the source does not write.
+set_source_files_properties(ops/attention_tile_cpu.cpp PROPERTIES
+  COMPILE_OPTIONS "-ffp-contract=off" SKIP_PRECOMPILE_HEADERS ON)
 # Writers of logs and outputs (TensorBoard event files, .npy, PNG curves).
 dtcl_add_layer(dtcl_writers DIR writers PCH none
   DEPS dtcl_core opencv_core opencv_imgproc opencv_imgcodecs)

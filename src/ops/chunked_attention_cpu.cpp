@@ -21,6 +21,7 @@
 #include "ops/batched_gemm.h"
 #include "ops/bernoulli.h"
 #include "ops/chunked_attention.h"
+#include "ops/detail/attention_tile.h"
 #include "ops/detail/kernels.h"
 
 namespace dtcl::ops::detail {
@@ -59,6 +60,18 @@ at::Tensor tile_scores(const at::Tensor& q_blk, const at::Tensor& k_blk,
   return s;
 }
 
+/// A tile view of a mask (tile_of) for the fused passes; none if undefined.
+TileMask tile_mask(const at::Tensor& t) {
+  TileMask m;
+  if (!t.defined()) return m;
+  TORCH_INTERNAL_ASSERT(t.dim() == 3 && t.stride(2) == 1, "tile_mask: expected unit inner stride");
+  m.data = t.data_ptr();
+  m.is_bool = t.scalar_type() == at::kBool;
+  m.stride_b = t.size(0) == 1 ? 0 : t.stride(0);
+  m.stride_r = t.stride(1);
+  return m;
+}
+
 /// The masks of one call, passed to the autograd function as one non-tensor
 /// argument (either may be undefined, which tensor arguments may not be).
 struct AttentionMasks {
@@ -82,6 +95,8 @@ struct ChunkedAttentionFunction : torch::autograd::Function<ChunkedAttentionFunc
     // most) instead of recomputing them in backward: the same values, since
     // the recomputation repeats the forward's operations bit for bit.
     const bool one_tile = needs_grad && t.queries == Sq && t.keys == Sk;
+    // float runs the fused tile passes; other dtypes the ATen composition.
+    const bool fused = q.scalar_type() == at::kFloat;
     at::Tensor probs;
     at::Tensor out = at::empty({BH, Sq, Dv}, q.options());
     at::Tensor shift_all = at::empty({BH, Sq, 1}, q.options());
@@ -94,7 +109,30 @@ struct ChunkedAttentionFunction : torch::autograd::Function<ChunkedAttentionFunc
       at::Tensor acc = at::zeros({BH, n, Dv}, q.options());
       for (int64_t c0 = 0; c0 < Sk; c0 += t.keys) {
         const int64_t kb = std::min(t.keys, Sk - c0);
-        at::Tensor s = tile_scores(q_blk, k.narrow(1, c0, kb), tile_of(blocked, r0, n, c0, kb));
+        const at::Tensor k_blk = k.narrow(1, c0, kb), v_blk = v.narrow(1, c0, kb);
+        if (fused) {
+          // The ATen steps below with two of their passes fused
+          // (attention_tile.h): the mask with the row maximum, and the
+          // probabilities with the dropout. Bit for bit the same values.
+          at::Tensor s = batched_matmul(q_blk, false, k_blk, true).contiguous();
+          at::Tensor row_max = at::empty({BH, n, 1}, q.options());
+          mask_and_row_max(s.data_ptr<float>(), BH, n, kb,
+                           tile_mask(tile_of(blocked, r0, n, c0, kb)), row_max.data_ptr<float>());
+          const at::Tensor m_new = at::maximum(m, row_max);
+          shift = m_new.masked_fill(m_new == kNegInf, 0.0);
+          const at::Tensor alpha = (m - shift).exp_();
+          s.sub_(shift).exp_();
+          l.mul_(alpha).add_(s.sum(-1, /*keepdim=*/true));
+          if (one_tile) probs = at::empty_like(s);
+          normalise_and_drop(s.data_ptr<float>(), BH, n, kb, l.data_ptr<float>(),
+                             tile_mask(tile_of(keep, r0, n, c0, kb)),
+                             one_tile ? probs.data_ptr<float>() : nullptr);
+          acc.mul_(alpha);
+          batched_gemm(acc, s, false, v_blk, false, 1.0);
+          m = m_new;
+          continue;
+        }
+        at::Tensor s = tile_scores(q_blk, k_blk, tile_of(blocked, r0, n, c0, kb));
         const at::Tensor m_new = at::maximum(m, std::get<0>(s.max(-1, /*keepdim=*/true)));
         // Rows with every key so far blocked keep m = −∞; shifting them by 0
         // makes their exp 0 instead of exp(−∞ + ∞) = NaN.
@@ -105,7 +143,7 @@ struct ChunkedAttentionFunction : torch::autograd::Function<ChunkedAttentionFunc
         if (one_tile) probs = s / l;
         if (keep.defined()) s.mul_(tile_of(keep, r0, n, c0, kb));
         acc.mul_(alpha);
-        batched_gemm(acc, s, false, v.narrow(1, c0, kb), false, 1.0);
+        batched_gemm(acc, s, false, v_blk, false, 1.0);
         m = m_new;
       }
       at::Tensor o = acc.div_(l);
@@ -135,14 +173,15 @@ struct ChunkedAttentionFunction : torch::autograd::Function<ChunkedAttentionFunc
     const int64_t tq = ctx->saved_data["block_queries"].toInt();
     const int64_t tk = ctx->saved_data["block_keys"].toInt();
     const at::Tensor g = grad_outputs[0].contiguous();
-    const int64_t Sq = q.size(1), Sk = k.size(1);
+    const int64_t BH = q.size(0), Sq = q.size(1), Sk = k.size(1);
+    const bool fused = q.scalar_type() == at::kFloat;
     at::Tensor dq = at::empty_like(q), dk = at::zeros_like(k), dv = at::zeros_like(v);
     for (int64_t r0 = 0; r0 < Sq; r0 += tq) {
       const int64_t n = std::min(tq, Sq - r0);
       const at::Tensor q_blk = q.narrow(1, r0, n), g_blk = g.narrow(1, r0, n);
       const at::Tensor shift = shift_all.narrow(1, r0, n), l = sum_all.narrow(1, r0, n);
       // D_i = dO_i · O_i = Σ_j p_ij dP_ij, the softmax backward's row term.
-      const at::Tensor d = (g_blk * out.narrow(1, r0, n)).sum(-1, /*keepdim=*/true);
+      const at::Tensor d = (g_blk * out.narrow(1, r0, n)).sum(-1, /*keepdim=*/true).contiguous();
       at::Tensor dq_blk = dq.narrow(1, r0, n).zero_();
       for (int64_t c0 = 0; c0 < Sk; c0 += tk) {
         const int64_t kb = std::min(tk, Sk - c0);
@@ -153,13 +192,28 @@ struct ChunkedAttentionFunction : torch::autograd::Function<ChunkedAttentionFunc
           p.sub_(shift).exp_().div_(l);
         }
         const at::Tensor keep_blk = tile_of(keep, r0, n, c0, kb);
-        // Dropped weights pd = p · keep · scale feed the value product.
-        const at::Tensor pd = keep.defined() ? p * keep_blk * scale : p;
         at::Tensor dv_blk = dv.narrow(1, c0, kb), dk_blk = dk.narrow(1, c0, kb);
-        batched_gemm(dv_blk, pd, true, g_blk, false, 1.0);
-        at::Tensor dp = batched_matmul(g_blk, false, v_blk, true);
-        if (keep.defined()) dp.mul_(keep_blk).mul_(scale);
-        at::Tensor& ds = dp.sub_(d).mul_(p);  // p ⊙ (dP − D)
+        at::Tensor dp;
+        if (fused) {
+          // Dropped weights pd = p · keep · scale feed the value product.
+          at::Tensor pd = p;
+          if (keep.defined()) {
+            pd = at::empty_like(p);
+            dropped_probs(p.data_ptr<float>(), tile_mask(keep_blk), static_cast<float>(scale), BH,
+                          n, kb, pd.data_ptr<float>());
+          }
+          batched_gemm(dv_blk, pd, true, g_blk, false, 1.0);
+          dp = batched_matmul(g_blk, false, v_blk, true).contiguous();
+          softmax_grad_tile(dp.data_ptr<float>(), p.data_ptr<float>(), d.data_ptr<float>(),
+                            tile_mask(keep_blk), static_cast<float>(scale), BH, n, kb);
+        } else {
+          const at::Tensor pd = keep.defined() ? p * keep_blk * scale : p;
+          batched_gemm(dv_blk, pd, true, g_blk, false, 1.0);
+          dp = batched_matmul(g_blk, false, v_blk, true);
+          if (keep.defined()) dp.mul_(keep_blk).mul_(scale);
+          dp.sub_(d).mul_(p);  // p ⊙ (dP − D)
+        }
+        const at::Tensor& ds = dp;
         batched_gemm(dq_blk, ds, false, k_blk, false, 1.0);
         batched_gemm(dk_blk, ds, true, q_blk, false, 1.0);
       }
@@ -179,7 +233,8 @@ at::Tensor chunked_attention_fast(const at::Tensor& q, const at::Tensor& k, cons
     // Nothing to tile: the (empty or zero) result of the plain formula.
     return at::bmm(at::softmax(at::bmm(q, k.transpose(1, 2)), -1), v);
   }
-  AttentionMasks masks{blocked, {}};
+  // The fused passes read the mask rows with unit stride.
+  AttentionMasks masks{blocked.defined() ? blocked.contiguous() : blocked, {}};
   double scale = 1.0;
   if (dropout_p > 0) {
     // The draws of at::dropout's noise.bernoulli_(1 − p) over the same shape.
