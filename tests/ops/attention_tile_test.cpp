@@ -50,7 +50,9 @@ TEST_P(AttentionTile, MaskAndRowMaxEqualMaskedFillAndMax) {
                      got_max.data_ptr<float>());
     EXPECT_TRUE(same(got, want)) << "shared " << shared;
     EXPECT_TRUE(same(got_max, want_max)) << "shared " << shared;
-    if (c.n > 1) EXPECT_TRUE(std::isnan(got_max[0][1][0].item<float>()));
+    if (c.n > 1) {
+      EXPECT_TRUE(std::isnan(got_max[0][1][0].item<float>()));
+    }
   }
   // Without a mask only the maximum is taken.
   const at::Tensor s = at::randn({c.bh, c.n, c.kb});
