@@ -1,6 +1,7 @@
 #include "losses/vppsm_loss.h"
 
 #include <algorithm>
+#include <vector>
 
 namespace dtcl::losses {
 namespace {
@@ -32,12 +33,24 @@ DiscriminativeTerms discriminative_loss(const at::Tensor& embeddings,
         embeddings.size(3), "], got ", mk.sizes());
     const auto e = embeddings[b].flatten(1);                             // [D, HW]
     const auto m = mk.to(embeddings.device()).to(at::kBool).flatten(1);  // [M + 1, HW]
-    const auto counts = m.sum(1).cpu();
+    const at::Tensor counts = m.sum(1).cpu();
+    const auto count = counts.accessor<int64_t, 1>();
+    // Every instance's pixels in one gather, instance by instance in
+    // ascending pixel order (what e.index({":", m[k]}) picks for each k),
+    // then split: one gradient scatter into [D, HW] in backward instead of
+    // a dense one per instance.
+    const at::Tensor pixel_ids = at::nonzero(m).select(1, 1);
+    std::vector<int64_t> sizes;
+    for (int64_t k = 0; k < m.size(0); ++k) {
+      if (count[k] > 0) sizes.push_back(count[k]);
+    }
+    if (sizes.empty()) continue;
+    const std::vector<at::Tensor> pieces =
+        e.index_select(1, pixel_ids).split_with_sizes(sizes, /*dim=*/1);
     std::vector<at::Tensor> centres;
     at::Tensor var_b = embeddings.sum() * 0.0;
-    for (int64_t k = 0; k < m.size(0); ++k) {
-      if (counts[k].item<int64_t>() == 0) continue;
-      const auto pix = e.index({at::indexing::Slice(), m[k]});  // [D, n_k]
+    for (const at::Tensor& piece : pieces) {
+      const auto pix = piece.contiguous();  // [D, n_k]
       const auto mu = pix.mean(1, /*keepdim=*/true);
       const auto d = safe_norm(pix - mu, 0);
       var_b = var_b + (d - delta_v).clamp_min(0).pow(2).mean();
