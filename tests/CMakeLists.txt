@@ -37,4 +37,7 @@ if(DTCL_PYTHON3)
                                --src ${PROJECT_SOURCE_DIR}/src)
   add_test(NAME layers_self_test COMMAND ${DTCL_PYTHON3}
                                          ${PROJECT_SOURCE_DIR}/tools/check_layers.py --self-test)
+  # StreamMapNet's Argoverse 2 log lists → a splits file (data/splits/README.md).
+  add_test(NAME av2_split_lists COMMAND ${DTCL_PYTHON3}
+                                        ${PROJECT_SOURCE_DIR}/tools/av2_split_lists.py --self-test)
 endif()

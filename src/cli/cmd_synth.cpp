@@ -31,7 +31,7 @@ int run_synth(const Args& args) {
            "config that DIR/config.yaml inherits (default <repo>/configs/dtcl_tiny_synth.yaml)",
            "");
   p.option("--towns", "N",
-           "towns (separate road networks and map locations; nuscenes only); N >= 2 also writes "
+           "towns (separate road networks and map locations); N >= 2 also writes "
            "the geographic split, whole towns in val (data.split_scheme: geographic)",
            "1");
   p.option("--threads", "N", "render threads (0 = all cores)", "0");

@@ -68,7 +68,10 @@ struct DataConfig {
   DatasetKind dataset = DatasetKind::kNuScenes;
   std::string root;  ///< dataset root directory
   std::string version = "v1.0-trainval";
-  std::string splits_file;  ///< JSON of scene-name splits; empty = built in
+  /// JSON of splits {split: [names]} (data/splits_file.h): nuScenes scene
+  /// names, Argoverse 2 log ids; empty = built in (nuScenes) / every log
+  /// of the split's directory (Argoverse 2).
+  std::string splits_file;
   /// The scene lists the split names select: the built-in ones (splits_file
   /// empty), or the splits file's top level / its "geographic" object.
   SplitScheme split_scheme = SplitScheme::kOriginal;
@@ -120,7 +123,7 @@ struct DataConfig {
     v("dataset", dataset, "nuscenes | av2");
     v("root", root, "dataset root directory");
     v("version", version, "table version folder, e.g. v1.0-trainval");
-    v("splits_file", splits_file, "scene-name splits JSON");
+    v("splits_file", splits_file, "splits JSON {split: [scene names or AV2 log ids]}");
     v("split_scheme", split_scheme,
       "built-in splits: original | geographic (StreamMapNet's location-disjoint split)");
     v("train_split", train_split, "split used for training");
@@ -160,11 +163,14 @@ struct DataConfig {
                     k / "can_bus",
                     "'required' needs dataset nuscenes (the CAN-bus expansion is "
                     "nuScenes only), got dataset av2");
-    config::require(split_scheme == SplitScheme::kOriginal || dataset == DatasetKind::kNuScenes,
+    config::require(split_scheme == SplitScheme::kOriginal || dataset == DatasetKind::kNuScenes ||
+                        !splits_file.empty(),
                     k / "split_scheme",
-                    "geographic is available for nuscenes only: StreamMapNet's Argoverse 2 log "
-                    "lists (av2_train_split.txt / av2_val_split.txt) are not shipped "
-                    "(data/splits/README.md)");
+                    "geographic on av2 reads data.splits_file's \"geographic\" object: "
+                    "StreamMapNet's Argoverse 2 log lists (av2_train_split.txt / "
+                    "av2_val_split.txt) are not shipped; convert them with "
+                    "tools/av2_split_lists.py TRAIN_TXT VAL_TXT --out FILE and set "
+                    "data.splits_file: FILE (data/splits/README.md)");
     config::require(pc_range.size() == 4, k / "pc_range",
                     "expected 4 values [xmin, ymin, xmax, ymax], got ", pc_range.size());
     config::require(pc_range[0] < pc_range[2] && pc_range[1] < pc_range[3], k / "pc_range",

@@ -29,9 +29,16 @@ void hash_nuscenes(Hasher& h, const DataConfig& cfg, const std::string& split) {
 // What decides an Argoverse 2 split's frames and their GT (Av2Dataset).
 void hash_av2(Hasher& h, const DataConfig& cfg, const std::string& split) {
   std::vector<std::string> logs;
-  for (const auto& e : fs::directory_iterator(av2::split_dir(cfg.root, split)))
-    if (e.is_directory()) logs.push_back(e.path().filename().string());
-  std::sort(logs.begin(), logs.end());
+  if (cfg.splits_file.empty()) {
+    for (const auto& e : fs::directory_iterator(av2::split_dir(cfg.root, split)))
+      if (e.is_directory()) logs.push_back(e.path().filename().string());
+    std::sort(logs.begin(), logs.end());
+  } else {
+    // The listed logs, wherever they are under the root; the scheme picks the list.
+    h.update(cfg.split_scheme == SplitScheme::kGeographic ? "geographic|" : "listed|");
+    for (const std::string& d : av2::split_log_dirs(cfg, split))
+      logs.push_back(fs::path(d).filename().string());
+  }
   for (const std::string& l : logs) h.update(l).update(",");
   h.update_pod(split == cfg.train_split ? cfg.av2.train_interval : cfg.av2.val_interval);
   h.update_pod(cfg.av2.sync_tolerance_ms);

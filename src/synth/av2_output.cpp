@@ -18,6 +18,7 @@
 #include "synth/renderer.h"
 #include "synth/scene_plan.h"
 #include "synth/synth_random.h"
+#include "synth/towns.h"
 
 namespace dtcl::synth {
 namespace {
@@ -255,6 +256,13 @@ void write_av2_config(const std::string& root, const SynthOptions& o, const Rig&
   yaml += "  dataset: av2\n";
   yaml += "  train_split: train\n";
   yaml += "  val_split: val\n";
+  if (o.towns > 1) {
+    // The same logs as the directories under split_scheme original.
+    yaml += "  splits_file: " + root + "/splits.json\n";
+    yaml +=
+        "  # --set data.split_scheme=geographic: train and val from different towns "
+        "(splits.json \"geographic\")\n";
+  }
   yaml += "  pc_range: [-30.0, -15.0, 30.0, 15.0]\n";
   std::string cams;
   for (const RigCamera& cam : rig.cameras) cams += (cams.empty() ? "" : ", ") + cam.channel;
@@ -274,6 +282,35 @@ void write_av2_config(const std::string& root, const SynthOptions& o, const Rig&
   io::write_file_atomic(root + "/config.yaml", yaml);
 }
 
+/// splits.json of a world of several towns: the logs of each split
+/// directory by id, and the "geographic" object (whole towns in val, as
+/// the nuScenes layout's); sets its sizes in `st`.
+void write_av2_splits(const std::string& root, const SynthOptions& o,
+                      const std::vector<std::string>& ids, const std::vector<int>& val,
+                      SynthStats& st) {
+  json train_ids = json::array(), val_ids = json::array();
+  for (int s = 0; s < o.scenes; ++s) {
+    const bool is_val = std::find(val.begin(), val.end(), s) != val.end();
+    (is_val ? val_ids : train_ids).push_back(ids[static_cast<size_t>(s)]);
+  }
+  const SceneSplit g = geographic_split(o.scenes, o.towns);
+  json geo_train = json::array(), geo_val = json::array();
+  for (int s : g.train) geo_train.push_back(ids[static_cast<size_t>(s)]);
+  for (int s : g.val) geo_val.push_back(ids[static_cast<size_t>(s)]);
+  st.geographic_train_scenes = static_cast<int>(g.train.size());
+  st.geographic_val_scenes = static_cast<int>(g.val.size());
+  const json splits = {
+      {"source", "dtcl synth --format av2 --seed " + std::to_string(o.seed)},
+      {"train", train_ids},
+      {"val", val_ids},
+      {"geographic",
+       {{"source", "dtcl synth --towns " + std::to_string(o.towns) +
+                       ": log s in town s mod towns, every fifth town (else the last) in val"},
+        {"train", geo_train},
+        {"val", geo_val}}}};
+  io::write_file_atomic(root + "/splits.json", splits.dump(1) + "\n");
+}
+
 }  // namespace
 
 SynthStats generate_av2_logs(const SynthOptions& o) {
@@ -281,11 +318,18 @@ SynthStats generate_av2_logs(const SynthOptions& o) {
   const std::string root = fs::absolute(o.out).lexically_normal().string();
   io::make_dirs(root);
   const int threads = render_threads(o);
-  const World world = build_world(o.seed, world_nodes_for(o.scenes));
+  // One town is the world of every earlier version (build_town's seed is
+  // the dataset's); with several, log s is driven in town s mod towns.
+  std::vector<World> towns;
+  std::vector<std::string> town_maps;
+  for (int t = 0; t < o.towns; ++t) {
+    towns.push_back(build_town(o.seed, t, o.towns, o.scenes));
+    town_maps.push_back(av2_map_json(towns.back()));
+  }
   const Rig rig = make_av2_rig(o.size);
   const int num_cams = static_cast<int>(rig.cameras.size());
-  const std::string map_text = av2_map_json(world);
   const std::vector<int> val = val_scene_indices(o.scenes);
+  std::vector<std::string> ids;
 
   // Key frames (2 Hz) the scene planner needs to cover the sweeps (10 Hz).
   const double duration = (o.frames - 1) * 1e-9 * static_cast<double>(kAv2SweepPeriodNs);
@@ -296,15 +340,19 @@ SynthStats generate_av2_logs(const SynthOptions& o) {
   st.threads = threads;
   st.scenes = o.scenes;
   double render_s = 0;
+  st.towns = o.towns;
   for (int s = 0; s < o.scenes; ++s) {
+    const auto town = static_cast<size_t>(town_of_scene(s, o.towns));
+    const World& world = towns[town];
     const ScenePlan sc = plan_scene(world, o.seed, s, key_frames);
     const bool is_val = std::find(val.begin(), val.end(), s) != val.end();
     const bool in_train = !is_val || o.scenes == 1;
     const std::string id = log_id(o.seed, s);
+    ids.push_back(id);
     const std::string dir = root + "/sensor/" + (in_train ? "train/" : "val/") + id;
     Av2LogWriter writer(dir);
     writer.write_calibration(calib);
-    writer.write_map(map_text, kAv2City);
+    writer.write_map(town_maps[town], kAv2City);
     for (const RigCamera& cam : rig.cameras) io::make_dirs(dir + "/sensors/cameras/" + cam.channel);
 
     const LogCaptures lc = plan_log_captures(world, rig, sc, o.frames);
@@ -327,6 +375,7 @@ SynthStats generate_av2_logs(const SynthOptions& o) {
     if (is_val) ++st.val_scenes;
     log::debug("synth av2: log ", id, " (", sc.name, ") done");
   }
+  if (o.towns > 1) write_av2_splits(root, o, ids, val, st);
   write_av2_config(root, o, rig);
   st.render_seconds = render_s;
   st.images_per_second = render_s > 0 ? st.images / render_s : 0.0;

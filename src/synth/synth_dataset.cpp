@@ -221,8 +221,6 @@ SynthStats generate_dataset(const SynthOptions& o) {
   if (o.format == OutputFormat::kAv2) {
     DTCL_CHECK(!o.preview, ErrorKind::kUsage, "--preview",
                "is only available with --format nuscenes");
-    DTCL_CHECK(o.towns == 1, ErrorKind::kUsage, "--towns",
-               "is only available with --format nuscenes (the geographic split is nuScenes only)");
     return generate_av2_logs(o);
   }
   const Stopwatch since_start;

@@ -8,6 +8,7 @@
 #include <filesystem>
 
 #include "core/error.h"
+#include "core/io/atomic_file.h"
 #include "data/av2/av2_dataset.h"
 #include "data/av2/av2_image.h"
 #include "data/dataset.h"
@@ -40,10 +41,13 @@ const char* kMap = R"({
                                     {"x": 80, "y": 5, "z": 0}, {"x": -50, "y": 5, "z": 0}]}}
 })";
 
-// Writes root/sensor/train/<log>: 6 sweeps at 10 Hz, 7 cameras at 20 Hz
+constexpr const char* kLogId = "00000000-synt-h000-0000-000000000001";
+
+// Writes root/sensor/<split>/<id>: 6 sweeps at 10 Hz, 7 cameras at 20 Hz
 // with a per-camera stagger; ring_side_left lacks its images near sweep 5.
-std::string write_log(const std::string& root) {
-  const std::string dir = root + "/sensor/train/00000000-synt-h000-0000-000000000001";
+std::string write_log(const std::string& root, const std::string& split = "train",
+                      const std::string& id = kLogId) {
+  const std::string dir = root + "/sensor/" + split + "/" + id;
   synth::Av2LogWriter w(dir);
   Calibration calib;
   int c = 0;
@@ -311,6 +315,45 @@ TEST(Av2Image, PaddedSquareCanvas) {
   DTCL_EXPECT_THROW_WITH(av2_image_geometry(4096, 10, opt, 2048),
                          "data.av2.image_pad_size: a 4096x10 image does not fit the 2048-pixel "
                          "square");
+}
+
+// data.splits_file lists a split's logs by id, wherever they are under the
+// root; its "geographic" object is StreamMapNet's location-disjoint form.
+TEST(Av2ListedSplits, SplitsFileListsLogsAcrossTheOfficialSplits) {
+  const std::string root = test::make_temp_dir("av2_lists");
+  const std::string a = kLogId, b = "00000000-synt-h000-0000-000000000002",
+                    c = "00000000-synt-h000-0000-000000000003";
+  write_log(root, "train", a);
+  write_log(root, "train", b);
+  write_log(root, "val", c);
+  const std::string file = root + "/av2_splits.json";
+  io::write_file_atomic(file, "{\"train\": [\"" + a + "\"], \"val\": [\"" + b +
+                                  "\"], \"geographic\": {\"train\": [\"" + c + "\", \"" + a +
+                                  "\"], \"val\": [\"" + b + "\"]}}");
+  DataConfig cfg = config(root);
+  EXPECT_EQ(Av2Dataset(cfg, "train").size(), 10u);  // the train directory: logs a and b
+  EXPECT_GT(Av2Dataset(cfg, "val").size(), 0u);     // the val directory: log c
+  cfg.splits_file = file;
+  EXPECT_EQ(split_log_dirs(cfg, "train"), (std::vector<std::string>{root + "/sensor/train/" + a}));
+  EXPECT_EQ(split_log_dirs(cfg, "val"), (std::vector<std::string>{root + "/sensor/train/" + b}));
+  cfg.split_scheme = SplitScheme::kGeographic;
+  // Log c comes from the val directory; the logs are in id order.
+  EXPECT_EQ(split_log_dirs(cfg, "train"),
+            (std::vector<std::string>{root + "/sensor/train/" + a, root + "/sensor/val/" + c}));
+  const Av2Dataset geo(cfg, "train");
+  EXPECT_EQ(geo.size(), 10u);  // two logs of 5 training samples each
+  EXPECT_EQ(geo.name(), "av2:train:geographic");
+  EXPECT_EQ(make_dataset(cfg, "val")->size(), Av2Dataset(config(root), "val").size());
+
+  io::write_file_atomic(file, "{\"geographic\": {\"train\": [\"" + a +
+                                  "\", \"missing-log\"], \"val\": [\"" + b + "\", \"" + b +
+                                  "\"]}}");
+  DTCL_EXPECT_THROW_WITH(split_log_dirs(cfg, "train"),
+                         file + ": log 'missing-log' is listed but not under " + root +
+                             "/sensor/{train,val,test}/ or " + root + "/{train,val,test}/");
+  DTCL_EXPECT_THROW_WITH(split_log_dirs(cfg, "val"),
+                         file + ": log '" + b + "' is listed twice in split 'val'");
+  std::filesystem::remove_all(root);
 }
 
 TEST(Av2DatasetErrors, MissingSplit) {

@@ -113,8 +113,9 @@ TEST(GeographicSplits, ASplitsFileGivesItsGeographicObject) {
       split_scenes(without, "val", "v1.0-mini", SplitScheme::kGeographic),
       without +
           ": data.split_scheme geographic reads the splits file's \"geographic\" object "
-          "{split: [scenes]}, which this file has not (a synthetic world writes one with "
-          "dtcl synth --towns N, N >= 2)");
+          "{split: [names]}, which this file has not (a synthetic world writes one with "
+          "dtcl synth --towns N, N >= 2; for Argoverse 2, tools/av2_split_lists.py converts "
+          "StreamMapNet's log lists)");
 }
 
 TEST(GeographicSplits, ConfigRules) {
@@ -126,9 +127,13 @@ TEST(GeographicSplits, ConfigRules) {
   c.splits_file.clear();
   c.dataset = DatasetKind::kArgoverse2;
   DTCL_EXPECT_THROW_WITH(c.validate(config::Key("data")),
-                         "data.split_scheme: geographic is available for nuscenes only: "
-                         "StreamMapNet's Argoverse 2 log lists (av2_train_split.txt / "
-                         "av2_val_split.txt) are not shipped (data/splits/README.md)");
+                         "data.split_scheme: geographic on av2 reads data.splits_file's "
+                         "\"geographic\" object: StreamMapNet's Argoverse 2 log lists "
+                         "(av2_train_split.txt / av2_val_split.txt) are not shipped; convert "
+                         "them with tools/av2_split_lists.py TRAIN_TXT VAL_TXT --out FILE and "
+                         "set data.splits_file: FILE (data/splits/README.md)");
+  c.splits_file = "av2_geographic.json";
+  c.validate(config::Key("data"));  // the lists from a splits file
 }
 
 }  // namespace

@@ -1,14 +1,18 @@
 // The synthetic world's towns (synth/towns.h): separate road networks and
 // map locations, and the geographic split that puts whole towns in val, read
-// back through the nuScenes reader with data.split_scheme: geographic.
+// back through the nuScenes and Argoverse 2 readers with data.split_scheme:
+// geographic.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <set>
 
+#include "core/config/schema.h"
 #include "core/io/atomic_file.h"
+#include "data/av2/av2_dataset.h"
 #include "data/nuscenes/nuscenes_dataset.h"
 #include "data/nuscenes/nuscenes_db.h"
 #include "synth/synth_dataset.h"
@@ -103,11 +107,55 @@ TEST(SynthTowns, BadTownCountsAreUsageErrors) {
   o.towns = 3;
   DTCL_EXPECT_THROW_WITH(generate_dataset(o),
                          "--towns: must be in [1, --scenes = 2] (every town has a scene), got 3");
-  o.towns = 2;
+}
+
+// The Argoverse 2 layout of a world of towns: logs in the official split
+// directories, and splits.json's "geographic" object of log ids read back by
+// Av2Dataset under data.split_scheme geographic.
+TEST(SynthTowns, Av2GeographicSplitReadsBackAcrossTheSplitDirectories) {
+  SynthOptions o = test::synth_test_options("synth_towns_av2", 6, 2, 4);
+  o.towns = 3;
   o.format = OutputFormat::kAv2;
-  DTCL_EXPECT_THROW_WITH(generate_dataset(o),
-                         "--towns: is only available with --format nuscenes (the geographic "
-                         "split is nuScenes only)");
+  const SynthStats st = generate_dataset(o);
+  EXPECT_EQ(st.towns, 3);
+  EXPECT_EQ(st.geographic_train_scenes, 4);
+  EXPECT_EQ(st.geographic_val_scenes, 2);
+  const std::string root = fs::absolute(o.out).lexically_normal().string();
+  const auto splits = nlohmann::json::parse(io::read_file(root + "/splits.json"));
+  // Scenes 2 and 5 (0-based) are town 3's (s mod 3), both in the train
+  // directory; the original val log (scene 4, town 2) is geographic train.
+  const auto geo_val = splits["geographic"]["val"].get<std::vector<std::string>>();
+  ASSERT_EQ(geo_val.size(), 2u);
+  for (const std::string& id : geo_val) EXPECT_TRUE(fs::is_directory(root + "/sensor/train/" + id));
+  ASSERT_EQ(splits["val"].size(), 1u);
+  const std::string orig_val = splits["val"][0];
+  EXPECT_TRUE(fs::is_directory(root + "/sensor/val/" + orig_val));
+  const auto geo_train = splits["geographic"]["train"].get<std::vector<std::string>>();
+  EXPECT_NE(std::find(geo_train.begin(), geo_train.end(), orig_val), geo_train.end());
+  EXPECT_NE(io::read_file(root + "/config.yaml").find("split_scheme=geographic"),
+            std::string::npos);
+
+  data::DataConfig cfg = config::load_section<data::DataConfig>(root + "/config.yaml", "data");
+  EXPECT_EQ(cfg.splits_file, root + "/splits.json");
+  const auto log_ids = [&](const std::string& split) {
+    std::vector<std::string> ids;
+    for (const std::string& d : data::av2::split_log_dirs(cfg, split))
+      ids.push_back(fs::path(d).filename().string());
+    return ids;
+  };
+  // The original scheme: the split directories' logs.
+  EXPECT_EQ(log_ids("val"), splits["val"].get<std::vector<std::string>>());
+  cfg.split_scheme = data::SplitScheme::kGeographic;
+  std::vector<std::string> want_val = geo_val;
+  std::sort(want_val.begin(), want_val.end());
+  EXPECT_EQ(log_ids("val"), want_val);
+  const std::vector<std::string> train_ids = log_ids("train");
+  EXPECT_EQ(train_ids.size(), 4u);  // the val directory's log among them
+  EXPECT_NE(std::find(train_ids.begin(), train_ids.end(), orig_val), train_ids.end());
+  const data::av2::Av2Dataset val(cfg, "val");
+  EXPECT_EQ(val.name(), "av2:val:geographic");
+  EXPECT_EQ(val.size(), 2u);  // sweep 0 of each log (val_interval 4)
+  EXPECT_FALSE(val.sample(0).gt.empty());
 }
 
 }  // namespace

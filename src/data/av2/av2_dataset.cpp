@@ -3,10 +3,12 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <set>
 
 #include "core/error.h"
 #include "core/log.h"
 #include "data/av2/av2_gt.h"
+#include "data/splits_file.h"
 
 namespace dtcl::data::av2 {
 
@@ -21,16 +23,52 @@ std::string split_dir(const std::string& root, const std::string& split) {
             "/sensor/", split, "/<log_id>/)");
 }
 
-Av2Dataset::Av2Dataset(const DataConfig& cfg, const std::string& split) : cfg_(cfg), split_(split) {
-  const std::string dir = split_dir(cfg.root, split);
-  std::vector<std::string> log_dirs;
-  for (const auto& e : fs::directory_iterator(dir)) {
-    if (!e.is_directory()) continue;
-    const std::string id = e.path().filename().string();
-    if (cfg.av2.exclude_failed_logs && is_excluded_log(id)) continue;
-    log_dirs.push_back(e.path().string());
+namespace {
+
+/// The listed log `id`'s directory: the first of `<root>/sensor/<d>/<id>`
+/// and `<root>/<d>/<id>` for d = train, val, test that exists (a
+/// location-disjoint split draws logs from every official split).
+std::string find_listed_log(const DataConfig& cfg, const std::string& id) {
+  for (const char* d : {"train", "val", "test"}) {
+    for (const std::string& dir :
+         {cfg.root + "/sensor/" + d + "/" + id, cfg.root + "/" + d + "/" + id}) {
+      std::error_code ec;
+      if (fs::is_directory(dir, ec)) return dir;
+    }
   }
-  std::sort(log_dirs.begin(), log_dirs.end());
+  DTCL_FAIL(ErrorKind::kData, cfg.splits_file, "log '", id, "' is listed but not under ", cfg.root,
+            "/sensor/{train,val,test}/ or ", cfg.root, "/{train,val,test}/");
+}
+
+}  // namespace
+
+std::vector<std::string> split_log_dirs(const DataConfig& cfg, const std::string& split) {
+  std::vector<std::string> log_dirs;
+  if (!cfg.splits_file.empty()) {
+    std::set<std::string> seen;
+    for (const std::string& id : read_split_list(cfg.splits_file, split, cfg.split_scheme)) {
+      DTCL_CHECK(seen.insert(id).second, ErrorKind::kData, cfg.splits_file, "log '", id,
+                 "' is listed twice in split '", split, "'");
+      if (cfg.av2.exclude_failed_logs && is_excluded_log(id)) continue;
+      log_dirs.push_back(find_listed_log(cfg, id));
+    }
+  } else {
+    for (const auto& e : fs::directory_iterator(split_dir(cfg.root, split))) {
+      if (!e.is_directory()) continue;
+      const std::string id = e.path().filename().string();
+      if (cfg.av2.exclude_failed_logs && is_excluded_log(id)) continue;
+      log_dirs.push_back(e.path().string());
+    }
+  }
+  // By log id, wherever the logs are (the order of directory listings).
+  std::sort(log_dirs.begin(), log_dirs.end(), [](const std::string& a, const std::string& b) {
+    return fs::path(a).filename() < fs::path(b).filename();
+  });
+  return log_dirs;
+}
+
+Av2Dataset::Av2Dataset(const DataConfig& cfg, const std::string& split) : cfg_(cfg), split_(split) {
+  const std::vector<std::string> log_dirs = split_log_dirs(cfg, split);
   Av2LogOptions opt;
   if (!cfg.cameras.empty()) opt.cameras = cfg.cameras;
   opt.sync_tolerance_ns = static_cast<int64_t>(std::llround(cfg.av2.sync_tolerance_ms * 1e6));

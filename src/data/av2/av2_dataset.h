@@ -1,5 +1,6 @@
 // Argoverse 2 sensor dataset as a data::Dataset (shared/spec/data.md §4):
-// every log of `<root>/sensor/<split>/` (or `<root>/<split>/`) minus the 6
+// every log of `<root>/sensor/<split>/` (or `<root>/<split>/`), or the logs
+// data.splits_file lists for the split (split_log_dirs), minus the 6
 // excluded logs, one sample per synchronised lidar sweep, every
 // `av2.train_interval`-th sweep on the training split and every
 // `av2.val_interval`-th on the others. Model frame = the ego frame at the
@@ -31,13 +32,25 @@ namespace dtcl::data::av2 {
 /// exists, else `<root>/<split>`; throws dtcl::Error(kData) if neither does.
 std::string split_dir(const std::string& root, const std::string& split);
 
+/// The log directories of `split`, sorted by log id: every log of its
+/// directory (split_dir), or with data.splits_file the logs it lists under
+/// the split's name (its "geographic" object with data.split_scheme
+/// geographic: StreamMapNet's location-disjoint split), each found under
+/// any of the root's train / val / test directories. The excluded logs are
+/// left out with av2.exclude_failed_logs. Throws dtcl::Error(kData) for a
+/// listed log that is not there or listed twice.
+std::vector<std::string> split_log_dirs(const DataConfig& cfg, const std::string& split);
+
 class Av2Dataset : public Dataset {
  public:
   /// Indexes every log of the split (calibration, poses, sensor files); the
   /// maps are read on the first sample of each log.
   Av2Dataset(const DataConfig& cfg, const std::string& split);
 
-  std::string name() const override { return "av2:" + split_; }
+  /// The geographic scheme names other logs under the same split names.
+  std::string name() const override {
+    return "av2:" + split_ + (cfg_.split_scheme == SplitScheme::kGeographic ? ":geographic" : "");
+  }
   size_t size() const override { return keys_.size(); }
   Sample sample(size_t i) const override;
   const std::vector<std::string>& class_names() const override { return cfg_.classes; }

@@ -15,6 +15,7 @@
 #include "data/nuscenes/can_bus_expansion.h"
 #include "data/nuscenes/geographic_splits.h"
 #include "data/nuscenes/official_splits.h"
+#include "data/splits_file.h"
 
 namespace dtcl::data::nusc {
 
@@ -24,45 +25,7 @@ const std::vector<std::string>& default_cameras() {
   return cams;
 }
 
-namespace {
-
-// The list `name` of a splits object {split: [scenes]}; `path` names it in
-// errors ("" = the file's top level).
-std::vector<std::string> find_split(simdjson::ondemand::object& obj, const std::string& file,
-                                    const std::string& path, const std::string& name) {
-  for (auto f : obj) {
-    std::string_view k = json::take(f.unescaped_key(), file, "key");
-    if (k != name) continue;
-    return json::strings(json::take(f.value(), file, k), file, path + name);
-  }
-  DTCL_FAIL(ErrorKind::kData, file, "no split named '", path, name, "'");
-}
-
-// A splits file's scene list `name`; the geographic scheme reads the
-// file's "geographic" object (`dtcl synth --towns N` writes one).
-std::vector<std::string> file_split_scenes(const std::string& splits_file, const std::string& name,
-                                           SplitScheme scheme) {
-  simdjson::padded_string text;
-  DTCL_CHECK(!simdjson::padded_string::load(splits_file).get(text), ErrorKind::kData, splits_file,
-             "splits file not found");
-  simdjson::ondemand::parser parser;
-  auto doc = json::take(parser.iterate(text), splits_file, "document");
-  auto obj = json::take(doc.get_object(), splits_file, "expected an object {split: [scenes]}");
-  if (scheme == SplitScheme::kOriginal) return find_split(obj, splits_file, "", name);
-  for (auto f : obj) {
-    std::string_view k = json::take(f.unescaped_key(), splits_file, "key");
-    if (k != "geographic") continue;
-    auto geo = json::take(f.value().get_object(), splits_file,
-                          "geographic: expected an object {split: [scenes]}");
-    return find_split(geo, splits_file, "geographic.", name);
-  }
-  DTCL_FAIL(ErrorKind::kData, splits_file,
-            "data.split_scheme geographic reads the splits file's \"geographic\" object "
-            "{split: [scenes]}, which this file has not (a synthetic world writes one with "
-            "dtcl synth --towns N, N >= 2)");
-}
-
-}  // namespace
+namespace {}  // namespace
 
 std::vector<std::string> split_scenes(const std::string& splits_file, const std::string& split,
                                       const std::string& version, SplitScheme scheme) {
@@ -95,7 +58,7 @@ std::vector<std::string> split_scenes(const std::string& splits_file, const std:
     }
     return out;
   }
-  return file_split_scenes(splits_file, name, scheme);
+  return read_split_list(splits_file, name, scheme);
 }
 
 NuScenesDataset::NuScenesDataset(const DataConfig& cfg, const std::string& split)
