@@ -35,13 +35,16 @@ DiscriminativeTerms discriminative_loss(const at::Tensor& embeddings,
     const auto m = mk.to(embeddings.device()).to(at::kBool).flatten(1);  // [M + 1, HW]
     const at::Tensor counts = m.sum(1).cpu();
     const auto count = counts.accessor<int64_t, 1>();
-    // Every instance's pixels in one gather, instance by instance in
-    // ascending pixel order (what e.index({":", m[k]}) picks for each k),
-    // then split: one gradient scatter into [D, HW] in backward instead of
-    // a dense one per instance.
-    const at::Tensor pixel_ids = at::nonzero(m).select(1, 1);
-    std::vector<int64_t> sizes;
-    for (int64_t k = 0; k < m.size(0); ++k) {
+    // Every instance's pixels in one gather, then split: one gradient
+    // scatter into [D, HW] in backward instead of a dense one per instance.
+    // Each piece holds what e.index({":", m[k]}) picks (ascending pixels).
+    // The pieces run from the last instance to the first, so the scatter
+    // adds a pixel's contributions in the order autograd summed the
+    // per-instance gradients (the last instance's first): the same sums,
+    // bit for bit.
+    const at::Tensor pixel_ids = at::nonzero(m.flip(0)).select(1, 1);
+    std::vector<int64_t> sizes;  // last instance first
+    for (int64_t k = m.size(0) - 1; k >= 0; --k) {
       if (count[k] > 0) sizes.push_back(count[k]);
     }
     if (sizes.empty()) continue;
@@ -49,8 +52,8 @@ DiscriminativeTerms discriminative_loss(const at::Tensor& embeddings,
         e.index_select(1, pixel_ids).split_with_sizes(sizes, /*dim=*/1);
     std::vector<at::Tensor> centres;
     at::Tensor var_b = embeddings.sum() * 0.0;
-    for (const at::Tensor& piece : pieces) {
-      const auto pix = piece.contiguous();  // [D, n_k]
+    for (auto it = pieces.rbegin(); it != pieces.rend(); ++it) {  // first instance first
+      const auto pix = it->contiguous();                          // [D, n_k]
       const auto mu = pix.mean(1, /*keepdim=*/true);
       const auto d = safe_norm(pix - mu, 0);
       var_b = var_b + (d - delta_v).clamp_min(0).pow(2).mean();

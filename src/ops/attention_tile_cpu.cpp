@@ -7,6 +7,7 @@
 // ATen's max does.
 #include <ATen/Parallel.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -23,12 +24,15 @@ namespace {
 constexpr float kInf = std::numeric_limits<float>::infinity();
 constexpr int64_t kRowGrain = 64;
 
+/// The mask row advanced by j elements.
+inline const void* mask_at(const void* row, bool is_bool, int64_t j) {
+  return is_bool ? static_cast<const void*>(static_cast<const bool*>(row) + j)
+                 : static_cast<const void*>(static_cast<const float*>(row) + j);
+}
+
 /// The mask row (b, i) of a tile, or nullptr without a mask.
 inline const void* mask_row(const TileMask& m, int64_t b, int64_t i) {
-  if (m.data == nullptr) return nullptr;
-  const int64_t offset = b * m.stride_b + i * m.stride_r;
-  return m.is_bool ? static_cast<const void*>(static_cast<const bool*>(m.data) + offset)
-                   : static_cast<const void*>(static_cast<const float*>(m.data) + offset);
+  return m.data == nullptr ? nullptr : mask_at(m.data, m.is_bool, b * m.stride_b + i * m.stride_r);
 }
 
 /// keep[j] as 0 / 1 of a bool or float mask row.
@@ -39,12 +43,6 @@ inline float mask_value(const void* row, bool is_bool, int64_t j) {
 
 inline bool mask_set(const void* row, bool is_bool, int64_t j) {
   return mask_value(row, is_bool, j) != 0.0f;
-}
-
-/// The mask row advanced by j elements.
-inline const void* mask_at(const void* row, bool is_bool, int64_t j) {
-  return is_bool ? static_cast<const void*>(static_cast<const bool*>(row) + j)
-                 : static_cast<const void*>(static_cast<const float*>(row) + j);
 }
 
 // ---- portable version ------------------------------------------------------
