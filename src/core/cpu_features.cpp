@@ -32,6 +32,15 @@ bool cpu_has_flag(const std::string& flag) {
   return cpuinfo_has_flag(text.str(), flag);
 }
 
+bool cpu_has_avx2_fma() {
+#if defined(__x86_64__)
+  static const bool has = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+  return has;
+#else
+  return false;
+#endif
+}
+
 void require_cpu_bf16(const std::string& where) {
   DTCL_CHECK(cpu_has_flag("avx512_bf16"), ErrorKind::kUsage, where,
              "bf16 needs a CPU with AVX-512 BF16 (avx512_bf16 in /proc/cpuinfo); "

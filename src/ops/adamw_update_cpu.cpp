@@ -13,6 +13,7 @@
 #include <cmath>
 #include <cstdint>
 
+#include "core/cpu_features.h"
 #include "ops/detail/kernels.h"
 
 namespace dtcl::ops::detail {
@@ -38,11 +39,6 @@ __attribute__((target("avx2,fma"))) void update_range_avx2(float* __restrict__ p
                                                            const AdamWScalars& s) {
   const AdamWScalars c = s;
   for (int64_t i = 0; i < n; ++i) update_element(p[i], g[i], m[i], v[i], c);
-}
-
-bool cpu_has_avx2_fma() {
-  static const bool has = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
-  return has;
 }
 #endif
 

@@ -15,6 +15,8 @@
 #include <mutex>
 #include <vector>
 
+#include "core/cpu_features.h"
+
 namespace dtcl::ops {
 namespace {
 
@@ -71,15 +73,11 @@ __attribute__((target("avx2"))) void fill_avx2(const uint32_t* w, int64_t n, uin
                                                uint32_t t_lo, T* out) {
   fill_words(w, n, t_hi, t_lo, out);
 }
-bool cpu_has_avx2() {
-  static const bool has = __builtin_cpu_supports("avx2");
-  return has;
-}
 #endif
 
 void extend(uint32_t* x, int64_t from, int64_t to) {
 #if defined(__x86_64__)
-  if (cpu_has_avx2()) return extend_avx2(x, from, to);
+  if (cpu_has_avx2_fma()) return extend_avx2(x, from, to);
 #endif
   extend_words(x, from, to);
 }
@@ -87,7 +85,7 @@ void extend(uint32_t* x, int64_t from, int64_t to) {
 template <typename T>
 void fill(const uint32_t* w, int64_t n, uint32_t t_hi, uint32_t t_lo, T* out) {
 #if defined(__x86_64__)
-  if (cpu_has_avx2()) return fill_avx2(w, n, t_hi, t_lo, out);
+  if (cpu_has_avx2_fma()) return fill_avx2(w, n, t_hi, t_lo, out);
 #endif
   fill_words(w, n, t_hi, t_lo, out);
 }
