@@ -1,6 +1,6 @@
 // The fused tile passes of chunked_attention's fast kernel
 // (ops/detail/attention_tile.h): an AVX2 version (8 floats at a time) and a
-// portable scalar version, picked once at run time; rows go to the intra-op
+// portable scalar version of each row function, picked per call; rows go to the intra-op
 // threads. Every pass does the float operations of the ATen ops it replaces
 // in the same order (this file is compiled with -ffp-contract=off), so the
 // results are bit for bit theirs; a NaN score makes its row's maximum NaN, as
@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <limits>
 
+#include "core/cpu_features.h"
 #include "ops/detail/attention_tile.h"
 
 #if defined(__x86_64__)
@@ -160,13 +161,14 @@ DTCL_AVX2 void grad_row_avx2(float* dp, const float* p, float d, const void* kee
   grad_row_scalar(dp + kv, p + kv, d, keep == nullptr ? nullptr : mask_at(keep, keep_bool, kv),
                   keep_bool, scale, kb - kv);
 }
+#endif
 
-bool cpu_has_avx2_fma() {
-  static const bool has = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
-  return has;
-}
+// The row function `name`'s AVX2 copy where the CPU has AVX2 + FMA, else its
+// portable one (both have one signature).
+#if defined(__x86_64__)
+#define DTCL_ROW_FN(name) (cpu_has_avx2_fma() ? name##_avx2 : name##_scalar)
 #else
-bool cpu_has_avx2_fma() { return false; }
+#define DTCL_ROW_FN(name) (name##_scalar)
 #endif
 
 /// Runs f(b, i, row) for every row of a [bh, n, ·] tile on the intra-op threads.
@@ -181,67 +183,35 @@ void for_rows(int64_t bh, int64_t n, F f) {
 
 void mask_and_row_max(float* s, int64_t bh, int64_t n, int64_t kb, const TileMask& blocked,
                       float* row_max) {
-  const bool avx2 = cpu_has_avx2_fma();
+  const auto row_fn = DTCL_ROW_FN(row_max);
   for_rows(bh, n, [&](int64_t b, int64_t i, int64_t row) {
-    const void* blk = mask_row(blocked, b, i);
-#if defined(__x86_64__)
-    if (avx2) {
-      row_max_avx2(s + row * kb, kb, blk, blocked.is_bool, row_max + row);
-      return;
-    }
-#endif
-    row_max_scalar(s + row * kb, kb, blk, blocked.is_bool, row_max + row);
+    row_fn(s + row * kb, kb, mask_row(blocked, b, i), blocked.is_bool, row_max + row);
   });
-  (void)avx2;
 }
 
 void normalise_and_drop(float* s, int64_t bh, int64_t n, int64_t kb, const float* l,
                         const TileMask& keep, float* probs) {
-  const bool avx2 = cpu_has_avx2_fma();
+  const auto row_fn = DTCL_ROW_FN(normalise_row);
   for_rows(bh, n, [&](int64_t b, int64_t i, int64_t row) {
-    const void* k = mask_row(keep, b, i);
-    float* pr = probs == nullptr ? nullptr : probs + row * kb;
-#if defined(__x86_64__)
-    if (avx2) {
-      normalise_row_avx2(s + row * kb, kb, l[row], k, keep.is_bool, pr);
-      return;
-    }
-#endif
-    normalise_row_scalar(s + row * kb, kb, l[row], k, keep.is_bool, pr);
+    row_fn(s + row * kb, kb, l[row], mask_row(keep, b, i), keep.is_bool,
+           probs == nullptr ? nullptr : probs + row * kb);
   });
-  (void)avx2;
 }
 
 void dropped_probs(const float* p, const TileMask& keep, float scale, int64_t bh, int64_t n,
                    int64_t kb, float* out) {
-  const bool avx2 = cpu_has_avx2_fma();
+  const auto row_fn = DTCL_ROW_FN(dropped_row);
   for_rows(bh, n, [&](int64_t b, int64_t i, int64_t row) {
-    const void* k = mask_row(keep, b, i);
-#if defined(__x86_64__)
-    if (avx2) {
-      dropped_row_avx2(p + row * kb, k, keep.is_bool, scale, kb, out + row * kb);
-      return;
-    }
-#endif
-    dropped_row_scalar(p + row * kb, k, keep.is_bool, scale, kb, out + row * kb);
+    row_fn(p + row * kb, mask_row(keep, b, i), keep.is_bool, scale, kb, out + row * kb);
   });
-  (void)avx2;
 }
 
 void softmax_grad_tile(float* dp, const float* p, const float* d, const TileMask& keep, float scale,
                        int64_t bh, int64_t n, int64_t kb) {
-  const bool avx2 = cpu_has_avx2_fma();
+  const auto row_fn = DTCL_ROW_FN(grad_row);
   for_rows(bh, n, [&](int64_t b, int64_t i, int64_t row) {
-    const void* k = mask_row(keep, b, i);
-#if defined(__x86_64__)
-    if (avx2) {
-      grad_row_avx2(dp + row * kb, p + row * kb, d[row], k, keep.is_bool, scale, kb);
-      return;
-    }
-#endif
-    grad_row_scalar(dp + row * kb, p + row * kb, d[row], k, keep.is_bool, scale, kb);
+    row_fn(dp + row * kb, p + row * kb, d[row], mask_row(keep, b, i), keep.is_bool, scale, kb);
   });
-  (void)avx2;
 }
 
 }  // namespace dtcl::ops::detail

@@ -3,7 +3,8 @@
 // The work is a loop over tiles [BH, query block, key block]; every tile op
 // is one call over all BH at once: the products through ops::batched_gemm
 // (the BH matrices spread over the intra-op threads, one single-threaded
-// sgemm each), the elementwise passes vectorised ATen calls. Per query block the forward keeps the
+// sgemm each), the elementwise passes vectorised ATen calls (for float, four chains of them fused
+// into one pass per row, attention_tile.h). Per query block the forward keeps the
 // running row maximum m, the running sum l of exp(s − m) and the unnormalised output, and rescales
 // the last two by exp(m_old − m_new) when a key block raises the maximum (the online softmax). It
 // saves only the output O, the final shift m and l; the backward recomputes each tile's p = exp(s −
@@ -110,38 +111,35 @@ struct ChunkedAttentionFunction : torch::autograd::Function<ChunkedAttentionFunc
       for (int64_t c0 = 0; c0 < Sk; c0 += t.keys) {
         const int64_t kb = std::min(t.keys, Sk - c0);
         const at::Tensor k_blk = k.narrow(1, c0, kb), v_blk = v.narrow(1, c0, kb);
+        // Float fuses two pairs of the ATen passes (attention_tile.h): the
+        // mask with the row maximum, and the probabilities with the dropout;
+        // bit for bit the same values.
+        at::Tensor s, row_max;
         if (fused) {
-          // The ATen steps below with two of their passes fused
-          // (attention_tile.h): the mask with the row maximum, and the
-          // probabilities with the dropout. Bit for bit the same values.
-          at::Tensor s = batched_matmul(q_blk, false, k_blk, true).contiguous();
-          at::Tensor row_max = at::empty({BH, n, 1}, q.options());
+          s = batched_matmul(q_blk, false, k_blk, true).contiguous();
+          row_max = at::empty({BH, n, 1}, q.options());
           mask_and_row_max(s.data_ptr<float>(), BH, n, kb,
                            tile_mask(tile_of(blocked, r0, n, c0, kb)), row_max.data_ptr<float>());
-          const at::Tensor m_new = at::maximum(m, row_max);
-          shift = m_new.masked_fill(m_new == kNegInf, 0.0);
-          const at::Tensor alpha = (m - shift).exp_();
-          s.sub_(shift).exp_();
-          l.mul_(alpha).add_(s.sum(-1, /*keepdim=*/true));
-          if (one_tile) probs = at::empty_like(s);
-          normalise_and_drop(s.data_ptr<float>(), BH, n, kb, l.data_ptr<float>(),
-                             tile_mask(tile_of(keep, r0, n, c0, kb)),
-                             one_tile ? probs.data_ptr<float>() : nullptr);
-          acc.mul_(alpha);
-          batched_gemm(acc, s, false, v_blk, false, 1.0);
-          m = m_new;
-          continue;
+        } else {
+          s = tile_scores(q_blk, k_blk, tile_of(blocked, r0, n, c0, kb));
+          row_max = std::get<0>(s.max(-1, /*keepdim=*/true));
         }
-        at::Tensor s = tile_scores(q_blk, k_blk, tile_of(blocked, r0, n, c0, kb));
-        const at::Tensor m_new = at::maximum(m, std::get<0>(s.max(-1, /*keepdim=*/true)));
+        const at::Tensor m_new = at::maximum(m, row_max);
         // Rows with every key so far blocked keep m = −∞; shifting them by 0
         // makes their exp 0 instead of exp(−∞ + ∞) = NaN.
         shift = m_new.masked_fill(m_new == kNegInf, 0.0);
         const at::Tensor alpha = (m - shift).exp_();  // 0 on the first block
         s.sub_(shift).exp_();
         l.mul_(alpha).add_(s.sum(-1, /*keepdim=*/true));
-        if (one_tile) probs = s / l;
-        if (keep.defined()) s.mul_(tile_of(keep, r0, n, c0, kb));
+        if (fused) {
+          if (one_tile) probs = at::empty_like(s);
+          normalise_and_drop(s.data_ptr<float>(), BH, n, kb, l.data_ptr<float>(),
+                             tile_mask(tile_of(keep, r0, n, c0, kb)),
+                             one_tile ? probs.data_ptr<float>() : nullptr);
+        } else {
+          if (one_tile) probs = s / l;
+          if (keep.defined()) s.mul_(tile_of(keep, r0, n, c0, kb));
+        }
         acc.mul_(alpha);
         batched_gemm(acc, s, false, v_blk, false, 1.0);
         m = m_new;
@@ -193,27 +191,26 @@ struct ChunkedAttentionFunction : torch::autograd::Function<ChunkedAttentionFunc
         }
         const at::Tensor keep_blk = tile_of(keep, r0, n, c0, kb);
         at::Tensor dv_blk = dv.narrow(1, c0, kb), dk_blk = dk.narrow(1, c0, kb);
-        at::Tensor dp;
+        // Dropped weights pd = p · keep · scale feed the value product.
+        at::Tensor pd = p;
+        if (keep.defined() && fused) {
+          pd = at::empty_like(p);
+          dropped_probs(p.data_ptr<float>(), tile_mask(keep_blk), static_cast<float>(scale), BH, n,
+                        kb, pd.data_ptr<float>());
+        } else if (keep.defined()) {
+          pd = p * keep_blk * scale;
+        }
+        batched_gemm(dv_blk, pd, true, g_blk, false, 1.0);
+        // ds = p ⊙ (dP − D), dP with the dropout folded in.
+        at::Tensor ds = batched_matmul(g_blk, false, v_blk, true);
         if (fused) {
-          // Dropped weights pd = p · keep · scale feed the value product.
-          at::Tensor pd = p;
-          if (keep.defined()) {
-            pd = at::empty_like(p);
-            dropped_probs(p.data_ptr<float>(), tile_mask(keep_blk), static_cast<float>(scale), BH,
-                          n, kb, pd.data_ptr<float>());
-          }
-          batched_gemm(dv_blk, pd, true, g_blk, false, 1.0);
-          dp = batched_matmul(g_blk, false, v_blk, true).contiguous();
-          softmax_grad_tile(dp.data_ptr<float>(), p.data_ptr<float>(), d.data_ptr<float>(),
+          ds = ds.contiguous();
+          softmax_grad_tile(ds.data_ptr<float>(), p.data_ptr<float>(), d.data_ptr<float>(),
                             tile_mask(keep_blk), static_cast<float>(scale), BH, n, kb);
         } else {
-          const at::Tensor pd = keep.defined() ? p * keep_blk * scale : p;
-          batched_gemm(dv_blk, pd, true, g_blk, false, 1.0);
-          dp = batched_matmul(g_blk, false, v_blk, true);
-          if (keep.defined()) dp.mul_(keep_blk).mul_(scale);
-          dp.sub_(d).mul_(p);  // p ⊙ (dP − D)
+          if (keep.defined()) ds.mul_(keep_blk).mul_(scale);
+          ds.sub_(d).mul_(p);
         }
-        const at::Tensor& ds = dp;
         batched_gemm(dq_blk, ds, false, k_blk, false, 1.0);
         batched_gemm(dk_blk, ds, true, q_blk, false, 1.0);
       }
