@@ -293,21 +293,10 @@ void write_av2_splits(const std::string& root, const SynthOptions& o,
     const bool is_val = std::find(val.begin(), val.end(), s) != val.end();
     (is_val ? val_ids : train_ids).push_back(ids[static_cast<size_t>(s)]);
   }
-  const SceneSplit g = geographic_split(o.scenes, o.towns);
-  json geo_train = json::array(), geo_val = json::array();
-  for (int s : g.train) geo_train.push_back(ids[static_cast<size_t>(s)]);
-  for (int s : g.val) geo_val.push_back(ids[static_cast<size_t>(s)]);
-  st.geographic_train_scenes = static_cast<int>(g.train.size());
-  st.geographic_val_scenes = static_cast<int>(g.val.size());
-  const json splits = {
-      {"source", "dtcl synth --format av2 --seed " + std::to_string(o.seed)},
-      {"train", train_ids},
-      {"val", val_ids},
-      {"geographic",
-       {{"source", "dtcl synth --towns " + std::to_string(o.towns) +
-                       ": log s in town s mod towns, every fifth town (else the last) in val"},
-        {"train", geo_train},
-        {"val", geo_val}}}};
+  const json splits = {{"source", "dtcl synth --format av2 --seed " + std::to_string(o.seed)},
+                       {"train", train_ids},
+                       {"val", val_ids},
+                       {"geographic", geographic_splits_json(o, ids, st)}};
   io::write_file_atomic(root + "/splits.json", splits.dump(1) + "\n");
 }
 

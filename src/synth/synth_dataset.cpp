@@ -157,24 +157,6 @@ std::string scene_name(int s) {
   return name;
 }
 
-nlohmann::json scene_names(const std::vector<int>& scenes) {
-  nlohmann::json out = nlohmann::json::array();
-  for (int s : scenes) out.push_back(scene_name(s));
-  return out;
-}
-
-// The geographic split of a world of several towns (synth/towns.h): the
-// "geographic" object of splits.json; sets its sizes in `st`.
-nlohmann::json geographic_splits(const SynthOptions& o, SynthStats& st) {
-  const SceneSplit g = geographic_split(o.scenes, o.towns);
-  st.geographic_train_scenes = static_cast<int>(g.train.size());
-  st.geographic_val_scenes = static_cast<int>(g.val.size());
-  return {{"source", "dtcl synth --towns " + std::to_string(o.towns) +
-                         ": scene s in town s mod towns, every fifth town (else the last) in val"},
-          {"train", scene_names(g.train)},
-          {"val", scene_names(g.val)}};
-}
-
 // splits.json by scene name; sets the split sizes in `st`.
 void write_splits(const std::string& root, const SynthOptions& o, SynthStats& st) {
   const std::vector<int> val = val_scene_indices(o.scenes);
@@ -189,7 +171,11 @@ void write_splits(const std::string& root, const SynthOptions& o, SynthStats& st
                            {"val", val_names},
                            {"mini_train", train_names},
                            {"mini_val", val_names}};
-  if (o.towns > 1) splits["geographic"] = geographic_splits(o, st);
+  if (o.towns > 1) {
+    std::vector<std::string> names;
+    for (int s = 0; s < o.scenes; ++s) names.push_back(scene_name(s));
+    splits["geographic"] = geographic_splits_json(o, names, st);
+  }
   io::write_file_atomic(root + "/splits.json", splits.dump(1) + "\n");
   st.train_scenes = static_cast<int>(train_names.size());
   st.val_scenes = static_cast<int>(val_names.size());

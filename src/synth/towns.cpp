@@ -3,7 +3,6 @@
 #include <algorithm>
 
 #include "core/error.h"
-#include "synth/synth_options.h"
 #include "synth/synth_random.h"
 
 namespace dtcl::synth {
@@ -37,6 +36,20 @@ SceneSplit geographic_split(int scenes, int towns) {
     (val ? out.val : out.train).push_back(s);
   }
   return out;
+}
+
+nlohmann::json geographic_splits_json(const SynthOptions& o, const std::vector<std::string>& names,
+                                      SynthStats& st) {
+  const SceneSplit g = geographic_split(o.scenes, o.towns);
+  nlohmann::json train = nlohmann::json::array(), val = nlohmann::json::array();
+  for (int s : g.train) train.push_back(names.at(static_cast<size_t>(s)));
+  for (int s : g.val) val.push_back(names.at(static_cast<size_t>(s)));
+  st.geographic_train_scenes = static_cast<int>(g.train.size());
+  st.geographic_val_scenes = static_cast<int>(g.val.size());
+  return {{"source", "dtcl synth --towns " + std::to_string(o.towns) +
+                         ": scene s in town s mod towns, every fifth town (else the last) in val"},
+          {"train", train},
+          {"val", val}};
 }
 
 }  // namespace dtcl::synth

@@ -10,10 +10,12 @@
 #pragma once
 
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
 #include "synth/road_network.h"
+#include "synth/synth_options.h"
 
 namespace dtcl::synth {
 
@@ -42,5 +44,12 @@ struct SceneSplit {
 /// the last one), as val_scene_indices picks scenes; their scenes are val,
 /// all others train.
 SceneSplit geographic_split(int scenes, int towns);
+
+/// The "geographic" object of a world's splits.json, {source, train, val},
+/// for o.scenes scenes over o.towns (>= 2) towns; names[s] names scene s (a
+/// nuScenes scene name, an Argoverse 2 log id). Sets the split's sizes in
+/// `st`.
+nlohmann::json geographic_splits_json(const SynthOptions& o, const std::vector<std::string>& names,
+                                      SynthStats& st);
 
 }  // namespace dtcl::synth
