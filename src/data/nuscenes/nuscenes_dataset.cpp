@@ -1,7 +1,5 @@
 #include "data/nuscenes/nuscenes_dataset.h"
 
-#include <simdjson.h>
-
 #include <cstdio>
 #include <filesystem>
 #include <mutex>
@@ -11,7 +9,6 @@
 #include "core/error.h"
 #include "core/log.h"
 #include "data/camera_projection.h"
-#include "data/map/json_fields.h"
 #include "data/nuscenes/can_bus_expansion.h"
 #include "data/nuscenes/geographic_splits.h"
 #include "data/nuscenes/official_splits.h"
@@ -24,8 +21,6 @@ const std::vector<std::string>& default_cameras() {
                                              "CAM_BACK",  "CAM_BACK_LEFT",   "CAM_BACK_RIGHT"};
   return cams;
 }
-
-namespace {}  // namespace
 
 std::vector<std::string> split_scenes(const std::string& splits_file, const std::string& split,
                                       const std::string& version, SplitScheme scheme) {
