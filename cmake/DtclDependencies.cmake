@@ -39,6 +39,18 @@ if(NOT DTCL_GLOO_INCLUDE)
   message(FATAL_ERROR "gloo headers not found: install libgloo-dev")
 endif()
 
+# oneDNN's C++ API (libdnnl-dev) for the Winograd convolutions of
+# src/ops/conv2d_winograd_cpu.cpp: the same libdnnl.so.2 libtorch runs its
+# convolutions on.
+find_path(DTCL_DNNL_INCLUDE dnnl.hpp)
+find_library(DTCL_DNNL_LIBRARY NAMES dnnl)
+if(NOT DTCL_DNNL_INCLUDE OR NOT DTCL_DNNL_LIBRARY)
+  message(FATAL_ERROR "oneDNN headers or library not found: install libdnnl-dev")
+endif()
+add_library(dtcl_dnnl INTERFACE)
+target_include_directories(dtcl_dnnl SYSTEM INTERFACE ${DTCL_DNNL_INCLUDE})
+target_link_libraries(dtcl_dnnl INTERFACE ${DTCL_DNNL_LIBRARY})
+
 if(DTCL_BUILD_TESTS)
   find_package(GTest REQUIRED)
 endif()

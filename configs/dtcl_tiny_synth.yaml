@@ -59,6 +59,10 @@ train:
   # that the demo reports when it fires.
   epochs: 15
   num_threads: 2
+  # Direct 3x3 convolutions: at these widths (16-64 channels, small maps)
+  # Winograd saves nothing (0.103 against 0.104 s a step), and direct keeps
+  # the demo's measured trajectory.
+  conv_algorithm: direct
   accumulate: 1
   clip_grad_norm: 35.0
   eval_interval: 5

@@ -18,9 +18,10 @@ dtcl_add_layer(dtcl_core DIR core PCH none
   DEPS torch Threads::Threads Eigen3::Eigen ${DTCL_YAML_TARGET} nlohmann_json::nlohmann_json
        ZLIB::ZLIB dtcl_allocator)
 # blas: ops/batched_gemm.cpp calls sgemm_ of the libblas.so.3 libtorch loads
-# (OpenBLAS with libopenblas0-openmp installed).
+# (OpenBLAS with libopenblas0-openmp installed); dtcl_dnnl: oneDNN for
+# ops/conv2d_winograd_cpu.cpp.
 dtcl_add_layer(dtcl_ops DIR ops PCH aten
-  DEPS dtcl_core blas)
+  DEPS dtcl_core blas dtcl_dnnl)
 # The AdamW kernel must round as libtorch's optimiser does: no FMA the source
 # does not write (src/ops/adamw_update_cpu.cpp); without errno from sqrt the
 # loop vectorises. The flags differ from the precompiled header's, so that

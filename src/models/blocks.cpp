@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "models/conv2d.h"
+
 namespace dtcl::models {
 
 namespace nn = torch::nn;
@@ -83,7 +85,7 @@ void append_modules(nn::Sequential& dst, nn::Sequential src) {
 
 nn::Sequential conv_bn_relu(int64_t in, int64_t out, int64_t k, int64_t stride) {
   return nn::Sequential(
-      nn::Conv2d(nn::Conv2dOptions(in, out, k).stride(stride).padding(k / 2).bias(false)),
+      Conv2d(nn::Conv2dOptions(in, out, k).stride(stride).padding(k / 2).bias(false)),
       nn::BatchNorm2d(out), nn::ReLU());
 }
 

@@ -78,6 +78,7 @@ void DTCLMapperImpl::register_queries() {
 
 MapPredictions DTCLMapperImpl::forward(const CameraInputs& frame, const ForwardOptions& opts) {
   const ModelConfig& m = options_.model();
+  const ops::ConvAlgorithmScope conv_algorithm(opts.conv_algorithm);
   const auto& images = frame.images;
   TORCH_CHECK(images.defined() && images.dim() == 5 && images.size(2) == 3,
               "DTCLMapper: expected images [B, N, 3, H, W], got ",

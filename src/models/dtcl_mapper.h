@@ -31,6 +31,7 @@
 #include "models/seg_head.h"
 #include "models/temporal_fusion.h"
 #include "models/vppsm.h"
+#include "ops/conv2d.h"
 
 namespace dtcl::models {
 
@@ -52,6 +53,10 @@ struct ForwardOptions {
   /// amp_scope backbone_neck), bfloat16 on a CPU (train.precision bf16).
   /// History frames run with the current frame's setting.
   bool autocast_backbone = false;
+  /// How the 3×3 convolutions run (ops/conv2d.h): kWinograd in training
+  /// (train.conv_algorithm), kDirect elsewhere. History frames run with the
+  /// current frame's setting.
+  ops::ConvAlgorithm conv_algorithm = ops::ConvAlgorithm::kDirect;
 };
 
 /// The `model:` section this model is built from and the facts of the data

@@ -1,6 +1,7 @@
 #include "models/fold_batchnorm.h"
 
 #include "models/autocast_scope.h"
+#include "ops/conv2d.h"
 
 namespace dtcl::models {
 namespace {
@@ -20,17 +21,6 @@ c10::IntArrayRef checked_padding(const torch::nn::Conv2dImpl& conv,
   return c10::IntArrayRef(*pad);
 }
 
-/// Straight to oneDNN on the CPU: at::conv2d sends non-strided 1x1 convs
-/// to the slower THNN path when one thread runs (libtorch 1.13's heuristic).
-torch::Tensor run_conv(const torch::Tensor& x, const torch::Tensor& w, const torch::Tensor& b,
-                       c10::IntArrayRef stride, c10::IntArrayRef padding, c10::IntArrayRef dilation,
-                       int64_t groups) {
-  if (x.is_cpu() && at::hasMKLDNN()) {
-    return at::mkldnn_convolution(x, w, b, padding, stride, dilation, groups);
-  }
-  return at::conv2d(x, w, b, stride, padding, dilation, groups);
-}
-
 }  // namespace
 
 FoldedConv::FoldedConv(torch::Tensor weight, torch::Tensor bias, std::vector<int64_t> stride,
@@ -44,7 +34,7 @@ FoldedConv::FoldedConv(torch::Tensor weight, torch::Tensor bias, std::vector<int
 
 torch::Tensor FoldedConv::forward(const torch::Tensor& x) const {
   TORCH_CHECK(weight_.defined(), "FoldedConv: forward of an empty (default-constructed) conv");
-  return run_conv(x, weight_, bias_, stride_, padding_, dilation_, groups_);
+  return ops::conv2d(x, weight_, bias_, stride_, padding_, dilation_, groups_);
 }
 
 bool frozen_batchnorm(const torch::nn::BatchNorm2dImpl& bn) {
@@ -71,8 +61,8 @@ torch::Tensor conv_bn_folded(const torch::nn::Conv2dImpl& conv,
   // cast (differentiably: the fp32 weights get the gradient).
   const auto dtype = x.is_cpu() ? cpu_autocast_dtype_or(x.scalar_type()) : x.scalar_type();
   const auto weight = (conv.weight * scale.view({out, 1, 1, 1})).to(dtype).contiguous(format);
-  return run_conv(x.to(dtype), weight, bias.to(dtype), geometry.stride(), pad, geometry.dilation(),
-                  geometry.groups());
+  return ops::conv2d(x.to(dtype), weight, bias.to(dtype), geometry.stride(), pad,
+                     geometry.dilation(), geometry.groups());
 }
 
 FoldedConv fold_conv_bn(const torch::nn::Conv2dImpl& conv, const torch::nn::BatchNorm2dImpl& bn,

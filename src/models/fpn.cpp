@@ -1,5 +1,7 @@
 #include "models/fpn.h"
 
+#include "models/conv2d.h"
+
 namespace dtcl::models {
 
 namespace nn = torch::nn;
@@ -13,9 +15,9 @@ FpnImpl::FpnImpl(const FpnOptions& options) : options_(options) {
   fpn_convs = register_module("fpn_convs", nn::ModuleList());
   for (int64_t c : options.in_channels()) {
     nn::Conv2d lat(nn::Conv2dOptions(c, options.out_channels(), 1));
-    nn::Conv2d out(nn::Conv2dOptions(options.out_channels(), options.out_channels(), 3).padding(1));
+    Conv2d out(nn::Conv2dOptions(options.out_channels(), options.out_channels(), 3).padding(1));
     // mmdet ConvModule default init: xavier-uniform weights, zero bias.
-    for (auto* conv : {lat.get(), out.get()}) {
+    for (nn::Conv2dImpl* conv : {lat.get(), static_cast<nn::Conv2dImpl*>(out.get())}) {
       nn::init::xavier_uniform_(conv->weight);
       nn::init::zeros_(conv->bias);
     }
@@ -41,7 +43,7 @@ std::vector<torch::Tensor> FpnImpl::forward(const std::vector<torch::Tensor>& in
         lat[i - 1] + torch::upsample_nearest2d(lat[i], {lat[i - 1].size(2), lat[i - 1].size(3)});
   }
   std::vector<torch::Tensor> out(n);
-  for (size_t i = 0; i < n; ++i) out[i] = fpn_convs[i]->as<nn::Conv2d>()->forward(lat[i]);
+  for (size_t i = 0; i < n; ++i) out[i] = fpn_convs[i]->as<Conv2d>()->forward(lat[i]);
   for (int i = static_cast<int>(n); i < num_outs(); ++i) {
     out.push_back(torch::max_pool2d(out.back(), 1, 2));
   }

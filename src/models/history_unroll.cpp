@@ -23,6 +23,7 @@ MapPredictions forward_with_history(DTCLMapper& model, const data::Batch& batch,
       ForwardOptions hfo;
       hfo.one_to_many = 0;
       hfo.autocast_backbone = current_opts.autocast_backbone;  // MapTR's fp16 covers them too
+      hfo.conv_algorithm = current_opts.conv_algorithm;
       if (fusion && prev.bev.defined() && batch.history2current_se2.defined()) {
         // history[k+1] → history[k] = (history[k] → current)⁻¹ · (history[k+1] → current).
         auto a = batch.history2current_se2.select(1, k);

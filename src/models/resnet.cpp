@@ -9,8 +9,8 @@ namespace {
 
 namespace nn = torch::nn;
 
-nn::Conv2d conv(int64_t in, int64_t out, int64_t k, int64_t stride, int64_t pad) {
-  return nn::Conv2d(nn::Conv2dOptions(in, out, k).stride(stride).padding(pad).bias(false));
+Conv2d conv(int64_t in, int64_t out, int64_t k, int64_t stride, int64_t pad) {
+  return Conv2d(nn::Conv2dOptions(in, out, k).stride(stride).padding(pad).bias(false));
 }
 
 }  // namespace
@@ -52,7 +52,7 @@ ResNetBlockImpl::ResNetBlockImpl(int64_t in_ch, int64_t width, int64_t stride, b
   pairs_ = {{conv1, bn1}, {conv2, bn2}};
   if (bottleneck) pairs_.emplace_back(conv3, bn3);
   if (stride != 1 || in_ch != out_channels_) {
-    nn::Conv2d down_conv = conv(in_ch, out_channels_, 1, stride, 0);
+    Conv2d down_conv = conv(in_ch, out_channels_, 1, stride, 0);
     nn::BatchNorm2d down_bn(out_channels_);
     downsample = register_module("downsample", nn::Sequential(down_conv, down_bn));
     pairs_.emplace_back(down_conv, down_bn);

@@ -13,6 +13,7 @@
 
 #include <vector>
 
+#include "models/conv2d.h"
 #include "models/fold_batchnorm.h"
 
 namespace dtcl::models {
@@ -77,7 +78,7 @@ class ResNetBlockImpl : public torch::nn::Module {
   /// ResNetOptions::fold_frozen_batchnorm for this block's pairs (the frozen ones).
   void set_fold_frozen_batchnorm(bool on) { fold_frozen_ = on; }
 
-  torch::nn::Conv2d conv1{nullptr}, conv2{nullptr}, conv3{nullptr};
+  Conv2d conv1{nullptr}, conv2{nullptr}, conv3{nullptr};
   torch::nn::BatchNorm2d bn1{nullptr}, bn2{nullptr}, bn3{nullptr};
   torch::nn::Sequential downsample{nullptr};
 
@@ -88,7 +89,7 @@ class ResNetBlockImpl : public torch::nn::Module {
 
   bool bottleneck_;
   int64_t out_channels_;
-  std::vector<std::pair<torch::nn::Conv2d, torch::nn::BatchNorm2d>> pairs_;
+  std::vector<std::pair<Conv2d, torch::nn::BatchNorm2d>> pairs_;
   std::vector<FoldedConv> folded_;  ///< one per pair once folded, else empty
   bool fold_frozen_ = false;        ///< fold frozen BNs in every forward
 };
@@ -118,7 +119,7 @@ class ResNetImpl : public torch::nn::Module {
   const FoldOptions& fold_options() const { return fold_options_; }
   const ResNetOptions& options() const { return options_; }
 
-  torch::nn::Conv2d conv1{nullptr};
+  Conv2d conv1{nullptr};
   torch::nn::BatchNorm2d bn1{nullptr};
   std::vector<torch::nn::Sequential> layers;  ///< registered as layer1..layerN
 

@@ -8,7 +8,7 @@ namespace nn = torch::nn;
 
 SegHeadImpl::SegHeadImpl(const SegHeadOptions& options) : options_(options) {
   const int64_t C = options.channels();
-  conv1 = register_module("conv1", nn::Conv2d(nn::Conv2dOptions(C, C, 3).padding(1).bias(false)));
+  conv1 = register_module("conv1", Conv2d(nn::Conv2dOptions(C, C, 3).padding(1).bias(false)));
   conv2 = register_module("conv2", nn::Conv2d(nn::Conv2dOptions(C, options.classes(), 1)));
 }
 

@@ -14,6 +14,8 @@
 #include <torch/nn/modules/conv.h>
 #include <torch/nn/pimpl.h>
 
+#include "models/conv2d.h"
+
 namespace dtcl::models {
 
 struct SegHeadOptions {
@@ -30,7 +32,7 @@ class SegHeadImpl : public torch::nn::Module {
   /// x float [B, C, H, W] → logits float [B, classes, H, W] (same H, W).
   torch::Tensor forward(const torch::Tensor& x);
 
-  torch::nn::Conv2d conv1{nullptr};  ///< 3x3, padding 1, no bias (MapTRv2 index 0)
+  Conv2d conv1{nullptr};             ///< 3x3, padding 1, no bias (MapTRv2 index 0)
   torch::nn::Conv2d conv2{nullptr};  ///< 1x1 with bias (MapTRv2 index 2)
 
  private:

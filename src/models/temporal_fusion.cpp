@@ -35,8 +35,8 @@ torch::Tensor align_bev(const torch::Tensor& prev, const torch::Tensor& prev2cur
 TemporalFusionImpl::TemporalFusionImpl(const TemporalFusionOptions& o) : options_(o) {
   const int64_t C = o.embed_dims();
   if (o.gru()) {
-    gates = register_module("gates", nn::Conv2d(nn::Conv2dOptions(2 * C, 2 * C, 3).padding(1)));
-    candidate = register_module("candidate", nn::Conv2d(nn::Conv2dOptions(2 * C, C, 3).padding(1)));
+    gates = register_module("gates", Conv2d(nn::Conv2dOptions(2 * C, 2 * C, 3).padding(1)));
+    candidate = register_module("candidate", Conv2d(nn::Conv2dOptions(2 * C, C, 3).padding(1)));
   } else {
     attn = register_module("attn", TemporalSelfAttention(TemporalSelfAttentionOptions(C)
                                                              .num_heads(o.num_heads())

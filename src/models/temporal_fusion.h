@@ -12,6 +12,7 @@
 
 #include <vector>
 
+#include "models/conv2d.h"
 #include "models/deformable_attention.h"
 
 namespace dtcl::data {
@@ -57,7 +58,7 @@ class TemporalFusionImpl : public torch::nn::Module {
 
   TemporalSelfAttention attn{nullptr};
   torch::nn::LayerNorm norm{nullptr};
-  torch::nn::Conv2d gates{nullptr}, candidate{nullptr};
+  Conv2d gates{nullptr}, candidate{nullptr};
 
  private:
   TemporalFusionOptions options_;

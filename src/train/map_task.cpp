@@ -30,6 +30,9 @@ models::ForwardOptions training_forward_options(const ExperimentConfig& cfg) {
   models::ForwardOptions fo;
   fo.autocast_backbone = (cfg.train.amp && cfg.train.amp_scope == AmpScope::kBackboneNeck) ||
                          cfg.train.precision == TrainPrecision::kBf16;
+  fo.conv_algorithm = cfg.train.conv_algorithm == TrainConvAlgorithm::kWinograd
+                          ? ops::ConvAlgorithm::kWinograd
+                          : ops::ConvAlgorithm::kDirect;
   return fo;
 }
 
@@ -102,6 +105,9 @@ LossTerms MapTask::forward_loss(size_t micro, const StepCounts& counts) {
   models::ForwardOptions fo = training_forward_options(cfg_);
   fo.augment_seed = staged_[micro].augment_seed;
   fo.keep_backbone_input = recorder_ != nullptr;
+  // The step record is replayed against reference code: its step runs the
+  // direct convolutions that code runs (Winograd rounds differently, ~1e-6).
+  if (recorder_ != nullptr) fo.conv_algorithm = ops::ConvAlgorithm::kDirect;
   std::vector<models::MapPredictions> hist;
   const bool want_history = losses_read_history(cfg_);
   const models::MapPredictions pred =

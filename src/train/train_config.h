@@ -37,6 +37,18 @@ enum class TrainPrecision {
 };
 DTCL_CONFIG_ENUM(TrainPrecision, {TrainPrecision::kFp32, "fp32"}, {TrainPrecision::kBf16, "bf16"})
 
+/// How the 3×3 convolutions of a training step run (ops/conv2d.h).
+enum class TrainConvAlgorithm {
+  /// oneDNN's Winograd F(4×4, 3×3) where it applies (float32, stride 1,
+  /// channels multiples of 16, an AVX-512 CPU), direct elsewhere: about half
+  /// the time of those layers, the same convolution to ~1e-6 relative.
+  kWinograd,
+  /// oneDNN's direct kernels everywhere, as at::conv2d runs them.
+  kDirect,
+};
+DTCL_CONFIG_ENUM(TrainConvAlgorithm, {TrainConvAlgorithm::kWinograd, "winograd"},
+                 {TrainConvAlgorithm::kDirect, "direct"})
+
 struct OptimizerConfig {
   double lr = 3e-4;
   double weight_decay = 0.01;
@@ -131,6 +143,7 @@ struct TrainConfig {
   bool amp = false;              ///< mixed precision (CUDA only)
   AmpScope amp_scope = AmpScope::kBackboneNeck;
   TrainPrecision precision = TrainPrecision::kFp32;  ///< the CPU's counterpart of amp
+  TrainConvAlgorithm conv_algorithm = TrainConvAlgorithm::kWinograd;
   bool deterministic = false;
   int eval_interval = 2;           ///< evaluate every N epochs (0 = only at the end)
   int log_interval = 10;           ///< metrics.jsonl / TensorBoard every N steps
@@ -156,6 +169,8 @@ struct TrainConfig {
     v("amp_scope", amp_scope, "what amp autocasts: backbone_neck (MapTR) | forward");
     v("precision", precision,
       "fp32 | bf16: the backbone and neck in bfloat16 on a CPU with AVX-512 BF16");
+    v("conv_algorithm", conv_algorithm,
+      "winograd | direct: how the 3x3 convolutions of a training step run");
     v("deterministic", deterministic, "deterministic algorithms and seeded order");
     v("eval_interval", eval_interval, "evaluate every N epochs (0 = only at the end)");
     v("log_interval", log_interval, "log every N optimiser steps");

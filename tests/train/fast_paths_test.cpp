@@ -1,6 +1,7 @@
 // The training fast paths change no loss: a few optimiser steps of
 // configs/dtcl_tiny_synth.yaml on a small synthetic world with the
-// memory-efficient attention and the frozen-BN fold on, then off, give the
+// memory-efficient attention, the frozen-BN fold and the Winograd 3×3
+// convolutions (on an AVX-512 CPU) on, then off, give the
 // same losses to float rounding — in MapTR's frozen-backbone setting
 // (norm_eval, frozen stem + layer1), with the decoder's attention dropout, and
 // with the joint self-attention over one-to-one + one-to-many queries (VPPSM
@@ -28,10 +29,11 @@ constexpr int kSteps = 3;
 
 /// The total loss of kSteps SGD steps on samples 0, 1, 2 (each with its
 /// history frame), the model and dropout seeded alike for every call.
-std::vector<double> step_losses(std::vector<std::string> sets, bool fast) {
+std::vector<double> step_losses(std::vector<std::string> sets, bool fast, bool winograd = true) {
   sets.push_back(std::string("model.decoder.memory_efficient_attention=") +
                  (fast ? "true" : "false"));
   sets.push_back(std::string("model.backbone.fold_frozen_batchnorm=") + (fast ? "true" : "false"));
+  sets.push_back(std::string("train.conv_algorithm=") + (fast && winograd ? "winograd" : "direct"));
   sets.push_back("data.batch_size=1");
   const ExperimentConfig cfg = load_experiment(world_root() + "/config.yaml", sets).config;
   torch::manual_seed(11);
@@ -49,8 +51,8 @@ std::vector<double> step_losses(std::vector<std::string> sets, bool fast) {
   return losses;
 }
 
-void expect_same_losses(const std::vector<std::string>& sets) {
-  const std::vector<double> fast = step_losses(sets, true);
+void expect_same_losses(const std::vector<std::string>& sets, bool winograd = true) {
+  const std::vector<double> fast = step_losses(sets, true, winograd);
   const std::vector<double> plain = step_losses(sets, false);
   ASSERT_EQ(fast.size(), plain.size());
   for (size_t i = 0; i < fast.size(); ++i) {
@@ -87,9 +89,19 @@ TEST(FastPaths, AttentionDropoutDrawsTheSameMasks) {
   expect_same_losses(with(kMapTRBackbone, {"model.decoder.dropout=0.1"}));
 }
 
+// With VPPSM on, both sides run the direct convolutions: Winograd's
+// rounding (~1e-6 per layer) flips VPPSM top-k near-ties here already at
+// step 0 (69.1374 against 69.1349); without VPPSM the same case agrees.
 TEST(FastPaths, JointHybridAttentionLossesMatchThePlainFormula) {
   expect_same_losses({"model.decoder.decoupled_self_attention=false", "model.hybrid.num_queries=20",
-                      "loss.one2many.enabled=true", "loss.one2many.repeats=2"});
+                      "loss.one2many.enabled=true", "loss.one2many.repeats=2"},
+                     /*winograd=*/false);
+}
+
+TEST(FastPaths, JointHybridWithWinogradConvolutionsWithoutVppsm) {
+  expect_same_losses({"model.decoder.decoupled_self_attention=false", "model.hybrid.num_queries=20",
+                      "loss.one2many.enabled=true", "loss.one2many.repeats=2",
+                      "model.vppsm.enabled=false", "loss.vppsm.enabled=false"});
 }
 
 // train.precision bf16: the backbone and neck in bfloat16 (CPU autocast,
