@@ -25,8 +25,12 @@ ConvAlgorithmScope::ConvAlgorithmScope(ConvAlgorithm algorithm) : previous_(tls_
 
 ConvAlgorithmScope::~ConvAlgorithmScope() { tls_algorithm = previous_; }
 
-bool winograd_applies(const at::Tensor& x, const at::Tensor& weight, at::IntArrayRef stride,
-                      at::IntArrayRef padding, at::IntArrayRef dilation, int64_t groups) {
+namespace {
+
+/// The rules both oneDNN paths share, for a 3×3 layer of this stride.
+bool layer_applies(const at::Tensor& x, const at::Tensor& weight, at::IntArrayRef stride,
+                   at::IntArrayRef padding, at::IntArrayRef dilation, int64_t groups,
+                   int64_t want_stride) {
   if (!x.defined() || !weight.defined()) return false;
   if (!x.is_cpu() || !weight.is_cpu() || x.layout() != at::kStrided) return false;
   if (x.scalar_type() != at::kFloat || weight.scalar_type() != at::kFloat) return false;
@@ -41,8 +45,25 @@ bool winograd_applies(const at::Tensor& x, const at::Tensor& weight, at::IntArra
     }
     return true;
   };
-  return all(stride, 1, 1) && all(dilation, 1, 1) && all(padding, 0, 1) &&
+  return all(stride, want_stride, want_stride) && all(dilation, 1, 1) && all(padding, 0, 1) &&
          x.size(2) + 2 * padding[0] >= 3 && x.size(3) + 2 * padding[1] >= 3;
+}
+
+bool float_bias(const at::Tensor& bias) {
+  return !bias.defined() || bias.scalar_type() == at::kFloat;
+}
+
+}  // namespace
+
+bool winograd_applies(const at::Tensor& x, const at::Tensor& weight, at::IntArrayRef stride,
+                      at::IntArrayRef padding, at::IntArrayRef dilation, int64_t groups) {
+  return layer_applies(x, weight, stride, padding, dilation, groups, 1);
+}
+
+bool blocked_weight_grad_applies(const at::Tensor& x, const at::Tensor& weight,
+                                 at::IntArrayRef stride, at::IntArrayRef padding,
+                                 at::IntArrayRef dilation, int64_t groups) {
+  return layer_applies(x, weight, stride, padding, dilation, groups, 2);
 }
 
 at::Tensor conv2d_direct(const at::Tensor& x, const at::Tensor& weight, const at::Tensor& bias,
@@ -54,20 +75,29 @@ at::Tensor conv2d_direct(const at::Tensor& x, const at::Tensor& weight, const at
   return at::conv2d(x, weight, bias, stride, padding, dilation, groups);
 }
 
-bool runs_winograd(const at::Tensor& x, const at::Tensor& weight, const at::Tensor& bias,
+ConvPath conv_path(const at::Tensor& x, const at::Tensor& weight, const at::Tensor& bias,
                    at::IntArrayRef stride, at::IntArrayRef padding, at::IntArrayRef dilation,
                    int64_t groups) {
-  return tls_algorithm == ConvAlgorithm::kWinograd &&
-         winograd_applies(x, weight, stride, padding, dilation, groups) &&
-         (!bias.defined() || bias.scalar_type() == at::kFloat) &&
-         winograd_available(x, weight, bias, padding);
+  if (tls_algorithm != ConvAlgorithm::kWinograd || !float_bias(bias)) return ConvPath::kDirect;
+  if (winograd_applies(x, weight, stride, padding, dilation, groups) &&
+      winograd_available(x, weight, bias, padding)) {
+    return ConvPath::kWinograd;
+  }
+  if (blocked_weight_grad_applies(x, weight, stride, padding, dilation, groups) &&
+      blocked_weight_grad_available(x, weight, bias, stride, padding)) {
+    return ConvPath::kBlockedWeightGrad;
+  }
+  return ConvPath::kDirect;
 }
 
 at::Tensor conv2d(const at::Tensor& x, const at::Tensor& weight, const at::Tensor& bias,
                   at::IntArrayRef stride, at::IntArrayRef padding, at::IntArrayRef dilation,
                   int64_t groups) {
-  if (runs_winograd(x, weight, bias, stride, padding, dilation, groups)) {
-    return conv2d_winograd(x, weight, bias, padding);
+  switch (conv_path(x, weight, bias, stride, padding, dilation, groups)) {
+    case ConvPath::kWinograd: return conv2d_winograd(x, weight, bias, padding);
+    case ConvPath::kBlockedWeightGrad:
+      return conv2d_blocked_weight_grad(x, weight, bias, stride, padding);
+    case ConvPath::kDirect: break;
   }
   return conv2d_direct(x, weight, bias, stride, padding, dilation, groups);
 }

@@ -1,7 +1,10 @@
 // 2-D convolution with a choice of algorithm for the 3×3 layers: oneDNN's
 // direct kernels (what at::conv2d runs on a CPU) or its Winograd F(4×4, 3×3)
 // kernels, which need about half the time for the ResNet and VPPSM 3×3
-// convolutions here, forward and backward (docs/kernels.md §12).
+// convolutions here, forward and backward (docs/kernels.md §12). The same
+// setting computes the weight gradient of the stride-2 3×3 layers (which
+// Winograd does not cover) by oneDNN's direct kernel in its blocked layout,
+// a third of the time of its NHWC kernel here.
 //
 //   {
 //     const dtcl::ops::ConvAlgorithmScope algo(dtcl::ops::ConvAlgorithm::kWinograd);
@@ -15,9 +18,11 @@
 // Winograd too wherever the forward did. Winograd runs when winograd_applies
 // (float32 CPU tensors, a 3×3 kernel, stride 1, dilation 1, one group, both
 // channel counts multiples of 16, padding 0 or 1) and oneDNN has a Winograd
-// kernel for the shape on this CPU (AVX-512); every other convolution runs
-// direct. Winograd computes the same convolution with other float rounding:
-// about 1e-6 relative against the direct result (tests/ops/conv2d_test.cpp).
+// kernel for the shape on this CPU (AVX-512); the stride-2 path under the
+// same rules with stride 2; every other convolution runs direct. Winograd
+// computes the same convolution with other float rounding: about 1e-6
+// relative against the direct result; the blocked weight gradient sums in
+// another order (tests/ops/conv2d_test.cpp).
 #pragma once
 
 #include <ATen/core/Tensor.h>
@@ -60,15 +65,32 @@ bool winograd_applies(const at::Tensor& x, const at::Tensor& weight, at::IntArra
 bool winograd_available(const at::Tensor& x, const at::Tensor& weight, const at::Tensor& bias,
                         at::IntArrayRef padding);
 
-/// True when conv2d runs these arguments by Winograd on this thread: its
-/// algorithm is kWinograd, winograd_applies and winograd_available.
-bool runs_winograd(const at::Tensor& x, const at::Tensor& weight, const at::Tensor& bias,
+/// The shape rules of the stride-2 path: winograd_applies' with stride 2.
+bool blocked_weight_grad_applies(const at::Tensor& x, const at::Tensor& weight,
+                                 at::IntArrayRef stride, at::IntArrayRef padding,
+                                 at::IntArrayRef dilation, int64_t groups);
+
+/// True when oneDNN builds the direct blocked-layout kernels of that path.
+bool blocked_weight_grad_available(const at::Tensor& x, const at::Tensor& weight,
+                                   const at::Tensor& bias, at::IntArrayRef stride,
+                                   at::IntArrayRef padding);
+
+/// Which path conv2d takes.
+enum class ConvPath {
+  kDirect,             ///< conv2d_direct
+  kWinograd,           ///< conv2d_winograd
+  kBlockedWeightGrad,  ///< conv2d_blocked_weight_grad
+};
+
+/// The path conv2d runs these arguments by on this thread: kDirect unless
+/// its algorithm is kWinograd and the path's rules and kernels apply.
+ConvPath conv_path(const at::Tensor& x, const at::Tensor& weight, const at::Tensor& bias,
                    at::IntArrayRef stride, at::IntArrayRef padding, at::IntArrayRef dilation,
                    int64_t groups);
 
 /// x [N, C, H, W] ⊛ weight [O, C, kH, kW] (+ bias [O] or undefined) →
 /// [N, O, H', W'] in x's memory format (channels-last stays channels-last),
-/// by this thread's algorithm where it applies, else direct: on a CPU
+/// by conv_path: on the direct path on a CPU
 /// straight to oneDNN (at::mkldnn_convolution; at::conv2d would send
 /// non-strided 1×1 convolutions to a slower path when one thread runs),
 /// elsewhere at::conv2d.
@@ -86,5 +108,13 @@ at::Tensor conv2d_direct(const at::Tensor& x, const at::Tensor& weight, const at
 /// (TORCH_CHECK) when winograd_applies or winograd_available is false.
 at::Tensor conv2d_winograd(const at::Tensor& x, const at::Tensor& weight, const at::Tensor& bias,
                            at::IntArrayRef padding);
+
+/// The stride-2 path: forward and input gradient exactly conv2d_direct's,
+/// the weight and bias gradients by oneDNN's direct kernel in its blocked
+/// layout (the same sums in another order). Throws (TORCH_CHECK) when
+/// blocked_weight_grad_applies or _available is false.
+at::Tensor conv2d_blocked_weight_grad(const at::Tensor& x, const at::Tensor& weight,
+                                      const at::Tensor& bias, at::IntArrayRef stride,
+                                      at::IntArrayRef padding);
 
 }  // namespace dtcl::ops

@@ -36,19 +36,21 @@ dnnl::engine& cpu_engine() {
   return engine;
 }
 
-/// The geometry a plan is built for.
+/// The geometry a plan is built for: stride 1 plans Winograd, stride 2
+/// oneDNN's direct kernels in their blocked layouts.
 struct PlanKey {
-  int64_t n, c, h, w, o, pad_h, pad_w;
+  int64_t n, c, h, w, o, pad_h, pad_w, stride;
   bool bias;
   bool operator<(const PlanKey& b) const {
-    return std::tie(n, c, h, w, o, pad_h, pad_w, bias) <
-           std::tie(b.n, b.c, b.h, b.w, b.o, b.pad_h, b.pad_w, b.bias);
+    return std::tie(n, c, h, w, o, pad_h, pad_w, stride, bias) <
+           std::tie(b.n, b.c, b.h, b.w, b.o, b.pad_h, b.pad_w, b.stride, b.bias);
   }
 };
 
-PlanKey plan_key(const at::Tensor& x, const at::Tensor& weight, bool bias,
-                 at::IntArrayRef padding) {
-  return {x.size(0), x.size(1), x.size(2), x.size(3), weight.size(0), padding[0], padding[1], bias};
+PlanKey plan_key(const at::Tensor& x, const at::Tensor& weight, bool bias, at::IntArrayRef padding,
+                 int64_t stride = 1) {
+  return {x.size(0),  x.size(1),  x.size(2), x.size(3), weight.size(0),
+          padding[0], padding[1], stride,    bias};
 }
 
 struct Plan {
@@ -64,15 +66,17 @@ memory::desc any_f32(const memory::dims& dims) {
   return memory::desc(dims, memory::data_type::f32, memory::format_tag::any);
 }
 
-/// The three Winograd primitives of a shape, or null when oneDNN has no
-/// Winograd kernel for one of them on this CPU.
+/// The three primitives of a 3×3 layer (Winograd for stride 1, direct for
+/// stride 2), or null when oneDNN has no such kernel for one of them on
+/// this CPU.
 std::shared_ptr<const Plan> make_plan(const PlanKey& k) {
   const memory::dims src{k.n, k.c, k.h, k.w}, wei{k.o, k.c, 3, 3},
-      dst{k.n, k.o, k.h + 2 * k.pad_h - 2, k.w + 2 * k.pad_w - 2}, strides{1, 1},
-      pad{k.pad_h, k.pad_w};
+      dst{k.n, k.o, (k.h + 2 * k.pad_h - 3) / k.stride + 1, (k.w + 2 * k.pad_w - 3) / k.stride + 1},
+      strides{k.stride, k.stride}, pad{k.pad_h, k.pad_w};
   const memory::desc bias(memory::dims{k.o}, memory::data_type::f32, memory::format_tag::a);
   const memory::desc no_bias;
-  const auto alg = dnnl::algorithm::convolution_winograd;
+  const auto alg =
+      k.stride == 1 ? dnnl::algorithm::convolution_winograd : dnnl::algorithm::convolution_direct;
   dnnl::primitive_attr attr;
   attr.set_scratchpad_mode(dnnl::scratchpad_mode::user);
   auto& eng = cpu_engine();
@@ -199,6 +203,26 @@ std::tuple<at::Tensor, at::Tensor, at::Tensor> prepared(const at::Tensor& x, con
   return {ready(x), ready(w), b.defined() ? b.contiguous() : b};
 }
 
+/// d/dw (in w's layout) and d/db ([O], or undefined without a bias) by the
+/// plan's backward-weights primitive, from x and the incoming gradient
+/// already in the primitive's diff_dst layout.
+std::pair<at::Tensor, at::Tensor> weight_grads(Call& call, const Plan& p, const at::Tensor& x,
+                                               const at::Tensor& w, bool has_bias,
+                                               const memory& diff_dst) {
+  at::Tensor gw = at::empty_like(w, w.options().memory_format(format_of(w)));
+  at::Tensor gb;
+  std::unordered_map<int, memory> args{
+      {DNNL_ARG_SRC, call.input(x, p.weights_pd.src_desc())},
+      {DNNL_ARG_DIFF_DST, diff_dst},
+      {DNNL_ARG_DIFF_WEIGHTS, call.output(gw, p.weights_pd.diff_weights_desc())}};
+  if (has_bias) {
+    gb = at::empty({w.size(0)}, w.options());
+    args.emplace(DNNL_ARG_DIFF_BIAS, wrap(gb, p.weights_pd.diff_bias_desc()));
+  }
+  call.run(p.weights, p.weights_pd, std::move(args));
+  return {gw, gb};
+}
+
 struct WinogradConvFunction : torch::autograd::Function<WinogradConvFunction> {
   /// b: the bias, or an empty tensor for none (apply takes no undefined
   /// tensors).
@@ -238,20 +262,55 @@ struct WinogradConvFunction : torch::autograd::Function<WinogradConvFunction> {
                 {DNNL_ARG_DIFF_SRC, call.output(gx, p.data_pd.diff_src_desc())}});
     }
     if (ctx->needs_input_grad(1) || (has_bias && ctx->needs_input_grad(2))) {
-      gw = at::empty_like(w, w.options().memory_format(format_of(w)));
-      std::unordered_map<int, memory> args{
-          {DNNL_ARG_SRC, call.input(x, p.weights_pd.src_desc())},
-          {DNNL_ARG_DIFF_DST, diff_dst_as(p.weights_pd.diff_dst_desc())},
-          {DNNL_ARG_DIFF_WEIGHTS, call.output(gw, p.weights_pd.diff_weights_desc())}};
-      if (has_bias) {
-        gb = at::empty({w.size(0)}, w.options());
-        args.emplace(DNNL_ARG_DIFF_BIAS, wrap(gb, p.weights_pd.diff_bias_desc()));
-      }
-      call.run(p.weights, p.weights_pd, std::move(args));
+      std::tie(gw, gb) =
+          weight_grads(call, p, x, w, has_bias, diff_dst_as(p.weights_pd.diff_dst_desc()));
     }
     call.finish();
     if (!ctx->needs_input_grad(1)) gw = at::Tensor();
     return {gx, gw, gb, at::Tensor()};
+  }
+};
+
+/// A stride-2 3×3 layer: forward and input gradient by ATen's oneDNN
+/// convolution (NHWC for a channels-last input), the weight gradient by
+/// the plan's direct primitive in oneDNN's blocked layout, which takes
+/// about a third of the time of its NHWC kernel for these shapes here.
+struct BlockedWeightGradConvFunction : torch::autograd::Function<BlockedWeightGradConvFunction> {
+  static at::Tensor forward(AutogradContext* ctx, const at::Tensor& x, const at::Tensor& w,
+                            const at::Tensor& b, std::vector<int64_t> stride,
+                            std::vector<int64_t> padding) {
+    const bool has_bias = b.numel() > 0;
+    ctx->save_for_backward({x, w});
+    ctx->saved_data["bias"] = has_bias;
+    ctx->saved_data["stride"] = stride;
+    ctx->saved_data["padding"] = padding;
+    return at::mkldnn_convolution(x, w, has_bias ? b : at::Tensor(), padding, stride, {1, 1}, 1);
+  }
+
+  static variable_list backward(AutogradContext* ctx, variable_list grads) {
+    RECORD_FUNCTION("dtcl::conv2d_blocked_weight_grad_backward", std::vector<c10::IValue>());
+    const auto saved = ctx->get_saved_variables();
+    const at::Tensor& x = saved[0];
+    const at::Tensor& w = saved[1];
+    const bool has_bias = ctx->saved_data["bias"].toBool();
+    const std::vector<int64_t> stride = ctx->saved_data["stride"].toIntVector();
+    const std::vector<int64_t> padding = ctx->saved_data["padding"].toIntVector();
+    const at::Tensor g = grads[0].contiguous(format_of(x));
+    at::Tensor gx, gw, gb;
+    if (ctx->needs_input_grad(0)) {
+      gx = std::get<0>(at::convolution_backward(g, x, w, c10::nullopt, stride, padding, {1, 1},
+                                                /*transposed=*/false, {0, 0}, 1,
+                                                {true, false, false}));
+    }
+    if (ctx->needs_input_grad(1) || (has_bias && ctx->needs_input_grad(2))) {
+      const auto plan = plan_for(plan_key(x, w, has_bias, padding, stride[0]));
+      Call call;
+      std::tie(gw, gb) = weight_grads(call, *plan, x, w, has_bias,
+                                      call.input(g, plan->weights_pd.diff_dst_desc()));
+      call.finish();
+    }
+    if (!ctx->needs_input_grad(1)) gw = at::Tensor();
+    return {gx, gw, gb, at::Tensor(), at::Tensor()};
   }
 };
 
@@ -260,6 +319,29 @@ struct WinogradConvFunction : torch::autograd::Function<WinogradConvFunction> {
 bool winograd_available(const at::Tensor& x, const at::Tensor& weight, const at::Tensor& bias,
                         at::IntArrayRef padding) {
   return plan_for(plan_key(x, weight, bias.defined(), padding)) != nullptr;
+}
+
+bool blocked_weight_grad_available(const at::Tensor& x, const at::Tensor& weight,
+                                   const at::Tensor& bias, at::IntArrayRef stride,
+                                   at::IntArrayRef padding) {
+  return plan_for(plan_key(x, weight, bias.defined(), padding, stride[0])) != nullptr;
+}
+
+at::Tensor conv2d_blocked_weight_grad(const at::Tensor& x_in, const at::Tensor& w_in,
+                                      const at::Tensor& b_in, at::IntArrayRef stride,
+                                      at::IntArrayRef padding) {
+  TORCH_CHECK(blocked_weight_grad_applies(x_in, w_in, stride, padding, {1, 1}, 1) &&
+                  blocked_weight_grad_available(x_in, w_in, b_in, stride, padding),
+              "ops::conv2d_blocked_weight_grad: expected float32 CPU x [N, C, H, W] and weight "
+              "[O, C, 3, 3] with C and O multiples of 16, stride 2 and padding 0 or 1, got x ",
+              x_in.sizes(), " ", x_in.scalar_type(), ", weight ", w_in.sizes(), ", stride ", stride,
+              ", padding ", padding);
+  const auto [x, w, b] = prepared(x_in, w_in, b_in);
+  const bool grad =
+      at::GradMode::is_enabled() && (w.requires_grad() || (b.defined() && b.requires_grad()));
+  if (!grad) return at::mkldnn_convolution(x, w, b, padding, stride, {1, 1}, 1);
+  return BlockedWeightGradConvFunction::apply(x, w, b.defined() ? b : at::empty({0}, w.options()),
+                                              stride.vec(), padding.vec());
 }
 
 at::Tensor conv2d_winograd(const at::Tensor& x_in, const at::Tensor& w_in, const at::Tensor& b_in,

@@ -47,12 +47,22 @@ TEST(Conv2dModule, DirectOutsideAScopeWinogradInside) {
   EXPECT_TRUE(torch::allclose(conv->bias.grad(), torch::full({48}, 2.0 * 14 * 10)));
 }
 
-TEST(Conv2dModule, StridedLayersStayDirectInsideTheScope) {
+TEST(Conv2dModule, StridedLayersRunTheDirectForwardInsideTheScope) {
   torch::manual_seed(1);
   Conv2d conv(nn::Conv2dOptions(32, 32, 3).stride(2).padding(1).bias(false));
   const torch::Tensor x = torch::randn({1, 32, 12, 12});
+  const torch::Tensor direct = conv->nn::Conv2dImpl::forward(x);
+  direct.square().sum().backward();
+  const torch::Tensor direct_grad = conv->weight.grad().clone();
+  conv->weight.mutable_grad().zero_();
   const ConvAlgorithmScope winograd(ConvAlgorithm::kWinograd);
-  EXPECT_TRUE(torch::equal(conv(x), conv->nn::Conv2dImpl::forward(x)));
+  const torch::Tensor y = conv(x);
+  // The forward is oneDNN's direct kernel (called as the folded convs call
+  // it); only the weight gradient's summation order changes.
+  EXPECT_TRUE(torch::equal(y, ops::conv2d_direct(x, conv->weight, {}, {2, 2}, {1, 1}, {1, 1}, 1)));
+  EXPECT_LT(rel_diff(y, direct), 1e-6);
+  y.square().sum().backward();
+  EXPECT_LT(rel_diff(conv->weight.grad(), direct_grad), 5e-6);
 }
 
 TEST(Conv2dModule, FrozenBatchNormResNetFollowsTheScope) {

@@ -188,6 +188,50 @@ TEST(WinogradConv2d, DispatchRunsDirectOutsideTheScopeAndForOtherShapes) {
                "dispatched Winograd");
 }
 
+TEST(BlockedWeightGradConv2d, StrideTwoLayersMatchAFloat64Convolution) {
+  at::manual_seed(3);
+  const at::Tensor x = at::randn({2, 32, 15, 20}).relu(), w = at::randn({48, 32, 3, 3}) * 0.1,
+                   b = at::randn({48});
+  EXPECT_TRUE(dtcl::ops::blocked_weight_grad_applies(x, w, k22, k11, k11, 1));
+  EXPECT_FALSE(dtcl::ops::blocked_weight_grad_applies(x, w, k11, k11, k11, 1)) << "stride 1";
+  if (!dtcl::ops::blocked_weight_grad_available(x, w, b, k22, k11)) {
+    GTEST_SKIP() << "oneDNN has no AVX-512 blocked kernels on this CPU";
+  }
+  for (const bool channels_last : {false, true}) {
+    const at::Tensor xs = channels_last ? x.contiguous(at::MemoryFormat::ChannelsLast) : x;
+    for (const at::Tensor& bias : {b, at::Tensor()}) {
+      const std::string what =
+          std::string(channels_last ? "NHWC" : "NCHW") + (bias.defined() ? " bias" : " no bias");
+      const auto grads = [&](bool blocked, const at::Tensor& x0, const at::Tensor& w0,
+                             const at::Tensor& b0) {
+        const at::Tensor xv = x0.detach().clone(at::MemoryFormat::Preserve).set_requires_grad(true);
+        const at::Tensor wv = w0.detach().clone().set_requires_grad(true);
+        const at::Tensor bv = b0.defined() ? b0.detach().clone().set_requires_grad(true) : b0;
+        const at::Tensor y = blocked ? dtcl::ops::conv2d_blocked_weight_grad(xv, wv, bv, k22, k11)
+                                     : at::conv2d(xv, wv, bv, k22, k11, k11, 1);
+        at::manual_seed(6);
+        const at::Tensor r = at::randn(y.sizes(), y.options().dtype(at::kDouble)).to(y.dtype());
+        (y * r).sum().backward();
+        return Result{y.detach(), xv.grad(), wv.grad(), bv.defined() ? bv.grad() : at::Tensor()};
+      };
+      const Result f = grads(true, xs, w, bias);
+      const Result r = grads(false, x.to(at::kDouble), w.to(at::kDouble),
+                             bias.defined() ? bias.to(at::kDouble) : bias);
+      // The forward is the direct convolution itself.
+      EXPECT_TRUE(at::equal(f.y, conv2d_direct(xs, w, bias, k22, k11, k11, 1))) << what;
+      expect_close(f.y, r.y, what + ": value");
+      expect_close(f.gx, r.gx, what + ": d/dx");
+      expect_close(f.gw, r.gw, what + ": d/dw");
+      if (bias.defined()) expect_close(f.gb, r.gb, what + ": d/db");
+    }
+  }
+  // Dispatched inside a Winograd scope.
+  const ConvAlgorithmScope winograd(ConvAlgorithm::kWinograd);
+  EXPECT_EQ(dtcl::ops::conv_path(x, w, b, k22, k11, k11, 1),
+            dtcl::ops::ConvPath::kBlockedWeightGrad);
+  EXPECT_EQ(dtcl::ops::conv_path(x, w, b, k11, k11, k11, 1), dtcl::ops::ConvPath::kWinograd);
+}
+
 TEST(WinogradConv2d, RejectsShapesItDoesNotTake) {
   try {
     conv2d_winograd(at::zeros({1, 3, 8, 8}), at::zeros({16, 3, 3, 3}), at::Tensor(), k11);
