@@ -7,8 +7,9 @@
 // activations, blocked weights), and their primitives; plans are cached for
 // the process. A call reorders the tensors it is given (NCHW or NHWC
 // activations, OIHW or OHWI weights) into the primitive's layouts, runs it
-// with a scratchpad from ATen's allocator (so that concurrent calls share no
-// buffer), and reorders the result back into the input's layout.
+// with its scratchpad, and reorders the result back into the input's layout;
+// the copies and scratchpads live in the calling thread's workspace (so that
+// concurrent calls on other threads share no buffer).
 #include <ATen/ATen.h>
 #include <ATen/record_function.h>
 #include <torch/csrc/autograd/custom_function.h>
@@ -127,10 +128,30 @@ memory wrap(const at::Tensor& t, const memory::desc& d) {
   return memory(d, cpu_engine(), t.data_ptr());
 }
 
-/// One primitive call: its stream and the buffers it must outlive.
+/// The calling thread's reusable buffers for the blocked copies and the
+/// scratchpads: buffer i of a call takes slot base + i, grown to the largest
+/// size it was asked for and kept for the thread's lifetime. Fresh multi-MB
+/// allocations each call cost page faults on first touch (for DTCLMapper-l's
+/// 400 × 200 LSS layers, ~0.1 s a step); reused ones are warm.
+struct Workspace {
+  std::vector<at::Tensor> slots;
+  size_t in_use = 0;  ///< slots held by the calls alive on this thread
+};
+
+Workspace& thread_workspace() {
+  thread_local Workspace ws;
+  return ws;
+}
+
+/// One primitive call: its stream and its slots of the thread's workspace
+/// (released when it ends; a call made while another is alive takes the
+/// slots after the other's).
 class Call {
  public:
-  Call() : stream_(cpu_engine()) {}
+  Call() : stream_(cpu_engine()), base_(thread_workspace().in_use) {}
+  ~Call() { thread_workspace().in_use = base_; }
+  Call(const Call&) = delete;
+  Call& operator=(const Call&) = delete;
 
   /// `t` as a memory in layout `want` (itself, or a reordered copy).
   memory input(const at::Tensor& t, const memory::desc& want) {
@@ -155,8 +176,14 @@ class Call {
 
   memory buffer(const memory::desc& d) {
     const auto bytes = static_cast<int64_t>(d.get_size());
-    keep_.push_back(at::empty({bytes}, at::TensorOptions().dtype(at::kByte)));
-    return memory(d, cpu_engine(), keep_.back().data_ptr());
+    Workspace& ws = thread_workspace();
+    if (ws.in_use == ws.slots.size()) ws.slots.emplace_back();
+    at::Tensor& slot = ws.slots[ws.in_use++];
+    if (!slot.defined() || slot.numel() < bytes) {
+      slot = at::Tensor();  // free the smaller one first
+      slot = at::empty({bytes}, at::TensorOptions().dtype(at::kByte));
+    }
+    return memory(d, cpu_engine(), slot.data_ptr());
   }
 
   template <class Primitive, class Pd>
@@ -173,7 +200,7 @@ class Call {
 
  private:
   dnnl::stream stream_;
-  std::vector<at::Tensor> keep_;
+  size_t base_;
   std::vector<std::pair<memory, memory>> pending_;
 };
 
