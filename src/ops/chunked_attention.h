@@ -26,6 +26,12 @@
 //                                               0.1, /*training=*/true);
 //   // o: [8, 7000, 32]
 //
+// A shared mask that blocks exactly the pairs across two groups of queries,
+// [0, s) and [s, S) (the hybrid one-to-one / one-to-many mask,
+// models::hybrid_attention_mask), runs as two unmasked attentions over the
+// diagonal blocks: the same result to float rounding without the blocked
+// products (350 decoupled instance queries 50 + 300: 24 % fewer).
+//
 // A row whose keys are all blocked gives NaN, as the plain softmax does.
 #pragma once
 

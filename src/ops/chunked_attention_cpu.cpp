@@ -219,6 +219,18 @@ struct ChunkedAttentionFunction : torch::autograd::Function<ChunkedAttentionFunc
   }
 };
 
+/// The split s of a shared [S, S] mask that blocks exactly the pairs across
+/// two groups, [0, s) and [s, S) (models::hybrid_attention_mask: one-to-one
+/// and one-to-many queries), or 0 for any other mask.
+int64_t two_group_split(const at::Tensor& blocked, int64_t Sq, int64_t Sk) {
+  if (!blocked.defined() || blocked.dim() != 2 || Sq != Sk || Sq < 2) return 0;
+  // Row 0 sees exactly its own group, [0, s).
+  const int64_t s = Sq - blocked[0].sum().item<int64_t>();
+  if (s <= 0 || s >= Sq) return 0;
+  const at::Tensor group = at::arange(Sq, blocked.options().dtype(at::kLong)) >= s;
+  return at::equal(blocked, group.unsqueeze(1) != group.unsqueeze(0)) ? s : 0;
+}
+
 }  // namespace
 
 at::Tensor chunked_attention_fast(const at::Tensor& q, const at::Tensor& k, const at::Tensor& v,
@@ -246,8 +258,24 @@ at::Tensor chunked_attention_fast(const at::Tensor& q, const at::Tensor& k, cons
   // Inference and the history frames (no graph) keep nothing for backward.
   const bool needs_grad =
       at::GradMode::is_enabled() && (q.requires_grad() || k.requires_grad() || v.requires_grad());
-  return ChunkedAttentionFunction::apply(q, k, v, masks, scale, block_queries, block_keys,
-                                         needs_grad);
+  const int64_t split = two_group_split(masks.blocked, Sq, Sk);
+  if (split == 0) {
+    return ChunkedAttentionFunction::apply(q, k, v, masks, scale, block_queries, block_keys,
+                                           needs_grad);
+  }
+  // Two groups that attend only within themselves: each diagonal block is
+  // an unmasked attention of its own (the blocked pairs' weights are exact
+  // zeros in the masked formula), with its block of the full keep mask,
+  // which was drawn over [BH, S, S] as at::dropout draws it.
+  std::vector<at::Tensor> outs;
+  for (const auto& [a, n] : {std::pair<int64_t, int64_t>{0, split}, {split, Sq - split}}) {
+    const AttentionMasks group{
+        {}, masks.keep.defined() ? masks.keep.narrow(1, a, n).narrow(2, a, n) : at::Tensor()};
+    outs.push_back(ChunkedAttentionFunction::apply(q.narrow(1, a, n), k.narrow(1, a, n),
+                                                   v.narrow(1, a, n), group, scale, block_queries,
+                                                   block_keys, needs_grad));
+  }
+  return at::cat(outs, 1);
 }
 
 }  // namespace dtcl::ops::detail

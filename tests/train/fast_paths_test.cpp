@@ -4,8 +4,10 @@
 // convolutions (on an AVX-512 CPU) on, then off, give the
 // same losses to float rounding — in MapTR's frozen-backbone setting
 // (norm_eval, frozen stem + layer1), with the decoder's attention dropout, and
-// with the joint self-attention over one-to-one + one-to-many queries (VPPSM
-// on). The steps are SGD so that each loss also pins the previous gradients.
+// with the joint self-attention over one-to-one + one-to-many queries; with
+// VPPSM on, whose assignments make the losses jump at near-ties, the
+// decoder's outputs agree. The steps are SGD so that each loss also pins the
+// previous gradients.
 // Also train.precision bf16 against fp32.
 #include <gtest/gtest.h>
 
@@ -15,6 +17,7 @@
 
 #include "core/cpu_features.h"
 #include "core/error.h"
+#include "models/history_unroll.h"
 #include "synth/synth_dataset.h"
 #include "synth_test_options.h"
 #include "test_paths.h"
@@ -29,11 +32,11 @@ constexpr int kSteps = 3;
 
 /// The total loss of kSteps SGD steps on samples 0, 1, 2 (each with its
 /// history frame), the model and dropout seeded alike for every call.
-std::vector<double> step_losses(std::vector<std::string> sets, bool fast, bool winograd = true) {
+std::vector<double> step_losses(std::vector<std::string> sets, bool fast) {
   sets.push_back(std::string("model.decoder.memory_efficient_attention=") +
                  (fast ? "true" : "false"));
   sets.push_back(std::string("model.backbone.fold_frozen_batchnorm=") + (fast ? "true" : "false"));
-  sets.push_back(std::string("train.conv_algorithm=") + (fast && winograd ? "winograd" : "direct"));
+  sets.push_back(std::string("train.conv_algorithm=") + (fast ? "winograd" : "direct"));
   sets.push_back("data.batch_size=1");
   const ExperimentConfig cfg = load_experiment(world_root() + "/config.yaml", sets).config;
   torch::manual_seed(11);
@@ -51,16 +54,14 @@ std::vector<double> step_losses(std::vector<std::string> sets, bool fast, bool w
   return losses;
 }
 
-void expect_same_losses(const std::vector<std::string>& sets, bool winograd = true) {
-  const std::vector<double> fast = step_losses(sets, true, winograd);
+void expect_same_losses(const std::vector<std::string>& sets) {
+  const std::vector<double> fast = step_losses(sets, true);
   const std::vector<double> plain = step_losses(sets, false);
   ASSERT_EQ(fast.size(), plain.size());
   for (size_t i = 0; i < fast.size(); ++i) {
     ASSERT_TRUE(std::isfinite(plain[i])) << "step " << i;
     // Step 0 compares one forward; each SGD step after it (lr 0.05) carries
-    // the previous steps' rounding differences on in the weights (the joint
-    // hybrid case with VPPSM: 0 at step 0, 6.5e-8 at step 1, 1.3e-5 at step 2
-    // since the tile products run through per-matrix BLAS calls).
+    // the previous steps' rounding differences on in the weights.
     const double tol = i == 0 ? 1e-5 : 3e-5;
     EXPECT_NEAR(fast[i], plain[i], tol * std::abs(plain[i])) << "step " << i;
   }
@@ -89,19 +90,47 @@ TEST(FastPaths, AttentionDropoutDrawsTheSameMasks) {
   expect_same_losses(with(kMapTRBackbone, {"model.decoder.dropout=0.1"}));
 }
 
-// With VPPSM on, both sides run the direct convolutions: Winograd's
-// rounding (~1e-6 per layer) flips VPPSM top-k near-ties here already at
-// step 0 (69.1374 against 69.1349); without VPPSM the same case agrees.
+const std::vector<std::string> kJointHybrid{
+    "model.decoder.decoupled_self_attention=false", "model.hybrid.num_queries=20",
+    "loss.one2many.enabled=true", "loss.one2many.repeats=2"};
+
+// The joint self-attention over one-to-one + one-to-many queries, whose
+// two-group mask the fast kernel splits into its two diagonal blocks.
 TEST(FastPaths, JointHybridAttentionLossesMatchThePlainFormula) {
-  expect_same_losses({"model.decoder.decoupled_self_attention=false", "model.hybrid.num_queries=20",
-                      "loss.one2many.enabled=true", "loss.one2many.repeats=2"},
-                     /*winograd=*/false);
+  expect_same_losses(with(kJointHybrid, {"model.vppsm.enabled=false", "loss.vppsm.enabled=false"}));
 }
 
-TEST(FastPaths, JointHybridWithWinogradConvolutionsWithoutVppsm) {
-  expect_same_losses({"model.decoder.decoupled_self_attention=false", "model.hybrid.num_queries=20",
-                      "loss.one2many.enabled=true", "loss.one2many.repeats=2",
-                      "model.vppsm.enabled=false", "loss.vppsm.enabled=false"});
+/// The decoder's outputs (every layer's class logits and points, one-to-one
+/// and one-to-many) of one training forward of sample 0 with its history.
+at::Tensor first_forward_outputs(std::vector<std::string> sets, bool fast) {
+  sets.push_back(std::string("model.decoder.memory_efficient_attention=") +
+                 (fast ? "true" : "false"));
+  sets.push_back(std::string("train.conv_algorithm=") + (fast ? "winograd" : "direct"));
+  sets.push_back("data.batch_size=1");
+  const ExperimentConfig cfg = load_experiment(world_root() + "/config.yaml", sets).config;
+  torch::manual_seed(11);
+  MapTask task(cfg, torch::kCPU);
+  task.model().train();
+  task.load({{0}, 0});
+  const models::MapPredictions p = models::forward_with_history(
+      task.mapper(), task.batch(), nullptr, training_forward_options(cfg));
+  return torch::cat({p.cls_logits.flatten(), p.points.flatten(), p.o2m_cls_logits.flatten(),
+                     p.o2m_points.flatten()});
+}
+
+// With VPPSM on, the losses are no fit for a comparison: rounding-level
+// changes (the split attention's row sums, Winograd's ~1e-6 per layer)
+// flip near-ties of the one-to-one assignment or of a GT polyline's best
+// ordering (loss_dir 0.0334 against 0.0312 at step 0 on this world). The
+// decoder's outputs are continuous: they agree to float rounding.
+TEST(FastPaths, JointHybridWithVppsmDecoderOutputsMatchThePlainPaths) {
+  const at::Tensor fast = first_forward_outputs(kJointHybrid, true);
+  const at::Tensor plain = first_forward_outputs(kJointHybrid, false);
+  ASSERT_EQ(fast.sizes(), plain.sizes());
+  ASSERT_TRUE(plain.isfinite().all().item<bool>());
+  const double scale = plain.abs().max().item<double>();
+  EXPECT_LT((fast - plain).abs().max().item<double>(), 1e-4 * scale);
+  EXPECT_LT(((fast - plain).norm() / plain.norm()).item<double>(), 1e-5);
 }
 
 // train.precision bf16: the backbone and neck in bfloat16 (CPU autocast,
