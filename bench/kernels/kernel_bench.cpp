@@ -12,6 +12,7 @@
 #include "ops/bernoulli.h"
 #include "ops/bev_pool.h"
 #include "ops/chunked_attention.h"
+#include "ops/conv2d.h"
 #include "ops/gkt_sample.h"
 #include "ops/linear.h"
 #include "ops/ms_deform_attn.h"
@@ -164,6 +165,26 @@ std::function<at::Tensor(KernelImpl)> dropout_workload(int64_t BH, int64_t S) {
   };
 }
 
+/// One channels-last 3×3 layer of the ResNet-50 backbone (6 cameras), no
+/// bias: the fast side runs ops::conv2d inside a Winograd scope (Winograd
+/// at stride 1, the blocked weight gradient at stride 2), the reference
+/// ops::conv2d_direct (what at::conv2d runs).
+std::function<at::Tensor(KernelImpl)> conv3x3_workload(int64_t C, int64_t H, int64_t W,
+                                                       int64_t stride) {
+  const at::Tensor x =
+      leaf(at::randn({6, C, H, W}).relu_().contiguous(at::MemoryFormat::ChannelsLast));
+  const at::Tensor w = leaf(
+      (at::randn({C, C, 3, 3}) / std::sqrt(9.0 * C)).contiguous(at::MemoryFormat::ChannelsLast));
+  const std::vector<int64_t> s{stride, stride}, pad{1, 1}, one{1, 1};
+  const at::Tensor r = at::randn({6, C, (H - 1) / stride + 1, (W - 1) / stride + 1});
+  return [=](KernelImpl impl) {
+    for (const auto& t : {x, w}) t.mutable_grad().reset();
+    const ConvAlgorithmScope algo(impl == KernelImpl::kReference ? ConvAlgorithm::kDirect
+                                                                 : ConvAlgorithm::kWinograd);
+    return forward_backward(conv2d(x, w, at::Tensor(), s, pad, one, 1), r);
+  };
+}
+
 double time_ms(const KernelWorkload& k, KernelImpl impl, int iters, at::Tensor* out) {
   *out = k.run(impl);  // warm-up
   const Stopwatch timer;
@@ -178,7 +199,8 @@ std::vector<std::string> kernel_benchmark_names() {
           "gkt_sample_encoder",       "bev_pool_lss",       "bev_pool_points",
           "polyline_raster_mcl",      "soft_union_mcl",     "linear_bev",
           "linear_decoder",           "attention_joint",    "attention_inter_instance",
-          "attention_intra_instance", "dropout_attention"};
+          "attention_intra_instance", "dropout_attention",  "conv3x3_layer3",
+          "conv3x3_stride2_layer2"};
 }
 
 KernelWorkload::KernelWorkload(const std::string& name) : name_(name) {
@@ -227,6 +249,12 @@ KernelWorkload::KernelWorkload(const std::string& name) : name_(name) {
   } else if (name == "attention_intra_instance") {
     shape_ = "BH=350x8 S=20 Dh=32 (points of one instance)";
     run_ = attention_workload(2800, 20, 0);
+  } else if (name == "conv3x3_layer3") {
+    shape_ = "[6, 256, 30, 50] * [256, 256, 3, 3], stride 1, channels-last";
+    run_ = conv3x3_workload(256, 30, 50, 1);
+  } else if (name == "conv3x3_stride2_layer2") {
+    shape_ = "[6, 128, 120, 200] * [128, 128, 3, 3], stride 2, channels-last";
+    run_ = conv3x3_workload(128, 120, 200, 2);
   } else if (name == "dropout_attention") {
     shape_ = "[160, 350, 350] attention weights, p = 0.1";
     run_ = dropout_workload(160, 350);

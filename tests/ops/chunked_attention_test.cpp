@@ -152,6 +152,27 @@ INSTANTIATE_TEST_SUITE_P(
                       AttnCase{"no_keys", 2, 4, 0, 3, 2, MaskKind::kNone, {0, 0}}),
     [](const ::testing::TestParamInfo<AttnCase>& info) { return std::string(info.param.name); });
 
+// Two groups of unequal size (3 + 7, as 50 one-to-one + 300 one-to-many):
+// the fast kernel's diagonal blocks against the masked formula, with
+// dropout; one entry unblocked across the groups is no longer a two-group
+// mask and runs the masked tiles.
+TEST(ChunkedAttention, UnequalTwoGroupMaskAndANearMiss) {
+  const AttnCase c{"two_groups", 2, 10, 10, 3, 2, MaskKind::kNone, {0, 0}};
+  AttnInputs in = make_inputs(c, at::kFloat);
+  const at::Tensor group = at::arange(10, at::kLong) >= 3;
+  const at::Tensor two_groups = group.unsqueeze(1) != group.unsqueeze(0);
+  at::Tensor near_miss = two_groups.clone();
+  near_miss[1][6] = false;
+  for (const at::Tensor& mask : {two_groups, near_miss}) {
+    in.blocked = mask;
+    at::manual_seed(3);
+    const AttnRun fast = run(in, KernelImpl::kFast, c.blocks, 0.2, true);
+    at::manual_seed(3);
+    const AttnRun ref = run(in, KernelImpl::kReference, c.blocks, 0.2, true);
+    expect_close(fast, ref, kFloatTol);
+  }
+}
+
 // A key block whose entries of a row are all blocked (the row's maximum
 // comes from a later block) must contribute nothing, not NaN.
 TEST(ChunkedAttention, KeyBlockBlockedForARowIsSkipped) {

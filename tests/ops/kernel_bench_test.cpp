@@ -15,7 +15,7 @@ TEST(KernelBench, NamesAreUniqueAndCoverEveryKernel) {
   const std::set<std::string> unique(names.begin(), names.end());
   EXPECT_EQ(unique.size(), names.size());
   for (const char* prefix : {"ms_deform_attn", "gkt_sample", "bev_pool", "polyline_raster",
-                             "soft_union", "linear", "attention"}) {
+                             "soft_union", "linear", "attention", "dropout", "conv3x3"}) {
     bool found = false;
     for (const auto& n : names) found = found || n.rfind(prefix, 0) == 0;
     EXPECT_TRUE(found) << prefix;
