@@ -32,6 +32,7 @@
 #include <string>
 #include <vector>
 
+#include "core/allocator.h"
 #include "core/error.h"
 #include "core/op_profile.h"
 #include "core/stopwatch.h"
@@ -99,6 +100,7 @@ int run(int argc, char** argv) {
   const auto rc = dtcl::train::load_experiment(config, sets);
   const auto& cfg = rc.config;
   dtcl::configure_threads(static_cast<int>(cfg.train.num_threads));
+  dtcl::retain_freed_memory();  // as dtcl train does (train/run_training.cpp)
   const c10::Device device(c10::kCPU);
   torch::manual_seed(static_cast<uint64_t>(cfg.seed));
   dtcl::train::MapTask task(cfg, device);

@@ -6,6 +6,7 @@
 #include <sstream>
 #include <thread>
 
+#include "core/allocator.h"
 #include "core/parallel_for.h"
 
 namespace dtcl {
@@ -36,18 +37,6 @@ std::string loaded_blas() {
       found = "reference-blas";
   }
   return found;
-}
-
-std::string loaded_allocator() {
-  std::ifstream maps("/proc/self/maps");
-  std::string line;
-  while (std::getline(maps, line)) {
-    if (line.find("libtcmalloc_minimal") != std::string::npos) return "tcmalloc_minimal";
-    if (line.find("libtcmalloc") != std::string::npos) return "tcmalloc";
-    if (line.find("libjemalloc") != std::string::npos) return "jemalloc";
-    if (line.find("libmimalloc") != std::string::npos) return "mimalloc";
-  }
-  return "glibc malloc";
 }
 
 std::string runtime_summary() {

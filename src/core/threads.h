@@ -17,10 +17,6 @@ std::string runtime_summary();
 /// "openblas-openmp", "reference-blas" or "unknown".
 std::string loaded_blas();
 
-/// Name of the malloc the process runs on (from /proc/self/maps):
-/// "tcmalloc_minimal", "jemalloc", ... or "glibc malloc".
-std::string loaded_allocator();
-
 /// Whether a core is left over beside libtorch's intra-op threads for
 /// background work (cores > at::get_num_threads()). Where none is, a
 /// background thread takes a core from one of the model's OpenMP threads

@@ -23,6 +23,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include "core/huge_pages.h"
 #include "ops/conv2d.h"
 
 namespace dtcl::ops {
@@ -132,7 +133,8 @@ memory wrap(const at::Tensor& t, const memory::desc& d) {
 /// scratchpads: buffer i of a call takes slot base + i, grown to the largest
 /// size it was asked for and kept for the thread's lifetime. Fresh multi-MB
 /// allocations each call cost page faults on first touch (for DTCLMapper-l's
-/// 400 × 200 LSS layers, ~0.1 s a step); reused ones are warm.
+/// 400 × 200 LSS layers, ~0.1 s a step); reused ones are warm, and a slot
+/// asks for 2 MiB pages (where the system's THP mode allows it).
 struct Workspace {
   std::vector<at::Tensor> slots;
   size_t in_use = 0;  ///< slots held by the calls alive on this thread
@@ -182,6 +184,7 @@ class Call {
     if (!slot.defined() || slot.numel() < bytes) {
       slot = at::Tensor();  // free the smaller one first
       slot = at::empty({bytes}, at::TensorOptions().dtype(at::kByte));
+      advise_huge_pages(slot.data_ptr(), static_cast<size_t>(bytes));
     }
     return memory(d, cpu_engine(), slot.data_ptr());
   }

@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "core/allocator.h"
 #include "core/device.h"
 #include "core/error.h"
 #include "core/io/atomic_file.h"
@@ -38,6 +39,9 @@ TrainResult run_training(const ResolvedConfig& rc, const RunOptions& opts,
         cfg.train.num_threads > 0 ? cfg.train.num_threads : std::max(1, cores / dist.world_size());
     configure_threads(per);
   }
+  // Each step frees and allocates the same large tensors: keep them in the
+  // allocator instead of faulting them in again (core/allocator.h).
+  retain_freed_memory();
   if (dist.is_main())
     log::info(runtime_summary(), "; kernels: ", ops::kernel_threads(), " threads");
   torch::manual_seed(static_cast<uint64_t>(cfg.seed));

@@ -10,6 +10,7 @@
 #include <iterator>
 #include <sstream>
 
+#include "core/allocator.h"
 #include "core/error.h"
 #include "core/geometry/polyline.h"
 #include "core/geometry/pose.h"
@@ -178,6 +179,13 @@ TEST(HugePages, AdvisedRegionIsBackedByHugePages) {
 // The allocator CMake linked is the one the process runs on, and the start-up
 // line names it. A big block freed and taken again comes back from the
 // allocator's cache (tcmalloc) instead of a fresh mmap.
+// retain_freed_memory reaches tcmalloc's release-rate setting where tcmalloc
+// is linked (the weak symbol resolves), and says so; elsewhere it does nothing.
+TEST(Allocator, RetainFreedMemoryReachesTcmalloc) {
+  const bool tcmalloc = std::string(DTCL_LINKED_ALLOCATOR) == "tcmalloc_minimal";
+  EXPECT_EQ(dtcl::retain_freed_memory(), tcmalloc);
+}
+
 TEST(Allocator, LinkedAllocatorIsActiveAndReported) {
   EXPECT_EQ(dtcl::loaded_allocator(), DTCL_LINKED_ALLOCATOR);
   EXPECT_NE(dtcl::runtime_summary().find(std::string("allocator: ") + DTCL_LINKED_ALLOCATOR),
