@@ -1,10 +1,9 @@
 #include "core/allocator.h"
 
-#include <fstream>
+#include <dlfcn.h>
+#include <gperftools/malloc_extension.h>
 
-// gperftools' C entry point, resolved at run time: present when tcmalloc is
-// linked (DTCL_ALLOCATOR tcmalloc), null in a system-malloc build.
-extern "C" void MallocExtension_SetMemoryReleaseRate(double rate) __attribute__((weak));
+#include <fstream>
 
 namespace dtcl {
 
@@ -21,9 +20,17 @@ std::string loaded_allocator() {
 }
 
 bool retain_freed_memory() {
-  if (MallocExtension_SetMemoryReleaseRate == nullptr) return false;
-  MallocExtension_SetMemoryReleaseRate(0.0);
-  return true;
+  // gperftools' MallocExtension::instance(), looked up at run time: present
+  // when tcmalloc is linked (DTCL_ALLOCATOR tcmalloc), absent in a
+  // system-malloc build, which must still link. The setting itself is a
+  // virtual call, which needs no symbol.
+  using Instance = MallocExtension* (*)();
+  void* sym = dlsym(RTLD_DEFAULT, "_ZN15MallocExtension8instanceEv");
+  if (sym == nullptr) return false;
+  MallocExtension* ext = reinterpret_cast<Instance>(sym)();
+  if (ext == nullptr) return false;
+  ext->SetMemoryReleaseRate(0.0);
+  return ext->GetMemoryReleaseRate() == 0.0;
 }
 
 }  // namespace dtcl
