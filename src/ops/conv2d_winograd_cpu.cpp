@@ -233,6 +233,27 @@ std::tuple<at::Tensor, at::Tensor, at::Tensor> prepared(const at::Tensor& x, con
   return {ready(x), ready(w), b.defined() ? b.contiguous() : b};
 }
 
+/// What both autograd functions keep for backward.
+struct SavedConv {
+  at::Tensor x, w;
+  bool has_bias;
+  std::vector<int64_t> stride, padding;
+};
+
+void save_conv(AutogradContext* ctx, const at::Tensor& x, const at::Tensor& w, bool has_bias,
+               const std::vector<int64_t>& stride, const std::vector<int64_t>& padding) {
+  ctx->save_for_backward({x, w});
+  ctx->saved_data["bias"] = has_bias;
+  ctx->saved_data["stride"] = stride;
+  ctx->saved_data["padding"] = padding;
+}
+
+SavedConv saved_conv(AutogradContext* ctx) {
+  const auto saved = ctx->get_saved_variables();
+  return {saved[0], saved[1], ctx->saved_data["bias"].toBool(),
+          ctx->saved_data["stride"].toIntVector(), ctx->saved_data["padding"].toIntVector()};
+}
+
 /// d/dw (in w's layout) and d/db ([O], or undefined without a bias) by the
 /// plan's backward-weights primitive, from x and the incoming gradient
 /// already in the primitive's diff_dst layout.
@@ -260,20 +281,16 @@ struct WinogradConvFunction : torch::autograd::Function<WinogradConvFunction> {
                             const at::Tensor& b, std::vector<int64_t> padding) {
     const bool has_bias = b.numel() > 0;
     const auto plan = plan_for(plan_key(x, w, has_bias, padding));
-    ctx->save_for_backward({x, w});
-    ctx->saved_data["bias"] = has_bias;
-    ctx->saved_data["padding"] = padding;
+    save_conv(ctx, x, w, has_bias, {1, 1}, padding);
     return forward_winograd(*plan, x, w, has_bias ? b : at::Tensor());
   }
 
   static variable_list backward(AutogradContext* ctx, variable_list grads) {
     RECORD_FUNCTION("dtcl::conv2d_winograd_backward", std::vector<c10::IValue>());
-    const auto saved = ctx->get_saved_variables();
-    const at::Tensor& x = saved[0];
-    const at::Tensor& w = saved[1];
-    const bool has_bias = ctx->saved_data["bias"].toBool();
-    const std::vector<int64_t> padding = ctx->saved_data["padding"].toIntVector();
-    const auto plan = plan_for(plan_key(x, w, has_bias, padding));
+    const SavedConv sc = saved_conv(ctx);
+    const at::Tensor &x = sc.x, &w = sc.w;
+    const bool has_bias = sc.has_bias;
+    const auto plan = plan_for(plan_key(x, w, has_bias, sc.padding));
     const Plan& p = *plan;
     const at::Tensor g = grads[0].contiguous(format_of(x));
     at::Tensor gx, gw, gb;
@@ -310,21 +327,16 @@ struct BlockedWeightGradConvFunction : torch::autograd::Function<BlockedWeightGr
                             const at::Tensor& b, std::vector<int64_t> stride,
                             std::vector<int64_t> padding) {
     const bool has_bias = b.numel() > 0;
-    ctx->save_for_backward({x, w});
-    ctx->saved_data["bias"] = has_bias;
-    ctx->saved_data["stride"] = stride;
-    ctx->saved_data["padding"] = padding;
+    save_conv(ctx, x, w, has_bias, stride, padding);
     return at::mkldnn_convolution(x, w, has_bias ? b : at::Tensor(), padding, stride, {1, 1}, 1);
   }
 
   static variable_list backward(AutogradContext* ctx, variable_list grads) {
     RECORD_FUNCTION("dtcl::conv2d_blocked_weight_grad_backward", std::vector<c10::IValue>());
-    const auto saved = ctx->get_saved_variables();
-    const at::Tensor& x = saved[0];
-    const at::Tensor& w = saved[1];
-    const bool has_bias = ctx->saved_data["bias"].toBool();
-    const std::vector<int64_t> stride = ctx->saved_data["stride"].toIntVector();
-    const std::vector<int64_t> padding = ctx->saved_data["padding"].toIntVector();
+    const SavedConv sc = saved_conv(ctx);
+    const at::Tensor &x = sc.x, &w = sc.w;
+    const bool has_bias = sc.has_bias;
+    const std::vector<int64_t>&stride = sc.stride, &padding = sc.padding;
     const at::Tensor g = grads[0].contiguous(format_of(x));
     at::Tensor gx, gw, gb;
     if (ctx->needs_input_grad(0)) {

@@ -30,15 +30,20 @@ const std::string& world_root() { return test::synth_world("fast_paths_ds", 2, 3
 
 constexpr int kSteps = 3;
 
-/// The total loss of kSteps SGD steps on samples 0, 1, 2 (each with its
-/// history frame), the model and dropout seeded alike for every call.
-std::vector<double> step_losses(std::vector<std::string> sets, bool fast) {
+/// The test world's config with `sets` and every fast path on or off.
+ExperimentConfig config_with(std::vector<std::string> sets, bool fast) {
   sets.push_back(std::string("model.decoder.memory_efficient_attention=") +
                  (fast ? "true" : "false"));
   sets.push_back(std::string("model.backbone.fold_frozen_batchnorm=") + (fast ? "true" : "false"));
   sets.push_back(std::string("train.conv_algorithm=") + (fast ? "winograd" : "direct"));
   sets.push_back("data.batch_size=1");
-  const ExperimentConfig cfg = load_experiment(world_root() + "/config.yaml", sets).config;
+  return load_experiment(world_root() + "/config.yaml", sets).config;
+}
+
+/// The total loss of kSteps SGD steps on samples 0, 1, 2 (each with its
+/// history frame), the model and dropout seeded alike for every call.
+std::vector<double> step_losses(const std::vector<std::string>& sets, bool fast) {
+  const ExperimentConfig cfg = config_with(sets, fast);
   torch::manual_seed(11);
   MapTask task(cfg, torch::kCPU);
   task.model().train();
@@ -102,12 +107,8 @@ TEST(FastPaths, JointHybridAttentionLossesMatchThePlainFormula) {
 
 /// The decoder's outputs (every layer's class logits and points, one-to-one
 /// and one-to-many) of one training forward of sample 0 with its history.
-at::Tensor first_forward_outputs(std::vector<std::string> sets, bool fast) {
-  sets.push_back(std::string("model.decoder.memory_efficient_attention=") +
-                 (fast ? "true" : "false"));
-  sets.push_back(std::string("train.conv_algorithm=") + (fast ? "winograd" : "direct"));
-  sets.push_back("data.batch_size=1");
-  const ExperimentConfig cfg = load_experiment(world_root() + "/config.yaml", sets).config;
+at::Tensor first_forward_outputs(const std::vector<std::string>& sets, bool fast) {
+  const ExperimentConfig cfg = config_with(sets, fast);
   torch::manual_seed(11);
   MapTask task(cfg, torch::kCPU);
   task.model().train();
