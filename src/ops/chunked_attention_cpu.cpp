@@ -227,8 +227,14 @@ int64_t two_group_split(const at::Tensor& blocked, int64_t Sq, int64_t Sk) {
   // Row 0 sees exactly its own group, [0, s).
   const int64_t s = Sq - blocked[0].sum().item<int64_t>();
   if (s <= 0 || s >= Sq) return 0;
-  const at::Tensor group = at::arange(Sq, blocked.options().dtype(at::kLong)) >= s;
-  return at::equal(blocked, group.unsqueeze(1) != group.unsqueeze(0)) ? s : 0;
+  // The four blocks read in place: nothing blocked on the diagonal, all
+  // blocked off it (no [S, S] pattern is built to compare with).
+  const auto block = [&](int64_t r0, int64_t c0) {
+    return blocked.narrow(0, r0, r0 == 0 ? s : Sq - s).narrow(1, c0, c0 == 0 ? s : Sq - s);
+  };
+  const bool diagonal_open = !block(0, 0).any().item<bool>() && !block(s, s).any().item<bool>();
+  const bool off_blocked = block(0, s).all().item<bool>() && block(s, 0).all().item<bool>();
+  return diagonal_open && off_blocked ? s : 0;
 }
 
 }  // namespace
